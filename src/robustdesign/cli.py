@@ -1,0 +1,93 @@
+"""Command line: ``robustdesign evaluate`` (and the commands of later floors).
+
+Errors in the input (a malformed controller file, a wrong sample time, ...)
+are printed as one line ``robustdesign: error: ...`` with exit status 2; a
+controller that evaluates (stable or not) exits 0 when every requirement is
+met and 1 otherwise.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .benchmark import DefinitionError, load_benchmark
+from .controller import ControllerError, load_controller, reference_pid
+
+__all__ = ["main"]
+
+#: Names accepted in place of a controller file.
+BUILTIN = {"pid": reference_pid, "reference": reference_pid}
+
+
+def _controller(spec: str, bench):
+    if spec.lower() in BUILTIN and not Path(spec).exists():
+        return BUILTIN[spec.lower()](bench)
+    c = load_controller(spec)
+    c.check_sample_time(bench.control.h)
+    return c
+
+
+class _Progress:
+    """A one-line progress bar on stderr (only when stderr is a terminal)."""
+
+    def __init__(self, enabled: bool):
+        self.enabled = enabled
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self.enabled:
+            return
+        width = 30
+        filled = width * done // total
+        sys.stderr.write(f"\revaluating [{'#' * filled}{'.' * (width - filled)}] "
+                         f"{done}/{total} runs")
+        if done == total:
+            sys.stderr.write("\r" + " " * (width + 30) + "\r")
+        sys.stderr.flush()
+
+
+def _evaluate(args) -> int:
+    from .evaluate import Evaluator
+
+    bench = load_benchmark(args.definition)
+    c1 = _controller(args.c1, bench)
+    c2 = _controller(args.c2, bench) if args.c2 else c1
+    show = sys.stderr.isatty() if args.progress is None else args.progress
+    ev = Evaluator(bench, keep_signals=False).evaluate(c1, c2, quick=args.quick,
+                                                       progress=_Progress(show))
+    print(ev.to_json() if args.json else ev.table())
+    return 0 if ev.met else 1
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``robustdesign`` command."""
+    parser = argparse.ArgumentParser(prog="robustdesign", description=__doc__.split("\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    ev = sub.add_parser("evaluate", help="evaluate a controller pair on the benchmark")
+    ev.add_argument("c1", help="C1: a .json or .mat controller file, or 'pid'")
+    ev.add_argument("--c2", help="C2 (default: C1)")
+    ev.add_argument("--quick", action="store_true", help="Mnom only (V_nom, C1 checks)")
+    ev.add_argument("--json", action="store_true", help="print the JSON document")
+    ev.add_argument("--definition", help="a benchmark.toml (default: the shipped one)")
+    ev.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                    help="show a progress bar on stderr (default: when it is a terminal)")
+    ev.set_defaults(func=_evaluate)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``robustdesign`` command."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except BrokenPipeError:  # e.g. piped into head
+        sys.stderr.close()
+        return 0
+    except (ControllerError, DefinitionError, ValueError, OSError) as exc:
+        print(f"robustdesign: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

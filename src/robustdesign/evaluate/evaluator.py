@@ -1,0 +1,275 @@
+"""The judge: run a controller pair through the benchmark and score it.
+
+C1 runs on Mnom (V_nom); C2 on the ten models of M1 (V1) and of M2 (V2);
+both on Mnom with the loop gain x2.5 and with the 2 ms delay.  The cost is
+eq. (17)-(20) of the paper with the definition's weights; the requirements
+are those of its section 7 (BENCHMARK.md, "Requirements").
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from typing import Callable
+
+from ..benchmark import Benchmark, load_benchmark
+from ..controller import DiscreteController
+from ..simulate import Run, RunResult, Simulator
+from .checks import Stability, linearized_radii, stability_of
+from .metrics import compute_metrics, set_cost, total_cost, worst_metrics
+
+__all__ = ["ModelEvaluation", "SetEvaluation", "Evaluation", "Evaluator", "evaluate"]
+
+UNITS = {"e": "mm", "T": "s", "TNOISE": "Nm", "TMAX": "Nm", "TRMS": "Nm"}
+
+
+def unit(metric: str) -> str:
+    """Unit of a metric name: mm for e1..e8, s for Ts1..Ts4, Nm for torques."""
+    return UNITS.get(metric) or UNITS[metric[0]]
+
+
+@dataclass(frozen=True, eq=False)
+class ModelEvaluation:
+    """One run: its metrics (None if it diverged) and its stability verdict."""
+
+    name: str
+    controller: str
+    metrics: dict[str, float] | None
+    stability: Stability
+    result: RunResult | None = field(default=None, repr=False)
+
+    @property
+    def stable(self) -> bool:
+        """The run's stability verdict."""
+        return self.stability.stable
+
+
+@dataclass(frozen=True)
+class SetEvaluation:
+    """A model set's cost ``V_set`` and its metric-wise worst case."""
+
+    name: str
+    V: float | None
+    metrics: dict[str, float] | None
+    worst_model: dict[str, str] | None
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluation:
+    """The full verdict on a controller pair.
+
+    Attributes
+    ----------
+    sets : dict
+        ``"nom"``, ``"M1"``, ``"M2"`` -> :class:`SetEvaluation` (only nom when quick).
+    models : dict
+        ``"nom"``, ``"M1:1"``, ... -> :class:`ModelEvaluation`.
+    checks : dict
+        ``"gain_C1"``, ``"delay_C1"``, ``"gain_C2"``, ``"delay_C2"`` -> runs on Mnom.
+    failures : list of str
+        Every requirement that is not met, the model named.
+    """
+
+    definition: str
+    c1: str
+    c2: str
+    quick: bool
+    sets: dict[str, SetEvaluation]
+    models: dict[str, ModelEvaluation]
+    checks: dict[str, ModelEvaluation]
+    failures: list[str]
+    V: float | None
+
+    @property
+    def met(self) -> bool:
+        """True when every requirement holds."""
+        return not self.failures
+
+    @property
+    def nom(self) -> SetEvaluation:
+        """The Mnom result (C1)."""
+        return self.sets["nom"]
+
+    def to_dict(self) -> dict:
+        """The ``robustdesign evaluate --json`` document."""
+        def set_doc(s: SetEvaluation) -> dict:
+            return {"V": s.V, "metrics": s.metrics}
+
+        doc = {"definition": self.definition, "V": self.V}
+        for name in ("nom", "M1", "M2"):
+            if name in self.sets:
+                doc[name] = set_doc(self.sets[name])
+        doc["models"] = {k: {"metrics": m.metrics, "stable": m.stable}
+                         for k, m in self.models.items()}
+        doc["checks"] = {k: {"stable": c.stable} for k, c in self.checks.items()}
+        doc["requirements"] = {"met": self.met, "failures": list(self.failures)}
+        return doc
+
+    def to_json(self, indent: int | None = 1) -> str:
+        """:meth:`to_dict` as JSON text (NaN-free: a diverged run's metrics are null)."""
+        return json.dumps(self.to_dict(), indent=indent, allow_nan=False)
+
+    def table(self) -> str:
+        """A readable table: metrics per set, costs, checks and requirements."""
+        from .report_text import evaluation_table
+
+        return evaluation_table(self)
+
+    def __str__(self) -> str:
+        return self.table()
+
+    def plot(self, **kwargs):
+        """Tool position and torque of the runs (see ``robustdesign.plotting``)."""
+        from ..plotting import plot_evaluation
+
+        return plot_evaluation(self, **kwargs)
+
+
+class Evaluator:
+    """Evaluate controller pairs on one benchmark definition.
+
+    Parameters
+    ----------
+    bench : Benchmark, optional
+        The definition (default: the shipped one).
+    simulator : Simulator, optional
+        Default: a :class:`~robustdesign.simulate.Simulator` of ``bench``.
+    keep_signals : bool
+        Keep each run's z and u in the result (for plots); False saves memory.
+
+    Examples
+    --------
+    >>> from robustdesign import reference_pid
+    >>> ev = Evaluator().evaluate(reference_pid(), quick=True)
+    >>> round(ev.nom.V, 1)
+    100.0
+    """
+
+    def __init__(self, bench: Benchmark | None = None, simulator: Simulator | None = None,
+                 keep_signals: bool = True):
+        self.bench = bench if bench is not None else (
+            simulator.bench if simulator is not None else load_benchmark())
+        self.simulator = simulator if simulator is not None else Simulator(self.bench)
+        self.keep_signals = keep_signals
+
+    def runs(self, c1, c2, quick: bool) -> dict[str, Run]:
+        """The runs of an evaluation by name (models first, then the checks)."""
+        req = self.bench.requirements
+        runs = {"nom": Run("nom", c1)}
+        if not quick:
+            for name in self.bench.model_names("M1") + self.bench.model_names("M2"):
+                runs[name] = Run(name, c2)
+        pairs = [("C1", c1)] + ([] if quick else [("C2", c2)])
+        for label, c in pairs:
+            runs[f"gain_{label}"] = Run("nom", c, gain=req.gain_factor)
+            runs[f"delay_{label}"] = Run("nom", c, delay=req.delay_test_samples)
+        return runs
+
+    def evaluate(self, c1, c2=None, quick: bool = False,
+                 progress: Callable[[int, int], None] | None = None) -> Evaluation:
+        """Run every simulation of the benchmark and score the pair.
+
+        Parameters
+        ----------
+        c1 : DiscreteController or controller object
+            The controller for Mnom.
+        c2 : optional
+            The robust controller for M1 and M2 (default: ``c1``).
+        quick : bool
+            Mnom only (V_nom and the C1 checks).
+        progress : callable, optional
+            ``progress(done, total)`` after each run.
+        """
+        c2 = c1 if c2 is None else c2
+        runs = self.runs(c1, c2, quick)
+        results = dict(zip(runs, self.simulator.run_many(runs.values(), progress)))
+        judged = {k: self._judge(k, r) for k, r in results.items()}
+        models = {k: v for k, v in judged.items() if ":" in k or k == "nom"}
+        checks = {k: v for k, v in judged.items() if k not in models}
+        sets = {"nom": self._set("nom", [models["nom"]])}
+        if not quick:
+            for s in ("M1", "M2"):
+                sets[s] = self._set(s, [models[n] for n in self.bench.model_names(s)])
+        V = None if quick else total_cost(sets["nom"].V, sets["M1"].V, sets["M2"].V,
+                                          self.bench)
+        failures = self._failures(sets, models, checks, c1, c2, quick)
+        return Evaluation(self.bench.definition, _label(c1), _label(c2), quick, sets,
+                          models, checks, failures, V)
+
+    # -- internals -----------------------------------------------------------
+    def _band(self, model: str) -> float:
+        req = self.bench.requirements
+        return req.band_M2 if model.startswith("M2") else req.band_nom_M1
+
+    def _judge(self, key: str, result: RunResult) -> ModelEvaluation:
+        run = result.run
+        plant = self.simulator.plant(run.model)
+        metrics = None
+        if not result.diverged:
+            metrics = compute_metrics(result.z, result.u, self.simulator.sequence.holding,
+                                      self.bench, self._band(run.model))
+        label = "C1" if key == "nom" or key.endswith("C1") else "C2"
+        return ModelEvaluation(key, label, metrics, stability_of(result, plant, self.bench),
+                               result if self.keep_signals else None)
+
+    def _set(self, name: str, members: list[ModelEvaluation]) -> SetEvaluation:
+        worst = worst_metrics([m.metrics for m in members])
+        who = None
+        if worst is not None:
+            who = {k: max(members, key=lambda m: m.metrics[k]).name for k in worst}
+        return SetEvaluation(name, set_cost(worst, self.bench), worst, who)
+
+    def _failures(self, sets, models, checks, c1, c2, quick) -> list[str]:
+        req, out = self.bench.requirements, []
+        settle_names = [e.settle for e in self.bench.sequence.events if e.settle]
+        for name, m in models.items():
+            if not m.stable:
+                out.append(f"unstable: model {_pretty(name)} ({m.controller}), "
+                           f"{m.stability.reason()}")
+                continue
+            limit = req.settle_max_M2 if name.startswith("M2") else req.settle_max_nom_M1
+            band = self._band(name) * 1e3
+            for ts in settle_names:
+                if m.metrics[ts] >= limit:
+                    out.append(f"settling: {ts} = {m.metrics[ts]:.3f} s >= {limit:g} s on "
+                               f"model {_pretty(name)} (band {band:g} mm)")
+            if m.metrics["TNOISE"] >= req.tnoise_max:
+                out.append(f"torque noise: TNOISE = {m.metrics['TNOISE']:.3f} Nm >= "
+                           f"{req.tnoise_max:g} Nm on model {_pretty(name)}")
+        for name, c in checks.items():
+            if not c.stable:
+                test, label = name.split("_")
+                what = (f"loop gain x{req.gain_factor:g}" if test == "gain"
+                        else f"delay {req.delay_test_samples} samples")
+                out.append(f"unstable: {label} on model Mnom with {what}, "
+                           f"{c.stability.reason()}")
+        if not quick and c2 is not c1 and isinstance(c2, DiscreteController):
+            plant = self.simulator.plant("nom")
+            k1, r = max(linearized_radii(plant, c2, self.bench.h,
+                                         delay=self.bench.control.delay_samples),
+                        key=lambda kr: kr[1])
+            if r >= 1.0:
+                out.append(f"unstable: C2 on model Mnom, linearized loop unstable at "
+                           f"k1 = {k1:.4g} Nm/rad (pole modulus {r:.4f})")
+        return out
+
+
+def _pretty(name: str) -> str:
+    return "Mnom" if name == "nom" else name
+
+
+def _label(c) -> str:
+    return getattr(c, "name", type(c).__name__)
+
+
+def evaluate(c1, c2=None, quick: bool = False, bench: Benchmark | None = None,
+             progress: Callable[[int, int], None] | None = None) -> Evaluation:
+    """Evaluate a controller pair on the benchmark (see :class:`Evaluator`).
+
+    Examples
+    --------
+    >>> from robustdesign import reference_pid
+    >>> ev = evaluate(reference_pid(), quick=True)
+    >>> ev.met, ev.failures[0]
+    (False, 'settling: Ts1 = 5.000 s >= 3 s on model Mnom (band 0.1 mm)')
+    """
+    return Evaluator(bench).evaluate(c1, c2, quick=quick, progress=progress)

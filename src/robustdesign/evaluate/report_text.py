@@ -1,0 +1,48 @@
+"""Plain-text tables of an :class:`~robustdesign.evaluate.evaluator.Evaluation`."""
+from __future__ import annotations
+
+__all__ = ["evaluation_table"]
+
+
+def _fmt(x: float | None, width: int = 9) -> str:
+    return f"{'-':>{width}}" if x is None else f"{x:>{width}.4g}"
+
+
+def evaluation_table(ev) -> str:
+    """Metrics per set (worst model named), costs, checks and requirements."""
+    from .evaluator import unit
+
+    sets = [s for s in ("nom", "M1", "M2") if s in ev.sets]
+    title = {"nom": "Mnom (C1)", "M1": "M1 worst (C2)", "M2": "M2 worst (C2)"}
+    lines = [f"benchmark {ev.definition}: C1 = {ev.c1}, C2 = {ev.c2}"
+             + ("  [quick: Mnom only]" if ev.quick else ""), ""]
+    head = f"{'metric':<12}" + "".join(f"{title[s]:>24}" for s in sets)
+    lines += [head, "-" * len(head)]
+    order = next(iter(ev.models.values())).metrics
+    names = list(order) if order else ["e1", "e2", "e3", "e4", "e5", "e6", "e7", "e8",
+                                       "Ts1", "Ts2", "Ts3", "Ts4", "TNOISE", "TMAX", "TRMS"]
+    for k in names:
+        row = f"{k + ' [' + unit(k) + ']':<12}"
+        for s in sets:
+            se = ev.sets[s]
+            val = None if se.metrics is None else se.metrics[k]
+            who = "" if s == "nom" or se.worst_model is None else f" ({se.worst_model[k]})"
+            row += f"{_fmt(val, 12) + who:>24}"
+        lines.append(row)
+    lines.append("-" * len(head))
+    lines.append(f"{'V_set':<12}" + "".join(f"{_fmt(ev.sets[s].V, 12):>24}" for s in sets))
+    if not ev.quick:
+        lines.append(f"{'V':<12}{_fmt(ev.V, 12):>24}   (0.6 V_nom + V1 + 0.3 V2)")
+    lines.append("")
+    unstable = [k for k, m in ev.models.items() if not m.stable]
+    lines.append(f"stability: {len(ev.models) - len(unstable)}/{len(ev.models)} models stable"
+                 + (f" (unstable: {', '.join(unstable)})" if unstable else ""))
+    for k, c in ev.checks.items():
+        lines.append(f"  {k:<10} {'stable' if c.stable else 'UNSTABLE: ' + c.stability.reason()}")
+    lines.append("")
+    if ev.met:
+        lines.append("requirements: all met")
+    else:
+        lines.append(f"requirements: {len(ev.failures)} not met")
+        lines += [f"  - {f}" for f in ev.failures]
+    return "\n".join(lines)

@@ -56,7 +56,7 @@ class Stability:
             parts.append(f"limit cycle of {1e6 * self.limit_cycle_pp:.1f} um peak-to-peak")
         if self.radius is not None and self.radius >= 1.0:
             parts.append(f"linearized loop unstable at k1 = {self.radius_k1:.4g} Nm/rad "
-                         f"(pole modulus {self.radius:.4f})")
+                         f"(pole modulus {self.radius:.6f})")
         return ", ".join(parts)
 
 

@@ -249,7 +249,7 @@ class Evaluator:
                         key=lambda kr: kr[1])
             if r >= 1.0:
                 out.append(f"unstable: C2 on model Mnom, linearized loop unstable at "
-                           f"k1 = {k1:.4g} Nm/rad (pole modulus {r:.4f})")
+                           f"k1 = {k1:.4g} Nm/rad (pole modulus {r:.6f})")
         return out
 
 

@@ -1,8 +1,4 @@
-"""Figures drawn from result objects; nothing is computed here.
-
-Every function takes results (an Evaluation, a Sequence, ...) and an optional
-matplotlib ``Axes`` or ``Figure`` and returns the figure.
-"""
+"""Time-domain figures of evaluations and sequences (paper, Fig. 7-9)."""
 from __future__ import annotations
 
 from typing import Iterable

@@ -1,0 +1,8 @@
+"""Figures drawn from result objects; nothing is computed in this package.
+
+Every function takes result objects and an optional matplotlib ``Figure`` (or
+``Axes``) and returns the figure.
+"""
+from .evaluation import plot_evaluation, plot_sequence
+
+__all__ = ["plot_evaluation", "plot_sequence"]

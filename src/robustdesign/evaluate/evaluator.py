@@ -17,7 +17,8 @@ from ..simulate import Run, RunResult, Simulator
 from .checks import Stability, linearized_radii, stability_of
 from .metrics import compute_metrics, set_cost, total_cost, worst_metrics
 
-__all__ = ["ModelEvaluation", "SetEvaluation", "Evaluation", "Evaluator", "evaluate"]
+__all__ = ["Failure", "ModelEvaluation", "SetEvaluation", "Evaluation", "Evaluator",
+           "evaluate"]
 
 UNITS = {"e": "mm", "T": "s", "TNOISE": "Nm", "TMAX": "Nm", "TRMS": "Nm"}
 
@@ -25,6 +26,30 @@ UNITS = {"e": "mm", "T": "s", "TNOISE": "Nm", "TMAX": "Nm", "TRMS": "Nm"}
 def unit(metric: str) -> str:
     """Unit of a metric name: mm for e1..e8, s for Ts1..Ts4, Nm for torques."""
     return UNITS.get(metric) or UNITS[metric[0]]
+
+
+class Failure(str):
+    """The text of one unmet requirement, with what it is about.
+
+    A ``str`` (so it prints and serializes as its text) that also carries
+    ``requirement`` (``"settling"``, ``"tnoise"``, ``"stable"``, ``"gain_C1"``,
+    ``"delay_C1"``, ``"gain_C2"``, ``"delay_C2"``) and ``model`` (``"Mnom"``,
+    ``"M1:3"``, ...).
+
+    Examples
+    --------
+    >>> f = Failure("torque noise too high on M2:1", "tnoise", "M2:1")
+    >>> f.requirement, f.model, f.startswith("torque")
+    ('tnoise', 'M2:1', True)
+    """
+
+    requirement: str
+    model: str
+
+    def __new__(cls, text: str, requirement: str, model: str):
+        obj = super().__new__(cls, text)
+        obj.requirement, obj.model = requirement, model
+        return obj
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,8 +90,8 @@ class Evaluation:
         ``"nom"``, ``"M1:1"``, ... -> :class:`ModelEvaluation`.
     checks : dict
         ``"gain_C1"``, ``"delay_C1"``, ``"gain_C2"``, ``"delay_C2"`` -> runs on Mnom.
-    failures : list of str
-        Every requirement that is not met, the model named.
+    failures : list of Failure
+        Every requirement that is not met, the model named (each a ``str``).
     """
 
     definition: str
@@ -76,7 +101,7 @@ class Evaluation:
     sets: dict[str, SetEvaluation]
     models: dict[str, ModelEvaluation]
     checks: dict[str, ModelEvaluation]
-    failures: list[str]
+    failures: list[Failure]
     V: float | None
 
     @property
@@ -101,7 +126,7 @@ class Evaluation:
         doc["models"] = {k: {"metrics": m.metrics, "stable": m.stable}
                          for k, m in self.models.items()}
         doc["checks"] = {k: {"stable": c.stable} for k, c in self.checks.items()}
-        doc["requirements"] = {"met": self.met, "failures": list(self.failures)}
+        doc["requirements"] = {"met": self.met, "failures": [str(f) for f in self.failures]}
         return doc
 
     def to_json(self, indent: int | None = 1) -> str:
@@ -218,38 +243,40 @@ class Evaluator:
             who = {k: max(members, key=lambda m: m.metrics[k]).name for k in worst}
         return SetEvaluation(name, set_cost(worst, self.bench), worst, who)
 
-    def _failures(self, sets, models, checks, c1, c2, quick) -> list[str]:
+    def _failures(self, sets, models, checks, c1, c2, quick) -> list[Failure]:
         req, out = self.bench.requirements, []
         settle_names = [e.settle for e in self.bench.sequence.events if e.settle]
         for name, m in models.items():
+            who = _pretty(name)
             if not m.stable:
-                out.append(f"unstable: model {_pretty(name)} ({m.controller}), "
-                           f"{m.stability.reason()}")
+                out.append(Failure(f"unstable: model {who} ({m.controller}), "
+                                   f"{m.stability.reason()}", "stable", who))
                 continue
             limit = req.settle_max_M2 if name.startswith("M2") else req.settle_max_nom_M1
             band = self._band(name) * 1e3
             for ts in settle_names:
                 if m.metrics[ts] >= limit:
-                    out.append(f"settling: {ts} = {m.metrics[ts]:.3f} s >= {limit:g} s on "
-                               f"model {_pretty(name)} (band {band:g} mm)")
+                    out.append(Failure(f"settling: {ts} = {m.metrics[ts]:.3f} s >= {limit:g} s "
+                                       f"on model {who} (band {band:g} mm)", "settling", who))
             if m.metrics["TNOISE"] >= req.tnoise_max:
-                out.append(f"torque noise: TNOISE = {m.metrics['TNOISE']:.3f} Nm >= "
-                           f"{req.tnoise_max:g} Nm on model {_pretty(name)}")
+                out.append(Failure(f"torque noise: TNOISE = {m.metrics['TNOISE']:.3f} Nm >= "
+                                   f"{req.tnoise_max:g} Nm on model {who}", "tnoise", who))
         for name, c in checks.items():
             if not c.stable:
                 test, label = name.split("_")
                 what = (f"loop gain x{req.gain_factor:g}" if test == "gain"
                         else f"delay {req.delay_test_samples} samples")
-                out.append(f"unstable: {label} on model Mnom with {what}, "
-                           f"{c.stability.reason()}")
+                out.append(Failure(f"unstable: {label} on model Mnom with {what}, "
+                                   f"{c.stability.reason()}", name, "Mnom"))
         if not quick and c2 is not c1 and isinstance(c2, DiscreteController):
             plant = self.simulator.plant("nom")
             k1, r = max(linearized_radii(plant, c2, self.bench.h,
                                          delay=self.bench.control.delay_samples),
                         key=lambda kr: kr[1])
             if r >= 1.0:
-                out.append(f"unstable: C2 on model Mnom, linearized loop unstable at "
-                           f"k1 = {k1:.4g} Nm/rad (pole modulus {r:.6f})")
+                out.append(Failure(f"unstable: C2 on model Mnom, linearized loop unstable at "
+                                   f"k1 = {k1:.4g} Nm/rad (pole modulus {r:.6f})", "stable",
+                                   "Mnom"))
         return out
 
 

@@ -59,6 +59,18 @@ def _evaluate(args) -> int:
     return 0 if ev.met else 1
 
 
+def _report(args) -> int:
+    from .report import build_report
+
+    def progress(name: str, done: int, total: int) -> None:
+        print(f"[{done}/{total}] evaluated {name}", file=sys.stderr, flush=True)
+
+    bench = load_benchmark(args.definition)
+    index = build_report(args.out, args.designs, bench, progress)
+    print(f"report written to {index}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``robustdesign`` command."""
     parser = argparse.ArgumentParser(prog="robustdesign", description=__doc__.split("\n")[0])
@@ -72,6 +84,12 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                     help="show a progress bar on stderr (default: when it is a terminal)")
     ev.set_defaults(func=_evaluate)
+    rep = sub.add_parser("report", help="evaluate every shipped design and write the report")
+    rep.add_argument("--out", default="reports", help="output folder (default: reports)")
+    rep.add_argument("--designs", default="designs/controllers",
+                     help="folder of <name>_C1.json / <name>_C2.json files")
+    rep.add_argument("--definition", help="a benchmark.toml (default: the shipped one)")
+    rep.set_defaults(func=_report)
     return parser
 
 

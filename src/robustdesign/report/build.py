@@ -1,0 +1,47 @@
+"""``robustdesign report``: evaluate every shipped design and write the report."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable
+
+from ..benchmark import Benchmark
+from .collect import ReportData, collect
+from .html import write_report
+
+__all__ = ["report_figures", "build_report"]
+
+
+def report_figures(data: ReportData) -> dict[str, tuple[object, str]]:
+    """The report's figures: file stem -> (figure, caption), in display order."""
+    from ..plotting import plot_sequence
+    from ..plotting.report import plot_controller_bode, plot_cost_terms, plot_time_responses
+    from ..simulate import build_sequence
+
+    bench = data.bench
+    reference = dict(zip(bench.metrics.order, bench.cost.reference))
+    return {
+        "sequence": (plot_sequence(build_sequence(bench)),
+                     "Disturbance sequence: torques on the motor (w) and the tool (v) "
+                     "(paper, Fig. 7)"),
+        "time_responses": (plot_time_responses(data.designs),
+                           "Tool position and motor torque over the sequence, on Mnom (C1) "
+                           "and on each design's worst model (C2) (paper, Fig. 8-9)"),
+        "controllers_c2": (plot_controller_bode(data.frequency_hz, data.c2_response),
+                           "Frequency responses of the C2 controllers (paper, Fig. 11-12)"),
+        "cost_terms": (plot_cost_terms(data.designs, reference),
+                       "Terms of V_nom relative to the reference PID (1 = PID)"),
+    }
+
+
+def build_report(out: str | Path = "reports", designs_dir: str | Path = "designs/controllers",
+                 bench: Benchmark | None = None,
+                 progress: Callable[[str, int, int], None] | None = None) -> Path:
+    """Evaluate the designs of ``designs_dir`` and write the report to ``out``.
+
+    Returns the path of ``index.html``.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    data = collect(designs_dir, bench, progress)
+    return write_report(data, report_figures(data), out)

@@ -1,0 +1,450 @@
+"""The plant as a family of linear models: every model x every gear slope.
+
+The paper linearizes the arm at each segment of the gear curve (eq. 9-16)::
+
+    x' = A x + B [u, w, v]        continuous, x = [q; q'] (eq. 12)
+    y  = qm = C x                 measured motor angle (eq. 15)
+    z  = E x                      tool position (eq. 16)
+
+and samples it at ``h`` with a zero-order hold, the measurement delayed by
+``d`` samples (``d = 1`` in the benchmark) and the delay absorbed as states::
+
+    [x; s]+ = [[Ad, 0], [S, N]] [x; s] + [[Bd], [0]] [u, w, v]
+    y_k     = s_d = qm(t_{k-d})  (the measurement the controller sees, m_{k-d})
+    z_k     = E x_k
+
+with ``Ad, Bd`` the ZOH of ``(A, B)`` (``analysis.discrete.zoh``), ``s_1+ = C x``
+and ``s_i+ = s_{i-1}``.  The controller closes the loop with ``u = C(z) e``,
+``e = -y``: negative feedback around ``L(z) = C(z) G_yu(z)`` where ``G_yu``
+already contains the delay ``z^-d`` (``FamilyMember.freqresp`` with
+``discrete=True``).
+
+API
+---
+``FamilyMember`` (one linear model)
+    ``.name`` ("M2:7 / k1=94.53"), ``.model`` ("M2:7"), ``.set`` ("nom", "M1"
+    or "M2"), ``.k1`` (Nm/rad), ``.segment`` (0 = k1_low ... 4 = k1_high),
+    ``.plant`` (:class:`robustdesign.plant.LinearPlant`), ``.h``, ``.delay``,
+    ``.continuous`` and ``.discrete`` (python-control ``StateSpace`` with
+    inputs (u, w, v) and outputs (y, z); python-control forbids "." in system
+    names, so their ``name`` has "_" for "."), ``.zoh()`` -> ``(Ad, Bd, Cy)``
+    of the undelayed torque-to-angle model, ``.freqresp(omega, output, input,
+    discrete)``, ``.closed_loop_matrix(ctrl, gain, delay)``,
+    ``.closed_loop_poles(...)``, ``.resonances()``, ``.antiresonances()``.
+``PlantFamily`` (an immutable sequence of members)
+    ``PlantFamily.from_benchmark(bench=None, sets=("nom", "M1", "M2"),
+    delay=None)``; ``len``, iteration, ``family[i]``, ``family["nom / k1=16.7"]``;
+    ``.names``; ``.nominal()``, ``.k1_extremes()``, ``.select(set=, model=,
+    segment=)``, ``.filter(predicate)`` return families; ``.freqresp(omega,
+    output="y", input="u", discrete=True)`` -> complex array
+    (n_members, n_omega).
+
+Outputs for ``freqresp``: ``"y"`` (motor angle; the delayed measurement when
+``discrete``), ``"z"`` (tool position) and, continuous only, ``"accel"``
+(motor acceleration ``qm''``, the quantity of the paper's Figures 4-6).
+"""
+from __future__ import annotations
+
+import builtins
+from dataclasses import dataclass
+from typing import Callable, Iterable, Iterator, Sequence
+
+import numpy as np
+
+from ..benchmark import Benchmark, load_benchmark
+from ..controller import DiscreteController
+from ..plant import LinearPlant
+from ._response import grid_points, ss_response
+from .discrete import closed_loop_matrix, zoh
+
+__all__ = ["FamilyMember", "PlantFamily", "INPUTS", "OUTPUTS"]
+
+#: Input names of the models, in order.
+INPUTS = ("u", "w", "v")
+#: Output names of the models, in order.
+OUTPUTS = ("y", "z")
+
+
+def _set_of(model: str) -> str:
+    return "nom" if model == "nom" else model.partition(":")[0]
+
+
+def _discrete_matrices(plant: LinearPlant, h: float, delay: int):
+    """ZOH of all three inputs with ``delay`` measurement-delay states (module doc)."""
+    Ad, Bd = zoh(plant.A, plant.B, h)
+    n, d = Ad.shape[0], int(delay)
+    A = np.zeros((n + d, n + d))
+    A[:n, :n] = Ad
+    B = np.zeros((n + d, Bd.shape[1]))
+    B[:n] = Bd
+    C = np.zeros((2, n + d))
+    C[1, :n] = plant.E[0]
+    if d == 0:
+        C[0, :n] = plant.C[0]
+    else:
+        A[n, :n] = plant.C[0]
+        for i in range(1, d):
+            A[n + i, n + i - 1] = 1.0
+        C[0, n + d - 1] = 1.0
+    return A, B, C, np.zeros((2, B.shape[1]))
+
+
+@dataclass(frozen=True, eq=False)
+class FamilyMember:
+    """One linear model of the family: a plant model at one gear slope.
+
+    Build members through :meth:`PlantFamily.from_benchmark` or
+    :meth:`FamilyMember.from_plant`; see the module docstring for the models.
+
+    Examples
+    --------
+    >>> fam = PlantFamily.from_benchmark(sets=("nom",))
+    >>> m = fam[0]
+    >>> m.name, m.set, m.segment, m.discrete.nstates
+    ('nom / k1=16.7', 'nom', 0, 9)
+    >>> m.continuous.input_labels, m.discrete.output_labels
+    (['u', 'w', 'v'], ['y', 'z'])
+    """
+
+    name: str
+    model: str
+    set: str
+    k1: float
+    segment: int
+    plant: LinearPlant
+    h: float
+    delay: int
+    continuous: object
+    discrete: object
+
+    @classmethod
+    def from_plant(cls, model: str, plant: LinearPlant, segment: int, h: float,
+                   delay: int = 1) -> "FamilyMember":
+        """Wrap a :class:`LinearPlant` (continuous) with its sampled model.
+
+        Examples
+        --------
+        >>> from robustdesign import load_benchmark
+        >>> b = load_benchmark()
+        >>> m = FamilyMember.from_plant("nom", b.model().linear(100.0), 4, b.h)
+        >>> m.name, m.discrete.dt
+        ('nom / k1=100', 0.0005)
+        """
+        import control
+
+        if not (isinstance(delay, (int, np.integer)) and delay >= 0):
+            raise ValueError(f"delay must be a whole number of samples >= 0, got {delay!r}")
+        if not h > 0:
+            raise ValueError(f"sample time h must be positive, got {h!r}")
+        label = f"{model} / k1={plant.k1:.4g}"
+        safe = label.replace(".", "_")
+        Cc = np.vstack([plant.C, plant.E])
+        cont = control.ss(plant.A, plant.B, Cc, np.zeros((2, 3)), inputs=list(INPUTS),
+                          outputs=list(OUTPUTS), name=safe)
+        disc = control.ss(*_discrete_matrices(plant, h, int(delay)), h, inputs=list(INPUTS),
+                          outputs=list(OUTPUTS), name=safe)
+        return cls(label, model, _set_of(model), float(plant.k1), int(segment), plant,
+                   float(h), int(delay), cont, disc)
+
+    # -- models ---------------------------------------------------------------
+    def zoh(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(Ad, Bd, Cy)``: ZOH torque-to-motor-angle model without the delay.
+
+        The arguments :func:`robustdesign.analysis.discrete.closed_loop_matrix`
+        expects (Franklin, Powell & Workman, eq. 4.58).
+
+        Examples
+        --------
+        >>> m = PlantFamily.from_benchmark(sets=("nom",))[0]
+        >>> [a.shape for a in m.zoh()]
+        [(8, 8), (8, 1), (1, 8)]
+        """
+        Ad, Bd = zoh(self.plant.A, self.plant.B[:, :1], self.h)
+        return Ad, Bd, np.array(self.plant.C)
+
+    def closed_loop_matrix(self, ctrl: DiscreteController, gain: float = 1.0,
+                           delay: int | None = None) -> np.ndarray:
+        """State matrix of the sampled loop with ``u = gain C(z) e``, ``e = -y``.
+
+        Examples
+        --------
+        >>> from robustdesign import reference_pid
+        >>> m = PlantFamily.from_benchmark(sets=("nom",))[0]
+        >>> m.closed_loop_matrix(reference_pid()).shape  # 8 plant + 1 delay + 2 PID
+        (11, 11)
+        """
+        Ad, Bd, Cy = self.zoh()
+        return closed_loop_matrix(Ad, Bd, Cy, ctrl, gain, self.delay if delay is None else delay)
+
+    def closed_loop_poles(self, ctrl: DiscreteController, gain: float = 1.0,
+                          delay: int | None = None) -> np.ndarray:
+        """Eigenvalues of :meth:`closed_loop_matrix` (stable: all ``|p| < 1``).
+
+        Examples
+        --------
+        >>> from robustdesign import reference_pid
+        >>> m = PlantFamily.from_benchmark(sets=("nom",))[0]
+        >>> bool(np.abs(m.closed_loop_poles(reference_pid())).max() < 1)
+        True
+        """
+        return np.linalg.eigvals(self.closed_loop_matrix(ctrl, gain, delay))
+
+    # -- frequency domain -----------------------------------------------------
+    def freqresp(self, omega, output: str = "y", input: str = "u",
+                 discrete: bool = True) -> np.ndarray:
+        """Complex frequency response from ``input`` to ``output`` on ``omega`` (rad/s).
+
+        Parameters
+        ----------
+        omega : array_like
+            1-D grid of angular frequencies; up to the Nyquist ``pi / h``
+            for the discrete model.
+        output : {"y", "z", "accel"}
+            Motor angle (delayed measurement if ``discrete``), tool position,
+            or motor acceleration ``qm''`` (continuous only, paper Fig. 4-6).
+        input : {"u", "w", "v"}
+            Motor torque, motor disturbance, tool disturbance.
+        discrete : bool
+            The sampled model ``G(e^{j omega h})`` (delay included) or the
+            continuous ``G(j omega)``.
+
+        Examples
+        --------
+        The delayed sampled response at low frequency is the continuous one
+        (a rigid-body ``1 / (J_tot s^2)`` there) to within the sampling phase:
+
+        >>> m = PlantFamily.from_benchmark(sets=("nom",))[0]
+        >>> gd, gc = m.freqresp([1.0]), m.freqresp([1.0], discrete=False)
+        >>> bool(abs(gd[0] / gc[0] - 1) < 2e-3)
+        True
+        """
+        return self._response(grid_points(omega, self.h if discrete else None),
+                              output, input, discrete)
+
+    def _response(self, points: np.ndarray, output: str, input: str,
+                  discrete: bool) -> np.ndarray:
+        if input not in INPUTS:
+            raise ValueError(f"unknown input {input!r}; use one of {INPUTS}")
+        j = INPUTS.index(input)
+        if output == "accel":
+            if discrete:
+                raise ValueError("output 'accel' exists for the continuous model only; "
+                                 "pass discrete=False")
+            A, B = self.plant.A, self.plant.B
+            return ss_response(A, B[:, j:j + 1], A[4:5], B[4:5, j:j + 1], points)[:, 0, 0]
+        if output not in OUTPUTS:
+            raise ValueError(f"unknown output {output!r}; use 'y', 'z' or 'accel'")
+        sys = self.discrete if discrete else self.continuous
+        i = OUTPUTS.index(output)
+        return ss_response(sys.A, sys.B[:, j:j + 1], sys.C[i:i + 1], sys.D[i:i + 1, j:j + 1],
+                           points)[:, 0, 0]
+
+    # -- modes ----------------------------------------------------------------
+    def poles(self) -> np.ndarray:
+        """Poles of the continuous model (rad/s), sorted by modulus.
+
+        Examples
+        --------
+        >>> m = PlantFamily.from_benchmark(sets=("nom",))[0]
+        >>> p = m.poles()
+        >>> p.size, bool(abs(p[0]) < 1e-9)  # rigid-body pole at the origin
+        (8, True)
+        """
+        p = np.linalg.eigvals(self.plant.A)
+        return p[np.argsort(np.abs(p), kind="stable")]
+
+    def resonances(self) -> np.ndarray:
+        """Natural frequencies ``|p|`` (rad/s) of the oscillatory pole pairs, ascending.
+
+        Examples
+        --------
+        >>> m = PlantFamily.from_benchmark(sets=("nom",))[0]
+        >>> np.round(m.resonances(), 1)  # nominal model at k1_low
+        array([ 55.4,  90.7, 261.5])
+        """
+        p = self.poles()
+        return np.sort(np.abs(p[p.imag > 0]))
+
+    def antiresonances(self, output: str = "y") -> np.ndarray:
+        """Natural frequencies (rad/s) of the complex zeros from u to ``output``.
+
+        For ``y`` these are the modes of the arm with the motor locked
+        (the zeros of ``qm / u``).
+
+        Examples
+        --------
+        >>> m = PlantFamily.from_benchmark(sets=("nom",))[0]
+        >>> np.round(m.antiresonances(), 1)  # nominal model at k1_low
+        array([ 18.3,  89.6, 261.5])
+        """
+        if output not in OUTPUTS:
+            raise ValueError(f"unknown output {output!r}; use 'y' or 'z'")
+        c = self.continuous
+        i = OUTPUTS.index(output)
+        z = _transmission_zeros(c.A, c.B[:, :1], c.C[i:i + 1], c.D[i:i + 1, :1])
+        return np.sort(np.abs(z[z.imag > 0]))
+
+
+def _transmission_zeros(A, B, C, D) -> np.ndarray:
+    """Finite generalized eigenvalues of the Rosenbrock pencil (SISO)."""
+    import scipy.linalg
+
+    n = A.shape[0]
+    M = np.block([[A, B], [C, D]])
+    N = np.zeros_like(M)
+    N[:n, :n] = np.eye(n)
+    z = scipy.linalg.eigvals(M, N)
+    return z[np.isfinite(z)]
+
+
+class PlantFamily(Sequence):
+    """An immutable, ordered collection of :class:`FamilyMember`.
+
+    Examples
+    --------
+    >>> fam = PlantFamily.from_benchmark()
+    >>> len(fam), len(fam.nominal()), len(fam.k1_extremes()), len(fam.select(set="M1"))
+    (105, 5, 42, 50)
+    >>> fam["M2:7 / k1=94.53"].model
+    'M2:7'
+    >>> fam.freqresp(np.logspace(0, 3, 7)).shape
+    (105, 7)
+    """
+
+    def __init__(self, members: Iterable[FamilyMember]):
+        self._members = tuple(members)
+        for m in self._members:
+            if not isinstance(m, FamilyMember):
+                raise TypeError(f"a PlantFamily holds FamilyMember objects, got "
+                                f"{type(m).__name__}")
+        self._index = {m.name: i for i, m in enumerate(self._members)}
+        if len(self._index) != len(self._members):
+            raise ValueError("family members must have distinct names")
+
+    @classmethod
+    def from_benchmark(cls, bench: Benchmark | None = None,
+                       sets: Iterable[str] = ("nom", "M1", "M2"),
+                       delay: int | None = None) -> "PlantFamily":
+        """Every model of ``sets`` at every gear segment slope (5 per model).
+
+        Parameters
+        ----------
+        bench : Benchmark, optional
+            The definition (default: the shipped one).
+        sets : iterable of str
+            Any of ``"nom"``, ``"M1"``, ``"M2"`` (or ``"all"``).
+        delay : int, optional
+            Measurement delay in samples (default: the benchmark's, 1).
+
+        Examples
+        --------
+        >>> fam = PlantFamily.from_benchmark(sets=("nom",))
+        >>> fam.names[0], fam.names[-1]
+        ('nom / k1=16.7', 'nom / k1=100')
+        """
+        bench = bench if bench is not None else load_benchmark()
+        d = bench.control.delay_samples if delay is None else delay
+        if isinstance(sets, str):
+            sets = (sets,)
+        models: list[str] = []
+        for s in sets:
+            models += [m for m in bench.model_names(s) if m not in models]
+        out = []
+        for name in models:
+            plant = bench.model(name)
+            for seg, k1 in enumerate(plant.gear.slopes):
+                out.append(FamilyMember.from_plant(name, plant.linear(k1), seg, bench.h, d))
+        return cls(out)
+
+    # -- sequence protocol ------------------------------------------------------
+    def __len__(self) -> int:
+        return len(self._members)
+
+    def __iter__(self) -> Iterator[FamilyMember]:
+        return iter(self._members)
+
+    def __getitem__(self, key):
+        if isinstance(key, str):
+            if key not in self._index:
+                raise KeyError(f"no member {key!r} in the family; names look like "
+                               f"{self._members[0].name!r}" if self._members else
+                               f"no member {key!r}: the family is empty")
+            return self._members[self._index[key]]
+        if isinstance(key, slice):
+            return PlantFamily(self._members[key])
+        return self._members[key]
+
+    def __repr__(self) -> str:
+        return f"PlantFamily({len(self)} members: {', '.join(self.names[:3])}{', ...' if len(self) > 3 else ''})"
+
+    @property
+    def names(self) -> list[str]:
+        """Member names in order."""
+        return [m.name for m in self._members]
+
+    @property
+    def models(self) -> list[str]:
+        """Distinct model names in order."""
+        return list(dict.fromkeys(m.model for m in self._members))
+
+    # -- subsets ----------------------------------------------------------------
+    def filter(self, predicate: Callable[[FamilyMember], bool]) -> "PlantFamily":
+        """The members for which ``predicate(member)`` is true.
+
+        Examples
+        --------
+        >>> fam = PlantFamily.from_benchmark(sets=("nom",))
+        >>> fam.filter(lambda m: m.k1 > 50).names
+        ['nom / k1=58.35', 'nom / k1=79.17', 'nom / k1=100']
+        """
+        return PlantFamily(m for m in self._members if predicate(m))
+
+    def select(self, set: str | Iterable[str] | None = None,
+               model: str | Iterable[str] | None = None,
+               segment: int | Iterable[int] | None = None) -> "PlantFamily":
+        """Members of the given set(s), model(s) and gear segment(s) (None: any).
+
+        Examples
+        --------
+        >>> fam = PlantFamily.from_benchmark(sets=("nom", "M1"))
+        >>> fam.select(model="M1:3", segment=(0, 4)).names
+        ['M1:3 / k1=17.87', 'M1:3 / k1=107']
+        """
+        def as_set(v):
+            return None if v is None else ({v} if isinstance(v, (str, int)) else builtins.set(v))
+
+        sets, models, segs = as_set(set), as_set(model), as_set(segment)
+        n_seg = 1 + max((m.segment for m in self._members), default=0)
+        if segs is not None:
+            segs = {s % n_seg for s in segs}
+        return self.filter(lambda m: (sets is None or m.set in sets)
+                           and (models is None or m.model in models)
+                           and (segs is None or m.segment in segs))
+
+    def nominal(self) -> "PlantFamily":
+        """The members of the nominal model (all its gear slopes)."""
+        return self.filter(lambda m: m.model == "nom")
+
+    def k1_extremes(self) -> "PlantFamily":
+        """The members at the softest (k1_low) and stiffest (k1_high) gear segment."""
+        return self.select(segment=(0, -1))
+
+    # -- frequency domain -------------------------------------------------------
+    def freqresp(self, omega, output: str = "y", input: str = "u",
+                 discrete: bool = True) -> np.ndarray:
+        """Responses of all members, complex array of shape (n_members, n_omega).
+
+        See :meth:`FamilyMember.freqresp` for the arguments.
+
+        Examples
+        --------
+        >>> fam = PlantFamily.from_benchmark(sets=("nom",))
+        >>> fam.freqresp([10.0, 100.0], output="accel", discrete=False).shape
+        (5, 2)
+        """
+        h = self._members[0].h if self._members else None
+        pts = grid_points(omega, h if discrete else None)
+        out = np.empty((len(self), pts.size), dtype=complex)
+        for i, m in enumerate(self._members):
+            out[i] = m._response(pts, output, input, discrete)
+        return out

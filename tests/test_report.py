@@ -1,0 +1,169 @@
+"""The benchmark report: contents, agreement with `evaluate --json`, rendering.
+
+The browser test renders ``index.html`` in headless Chromium (Debian's
+chromium + chromium-driver, installed here with apt-get when missing) and
+checks every image, every table and the console.
+"""
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import robustdesign as rd
+from robustdesign.cli import main as cli_main
+from robustdesign.report import build_report, collect, discover_designs
+
+CHROMIUM, DRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
+
+
+def _pid(kp: float, ki: float, kd: float, tf: float, name: str) -> rd.DiscreteController:
+    """A Tustin PID with derivative filter, like the reference one."""
+    import control
+
+    s = control.tf("s")
+    bench = rd.load_benchmark()
+    return rd.DiscreteController.from_control(
+        control.c2d(kp + ki / s + kd * s / (1 + tf * s), bench.h, "tustin"), name)
+
+
+@pytest.fixture(scope="module")
+def designs(tmp_path_factory) -> Path:
+    """Two designs: a full pair and a C1-only one (it then serves as C2 too)."""
+    d = tmp_path_factory.mktemp("designs")
+    _pid(120, 600, 1.6, 5e-4, "stiff").save(d / "stiff_C1.json")
+    _pid(100, 500, 1.5, 5e-4, "ref").save(d / "stiff_C2.json")
+    _pid(80, 300, 1.2, 5e-4, "soft").save(d / "soft_C1.json")
+    (d / "README.txt").write_text("not a controller")
+    return d
+
+
+@pytest.fixture(scope="module")
+def report_dir(designs, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("report")
+    build_report(out, designs)
+    return out
+
+
+def test_discovery_pairs_files(designs):
+    found = dict(discover_designs(designs))
+    assert sorted(found) == ["soft", "stiff"]
+    assert sorted(found["stiff"]) == ["C1", "C2"] and sorted(found["soft"]) == ["C1"]
+
+
+def test_report_files_written(report_dir):
+    for stem in ("sequence", "time_responses", "controllers_c2", "cost_terms"):
+        for ext in ("png", "svg"):
+            assert (report_dir / f"{stem}.{ext}").stat().st_size > 1000
+    html = (report_dir / "index.html").read_text()
+    assert html.count("<table") == 6
+
+
+def test_results_json_agrees_with_cli(report_dir, designs):
+    results = json.loads((report_dir / "results.json").read_text())
+    assert list(results["designs"]) == ["reference PID", "soft", "stiff"]
+    cases = {"reference PID": ["pid"],
+             "soft": [str(designs / "soft_C1.json")],
+             "stiff": [str(designs / "stiff_C1.json"), "--c2", str(designs / "stiff_C2.json")]}
+    for name, args in cases.items():
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf):
+            cli_main(["evaluate", *args, "--json"])
+        assert results["designs"][name]["evaluation"] == json.loads(buf.getvalue()), name
+    assert results["designs"]["reference PID"]["evaluation"]["nom"]["V"] == pytest.approx(
+        100.0, abs=0.3)
+
+
+def test_published_values_beside_ours(report_dir):
+    """The paper's Table 3 row of Roberto (V = 141.4) and Table 2 TNOISE of Gutman (2.67)."""
+    results = json.loads((report_dir / "results.json").read_text())
+    sol = results["published"]["solution"]
+    assert sol["Roberto"]["table3"]["V"] == 141.4
+    assert sol["Gutman"]["table2"]["TNOISE"] == 2.67
+    # eq. (20) with the definition's betas reproduces each published total to within
+    # 0.06 (BENCHMARK.md, "Cost"; Roberto: 141.34 vs 141.4)
+    bench = rd.load_benchmark()
+    for s in sol.values():
+        t = s["table3"]
+        v = bench.cost.beta_nom * t["Vnom"] + bench.cost.beta_1 * t["V1"] \
+            + bench.cost.beta_2 * t["V2"]
+        assert abs(v - t["V"]) <= 0.06 + 1e-9
+
+
+def test_figures_have_content(designs):
+    """Axes labelled with units, one line per design, legends naming the designs."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from robustdesign.plotting.report import plot_controller_bode, plot_time_responses
+
+    data = collect(designs)
+    names = [d.name for d in data.designs]
+    fig = plot_time_responses(data.designs)
+    for ax in fig.axes:
+        assert "[" in ax.get_ylabel() and "]" in ax.get_ylabel()
+        assert len(ax.get_lines()) == len(names)
+        legend = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert all(any(t.startswith(n) for t in legend) for n in names)
+    fig = plot_controller_bode(data.frequency_hz, data.c2_response)
+    mag, phase = fig.axes
+    assert mag.get_ylabel() == "magnitude [dB]" and phase.get_xlabel() == "frequency [Hz]"
+    assert [t.get_text() for t in mag.get_legend().get_texts()] == names
+    # the drawn magnitude is the controller's: check one point against freqresp
+    line = mag.get_lines()[0]
+    f, db = line.get_xdata(), line.get_ydata()
+    c = data.designs[0].c2
+    assert db[100] == pytest.approx(20 * np.log10(abs(c.freqresp(2 * np.pi * f[100]))))
+
+
+def _ensure_chromium() -> None:
+    if Path(CHROMIUM).exists() and Path(DRIVER).exists():
+        return
+    if shutil.which("apt-get") is None:
+        pytest.skip("chromium is missing and apt-get is not available to install it")
+    print("installing Debian's chromium and chromium-driver for the browser test")
+    try:
+        subprocess.run(["apt-get", "update", "-qq"], check=True, capture_output=True,
+                       timeout=300)
+        subprocess.run(["apt-get", "install", "-y", "-qq", "chromium", "chromium-driver"],
+                       check=True, capture_output=True, timeout=900)
+    except (subprocess.SubprocessError, OSError) as exc:
+        pytest.skip(f"chromium could not be installed: {exc}")
+
+
+def test_report_renders_in_headless_chromium(report_dir):
+    _ensure_chromium()
+    webdriver = pytest.importorskip("selenium.webdriver")
+    from selenium.webdriver.chrome.service import Service
+
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = CHROMIUM
+    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                 "--no-first-run", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync",
+                 "--allow-file-access-from-files"):
+        opts.add_argument(flag)
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = webdriver.Chrome(service=Service(DRIVER), options=opts)
+    try:
+        driver.get((report_dir / "index.html").as_uri())
+        images = driver.execute_script(
+            "return Array.from(document.images).map(i => [i.src, i.complete, i.naturalWidth])")
+        assert len(images) == 4
+        for src, complete, width in images:
+            assert complete and width > 0, f"image did not load: {src}"
+        rows = driver.execute_script(
+            "return Object.fromEntries(Array.from(document.querySelectorAll('table[id]'))"
+            ".map(t => [t.id, t.tBodies[0].rows.length]))")
+        assert rows == {"table3": 3, "paper-table3": 4, "table2": 16, "paper-table2": 16,
+                        "requirements": 3, "margins": 3}
+        errors = [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]
+        assert not errors, errors
+    finally:
+        driver.quit()

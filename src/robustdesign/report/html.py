@@ -155,16 +155,16 @@ def render_html(data, figures: dict[str, str]) -> str:
         "<title>robustdesign benchmark report</title>", f"<style>{_CSS}</style></head><body>",
         "<h1>Four-mass flexible arm benchmark: design comparison</h1>",
         f"<p class='note'>Definition <code>{html.escape(data.bench.definition)}</code>; "
-        f"{len(data.designs)} designs evaluated on Mnom (C1) and the 20 models of M1 and M2 "
+        f"{len(data.designs)} design{'s' if len(data.designs) != 1 else ''} evaluated on Mnom (C1) and the 20 models of M1 and M2 "
         "(C2), with the gain and delay tests. V = 0.6 V<sub>nom</sub> + V<sub>1</sub> + "
         "0.3 V<sub>2</sub>; the reference PID scores V<sub>nom</sub> = 100 by construction. "
         f"Built in {data.seconds:.1f} s.</p>",
         "<h2>Costs</h2><div class='side'>", _summary_table(data), _published_table3(pub),
         "</div>",
-        f"<p class='note'>The paper's values were computed on {html.escape(pub['source']['definition'])} "
-        f"of the benchmark ({html.escape(pub['source']['paper'])}); this report's definition "
-        "reconstructs the parts the paper does not give, so they stand beside ours for context, "
-        "not as the same measurement.</p>",
+        "<p class='note'>The paper's values (" + html.escape(pub['source']['paper'])
+        + ") were computed on the original definition of the benchmark, its MATLAB/Simulink "
+        "files; this report's definition reconstructs what the paper's text does not give, so "
+        "they stand beside ours for context, not as the same measurement.</p>",
         "<h2>Metrics over M1</h2><div class='side'>", _table2(data, unit),
         _published_table2(pub, data.bench.metrics.order, unit), "</div>",
         "<h2>Requirements</h2>", _requirements_table(data),

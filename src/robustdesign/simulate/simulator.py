@@ -192,9 +192,17 @@ def _simulate_object(p, ctrl, w, v, noise, gain, delay, u_max, h, substeps, z_ou
         buf[k % (delay + 1)] = x[0] + noise[k]
         e = -buf[(k - delay) % (delay + 1)] if k >= delay else 0.0
         try:
-            y = gain * float(ctrl.step(e))
+            out = ctrl.step(e)
         except (OverflowError, FloatingPointError):
+            out = np.inf
+        try:
+            y = gain * float(out)
+        except OverflowError:  # e.g. a huge Python int
             y = np.inf
+        except (TypeError, ValueError):
+            raise ControllerError(
+                f"controller {type(ctrl).__name__}: step(e) must return one number (a SISO "
+                f"torque), got {out!r}") from None
         if not (abs(z) <= Z_DIVERGED and abs(y) <= U_DIVERGED):
             z_out[k:] = np.nan
             u_out[k:] = np.nan

@@ -125,7 +125,10 @@ class Simulator:
         runs = list(runs)
         for r in runs:
             self._check(r)
-        if self.workers == 1 or len(runs) == 1:
+        # a controller object carries state (one instance may serve several runs) and
+        # its Python loop holds the GIL anyway: such runs go one after another
+        sequential = any(not isinstance(r.controller, DiscreteController) for r in runs)
+        if self.workers == 1 or len(runs) == 1 or sequential:
             out = []
             for i, r in enumerate(runs):
                 out.append(self._simulate(r))

@@ -1,0 +1,236 @@
+"""The evaluator: the reference PID's scores, requirements, unstable controllers,
+determinism, and the linearized-loop stability check.
+
+References: the published scores in ``tests/data/reference_pid.toml`` and the
+PID's Mnom metrics as the definition's ``[cost].reference``; the cost, the
+worst-case sets and the requirement verdicts recomputed here from the
+per-model metrics; the closed-loop poles rebuilt with python-control from a
+plant written from BENCHMARK.md's equations.
+"""
+from __future__ import annotations
+
+import json
+import math
+import re
+import warnings
+
+import control
+import numpy as np
+import pytest
+
+from robustdesign import Simulator
+from robustdesign.analysis.discrete import closed_loop_matrix, zoh
+from robustdesign.evaluate import Evaluator, linearized_radii
+
+
+# -- the reference PID -----------------------------------------------------------
+
+def test_reference_pid_scores_the_published_values(pid_evaluation, published):
+    ev = pid_evaluation
+    for key, got in (("V_nom", ev.nom.V), ("V1", ev.sets["M1"].V), ("V2", ev.sets["M2"].V),
+                     ("V", ev.V)):
+        ref = published[key]
+        assert got == pytest.approx(ref["value"], abs=ref["tolerance"]), (key, ref["source"])
+
+
+def test_reference_pid_reproduces_the_definitions_reference_metrics(bench, pid_evaluation):
+    # [cost].reference is the PID's Mnom metrics, printed to 5 significant digits
+    got = pid_evaluation.nom.metrics
+    assert list(got) == list(bench.metrics.order)
+    for key, ref in zip(bench.metrics.order, bench.cost.reference):
+        assert got[key] == pytest.approx(ref, rel=1e-4), key
+
+
+def test_costs_and_worst_cases_recomputed_from_the_models(bench, pid_evaluation):
+    ev, cost = pid_evaluation, bench.cost
+    refs = dict(zip(bench.metrics.order, cost.reference))
+    v = {}
+    for s in ("M1", "M2"):
+        members = [ev.models[f"{s}:{i}"].metrics for i in range(1, 11)]
+        worst = {k: max(m[k] for m in members) for k in bench.metrics.order}
+        assert ev.sets[s].metrics == worst
+        for k in bench.metrics.order:      # the named worst model holds the worst value
+            assert ev.models[ev.sets[s].worst_model[k]].metrics[k] == worst[k]
+        v[s] = 100 / 15 * sum(worst[k] / refs[k] for k in refs)
+        assert ev.sets[s].V == pytest.approx(v[s], rel=1e-13)
+    v_nom = 100 / 15 * sum(ev.nom.metrics[k] / refs[k] for k in refs)
+    assert ev.nom.V == pytest.approx(v_nom, rel=1e-13)
+    assert ev.V == pytest.approx(0.6 * v_nom + 1.0 * v["M1"] + 0.3 * v["M2"], rel=1e-13)
+
+
+def _late_ring(z, bench):
+    """Independent limit-cycle test of BENCHMARK.md on z (m)."""
+    late, ref = np.ptp(z[92000:94000]), np.ptp(z[84000:86000])
+    return late >= 10e-6 and late >= 0.5 * ref
+
+
+def test_requirement_verdicts_recomputed_from_the_metrics(bench, pid_evaluation):
+    ev = pid_evaluation
+    expected = set()
+    for name, m in ev.models.items():
+        pretty = "Mnom" if name == "nom" else name
+        ring = _late_ring(m.result.z, bench)
+        assert m.stable == (not ring and m.result.diverged_at is None), name
+        if ring:
+            expected.add(f"unstable: model {pretty} ({'C1' if name == 'nom' else 'C2'})")
+            continue
+        limit = 4.0 if name.startswith("M2") else 3.0            # paper, section 7
+        for ts in ("Ts1", "Ts2", "Ts3", "Ts4"):
+            if m.metrics[ts] >= limit:
+                expected.add(f"settling: {ts} = {m.metrics[ts]:.3f} s >= {limit:g} s on "
+                             f"model {pretty}")
+        assert m.metrics["TNOISE"] < 5.0
+    found = {re.sub(r" \(band.*|, .*", "", f) for f in ev.failures}
+    assert found == expected
+    # on Mnom: Ts1, Ts2 and Ts4 never settle (5 s in [cost].reference), Ts3 = 2.549 s does
+    assert {f for f in found if f.endswith("model Mnom")} == {
+        f"settling: Ts{i} = 5.000 s >= 3 s on model Mnom" for i in (1, 2, 4)}
+    assert all(c.stable for c in ev.checks.values())
+    assert not ev.met
+
+
+def test_pid_on_the_soft_m2_corner_is_a_limit_cycle(bench, pid_evaluation):
+    m = pid_evaluation.models["M2:1"]
+    assert _late_ring(m.result.z, bench) and not m.stable
+    assert m.stability.limit_cycle_pp == pytest.approx(np.ptp(m.result.z[92000:94000]))
+    assert "limit cycle of" in m.stability.reason()
+
+
+# -- unstable controllers -------------------------------------------------------
+
+def _evaluate_strict(evaluator, *args, **kwargs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")          # any overflow/invalid warning fails
+        return evaluator.evaluate(*args, **kwargs)
+
+
+def test_flipped_pid_is_unstable_everywhere_and_stops_early(bench, evaluator, flipped_pid):
+    ev = _evaluate_strict(evaluator, flipped_pid)
+    n = bench.sequence.n_samples
+    runs = {**ev.models, **ev.checks}
+    assert len(runs) == 25
+    for name, m in runs.items():
+        k = m.result.diverged_at
+        assert k is not None and k < n // 20, name                # stopped early
+        assert np.all(np.isfinite(m.result.z[:k])) and np.all(np.isnan(m.result.z[k:]))
+        assert not m.stable and m.metrics is None
+        assert f"diverged at t = {k * bench.h:.3f} s" in m.stability.reason()
+        assert m.stability.radius > 1.0                      # linearized loop unstable too
+    assert sum("diverged at t =" in f for f in ev.failures) == 25
+    assert ev.V is None and all(s.V is None for s in ev.sets.values())
+    doc = json.loads(ev.to_json())                        # still valid, NaN-free JSON
+    assert doc["V"] is None and doc["models"]["M2:3"] == {"metrics": None, "stable": False}
+
+
+def test_unstable_c2_fails_only_the_models_it_runs_on(evaluator, pid, flipped_pid):
+    ev = _evaluate_strict(evaluator, pid, flipped_pid)
+    assert ev.models["nom"].stable and ev.nom.V == pytest.approx(100.0, abs=0.3)
+    assert ev.checks["gain_C1"].stable and ev.checks["delay_C1"].stable
+    assert not ev.checks["gain_C2"].stable and not ev.checks["delay_C2"].stable
+    unstable = [f for f in ev.failures if "diverged at t =" in f]
+    assert len(unstable) == 22                          # 20 models + 2 checks of C2
+    assert not any("Mnom (C1)" in f or "C1 on model" in f for f in unstable)
+    assert any("C2 on model Mnom, linearized loop unstable" in f for f in ev.failures)
+    assert ev.sets["M1"].V is None and ev.V is None
+
+
+class FlippedObject:
+    """The reference PID with the sign flipped, as a controller object."""
+
+    def __init__(self, bench):
+        ref = bench.reference_controller
+        self.num, self.den = ref.num_z, ref.den_z
+
+    def reset(self):
+        self.e, self.y = [0.0, 0.0, 0.0], [0.0, 0.0]
+
+    def step(self, e):
+        self.e = [e] + self.e[:2]
+        y = -sum(b * x for b, x in zip(self.num, self.e)) - (
+            self.den[1] * self.y[0] + self.den[2] * self.y[1])
+        self.y = [y, self.y[0]]
+        return y
+
+
+def test_unstable_object_controller_diverges_without_warnings(bench, evaluator):
+    ev = _evaluate_strict(evaluator, FlippedObject(bench), quick=True)
+    for m in (ev.models["nom"], *ev.checks.values()):
+        assert not m.stable and m.result.diverged_at < bench.sequence.n_samples // 20
+        assert "diverged at t =" in m.stability.reason()
+
+
+# -- determinism ---------------------------------------------------------------
+
+def test_two_evaluations_are_bit_identical(bench, pid, pid_evaluation):
+    again = Evaluator(bench, Simulator(bench), keep_signals=False).evaluate(pid)
+    assert again.to_json() == pid_evaluation.to_json()
+    serial = Evaluator(bench, Simulator(bench, workers=1)).evaluate(pid)
+    assert serial.to_json() == pid_evaluation.to_json()
+    for name, m in pid_evaluation.models.items():
+        assert np.array_equal(serial.models[name].result.z, m.result.z)
+
+
+def test_to_dict_has_the_documented_shape(bench, pid_evaluation):
+    doc = json.loads(pid_evaluation.to_json())
+    assert list(doc) == ["definition", "V", "nom", "M1", "M2", "models", "checks",
+                         "requirements"]
+    assert doc["definition"] == bench.definition and isinstance(doc["V"], float)
+    for s in ("nom", "M1", "M2"):
+        assert set(doc[s]) == {"V", "metrics"} and list(doc[s]["metrics"]) == list(
+            bench.metrics.order)
+    assert list(doc["models"]) == bench.model_names("all")
+    assert set(doc["checks"]) == {"gain_C1", "delay_C1", "gain_C2", "delay_C2"}
+    assert doc["requirements"]["met"] is False
+    assert all(isinstance(f, str) for f in doc["requirements"]["failures"])
+
+
+# -- linearized stability against python-control --------------------------------
+
+def _plant_from_equations(p, k1):
+    """x' = A x + B u from BENCHMARK.md's equations, states [q; q'], y = qm."""
+    J = np.diag([p.Jm, p.Ja1, p.Ja2, p.Ja3])
+    K = np.array([[k1, -k1, 0, 0], [-k1, k1 + p.k2, -p.k2, 0],
+                  [0, -p.k2, p.k2 + p.k3, -p.k3], [0, 0, -p.k3, p.k3]])
+    D = np.array([[p.d1, -p.d1, 0, 0], [-p.d1, p.d1 + p.d2, -p.d2, 0],
+                  [0, -p.d2, p.d2 + p.d3, -p.d3], [0, 0, -p.d3, p.d3]])
+    D = D + np.diag([p.fm, p.fa1, p.fa2, p.fa3])
+    A = np.block([[np.zeros((4, 4)), np.eye(4)],
+                  [-np.linalg.solve(J, K), -np.linalg.solve(J, D)]])
+    B = np.r_[np.zeros(4), 1 / p.Jm, 0, 0, 0].reshape(8, 1)
+    C = np.eye(1, 8)
+    return control.ss(A, B, C, 0)
+
+
+def _match(a, b):
+    """Largest distance in a greedy nearest matching of two pole sets."""
+    b, worst = list(b), 0.0
+    for x in a:
+        i = int(np.argmin([abs(x - y) for y in b]))
+        worst = max(worst, abs(x - b.pop(i)))
+    return worst
+
+
+@pytest.mark.parametrize("gain, delay", [(1.0, 1), (2.5, 1), (1.0, 4)])
+@pytest.mark.parametrize("which", ["k1_low", "k1_high"])
+def test_closed_loop_poles_match_python_control(bench, pid, gain, delay, which):
+    h, plant = bench.h, bench.model()
+    k1 = getattr(bench.gear, which)
+    Pd = control.c2d(_plant_from_equations(bench.plant, k1), h, method="zoh")
+    ref = bench.reference_controller
+    K = control.ss(control.tf(ref.num_z, ref.den_z, h)) * gain
+    z_d = control.ss(control.tf([1.0], [1.0] + [0.0] * delay, h))
+    loop = control.feedback(K * z_d * Pd, 1)          # u = C(z) e, e = -z^-d y
+    want = control.poles(loop)
+    lin = plant.linear(k1)
+    Ad, Bd = zoh(lin.A, lin.B[:, :1], h)
+    got = np.linalg.eigvals(closed_loop_matrix(Ad, Bd, lin.C, pid, gain, delay))
+    assert got.size == want.size == 8 + delay + 2
+    assert _match(got, want) < 1e-7
+    radii = dict(linearized_radii(plant, pid, h, gain, delay))
+    assert radii[k1] == pytest.approx(np.abs(want).max(), abs=1e-9)
+    assert radii[k1] < 1.0                            # the PID passes both checks
+
+
+def test_flipped_pid_has_an_unstable_pole(bench, flipped_pid):
+    radii = linearized_radii(bench.model(), flipped_pid, bench.h)
+    assert all(r > 1.0 for _, r in radii)

@@ -1,0 +1,8 @@
+"""Quantitative feedback theory: templates, bounds and Nichols loop shaping."""
+from .bounds import (Bound, BoundSet, ControlEffort, InputDisturbance, RobustStability,
+                     Sensitivity, Spec, ToolDisturbance, allowed_magnitudes, compute_bounds)
+from .templates import CHANNELS, Templates
+
+__all__ = ["Templates", "CHANNELS", "Spec", "RobustStability", "Sensitivity",
+           "InputDisturbance", "ToolDisturbance", "ControlEffort", "Bound", "BoundSet",
+           "allowed_magnitudes", "compute_bounds"]

@@ -38,7 +38,7 @@ from .family import FamilyMember
 
 __all__ = ["as_statespace", "series", "parallel", "feedback", "loop", "c2d", "d2c",
            "balanced_truncation", "Reduction", "minimal_realization", "poles", "zeros",
-           "order", "freqresp"]
+           "order", "freqresp", "fractional_delay"]
 
 C2D_METHODS = ("tustin", "matched", "zoh")
 
@@ -201,6 +201,53 @@ def loop(ctrl, member: FamilyMember, name: str | None = None):
     if not isinstance(member, FamilyMember):
         raise TypeError(f"loop() needs a FamilyMember as plant, got {type(member).__name__}")
     return series(member, ctrl, name=name or f"L {getattr(ctrl, 'name', '')} {member.name}")
+
+
+def fractional_delay(samples: float, h: float, order: int | None = None,
+                     name: str | None = None) -> DiscreteController:
+    """Thiran all-pass approximation of a delay of ``samples`` (not necessarily whole).
+
+    ``H(z) = z^-N A(z^-1) / A(z)``, ``A(z) = sum_k a_k z^-k``,
+    ``a_k = (-1)^k binom(N, k) prod_{n=0}^{N} (D - N + n) / (D - N + k + n)``
+    (Thiran 1971; Valimaki & Laakso, *Principles of fractional delay
+    filters*, 2000, eq. 35): unit gain at every frequency and a maximally flat
+    group delay ``D`` at DC; stable for ``D > N - 1``.  The default order is
+    ``N = round(D)``.  A whole ``D`` gives exactly ``z^-D``.
+
+    Parameters
+    ----------
+    samples : float
+        Delay ``D`` in samples (>= 0).
+    h : float
+        Sample time (s).
+    order : int, optional
+        Filter order ``N``.
+    name : str, optional
+
+    Examples
+    --------
+    >>> d = fractional_delay(2.5, 0.0005)
+    >>> w = 100.0                                     # rad/s, w h = 0.05
+    >>> g = d.freqresp([w])[0]
+    >>> round(float(abs(g)), 12), round(float(-np.angle(g) / (w * 0.0005)), 6)
+    (1.0, 2.5)
+    """
+    D = float(samples)
+    if not (math.isfinite(D) and D >= 0):
+        raise ValueError(f"the delay must be a finite number of samples >= 0, got {samples!r}")
+    N = int(round(D)) if order is None else int(order)
+    if N < 0 or (N > 0 and not D > N - 1):
+        raise ValueError(f"a Thiran filter of order {N} is stable only for delays above "
+                         f"{N - 1} samples, got {D}")
+    label = name or f"delay {D:g} samples"
+    if abs(D - round(D)) < 1e-12 and (order is None or N == round(D)):
+        den = np.zeros(N + 1)
+        den[0] = 1.0
+        return DiscreteController.from_tf([1.0], den, h, label)
+    a = np.array([(-1) ** k * math.comb(N, k)
+                  * np.prod([(D - N + n) / (D - N + k + n) for n in range(N + 1)])
+                  for k in range(N + 1)])
+    return DiscreteController.from_tf(a[::-1], a, h, label)
 
 
 # -- continuous <-> discrete ------------------------------------------------------

@@ -159,8 +159,9 @@ class FamilyMember:
         >>> [a.shape for a in m.zoh()]
         [(8, 8), (8, 1), (1, 8)]
         """
-        Ad, Bd = zoh(self.plant.A, self.plant.B[:, :1], self.h)
-        return Ad, Bd, np.array(self.plant.C)
+        n = self.plant.A.shape[0]
+        d = self.discrete
+        return np.array(d.A[:n, :n]), np.array(d.B[:n, :1]), np.array(self.plant.C)
 
     def closed_loop_matrix(self, ctrl: DiscreteController, gain: float = 1.0,
                            delay: int | None = None) -> np.ndarray:

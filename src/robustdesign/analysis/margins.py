@@ -1,0 +1,490 @@
+"""Stability margins of the sampled loop ``L = C(z) G(z) z^-d`` over a plant family.
+
+The benchmark closes the loop with ``u = C e``, ``e = -y`` (delayed), so the
+loop is negative feedback around ``L`` (``FamilyMember.freqresp`` already
+contains the delay).  For each member::
+
+    gain margins    every crossing of the negative real axis, L(w) = -1/k:
+                    the loop gain k at which a closed-loop pole reaches the
+                    unit circle.  Stability cannot change between two such k,
+                    so the stable range around k = 1 is (lower, upper) with
+                    lower = the largest crossing k < 1 (0 if none) and
+                    upper = the smallest crossing k > 1 (inf if none)
+                    (the loop is conditionally stable when lower > 0).
+    phase margins   at every crossover |L(w)| = 1: 180 deg + arg L, wrapped to
+                    (-180, 180]; the margin is the smallest |.|.
+    delay margin    the smallest extra delay tau with L(w) e^{-j w tau} = -1:
+                    min over crossovers of ((arg L + 180 deg) mod 360 deg) / w,
+                    in s and in samples (tau / h); exact for whole samples,
+                    where e^{-j w k h} = z^-k on the unit circle.
+    disk margin     symmetric (skew sigma = 0, Seiler, Packard & Gahinet 2020,
+                    eq. 9 and 14): alpha = 1 / max_w |S - 1/2| = 2 / max |S - T|;
+                    the loop tolerates simultaneous gain changes in
+                    [(2 - alpha)/(2 + alpha), (2 + alpha)/(2 - alpha)] and phase
+                    changes of +-2 atan(alpha / 2).
+    Ms, Mt          peaks of |S| = |1/(1 + L)| and |T| = |L/(1 + L)|.
+
+Frequencies: a log grid from ``omega_min`` to the Nyquist frequency ``pi/h``
+(included: L is real there), densified around every lightly damped pole of
+plant and controller; each sign change on the grid is refined by Brent's
+method on the exact response, each peak by bounded scalar minimization.
+Each member is cross-checked by closed-loop poles
+(:func:`robustdesign.analysis.discrete.closed_loop_matrix`): stability at
+k = 1, and a pole crossing the unit circle between ``k (1 - eps)`` and
+``k (1 + eps)`` at both gain margins and between ``tau (1 - eps)`` and
+``tau (1 + eps)`` of the delay margin, the fractional delay realized by a
+Thiran all-pass (:func:`robustdesign.analysis.convert.fractional_delay`;
+the check is skipped where its phase is not accurate to ``eps / 10`` at the
+critical crossover).  Whole samples alone cannot check the delay margin:
+between two close crossovers the loop can lose and regain stability within
+one sample of delay.
+
+API: ``margins(controller, family_or_member, omega=None)`` -> ``MarginReport``
+(``.members``: one ``LoopMargins`` per member; ``.worst()`` -> ``{quantity:
+(value, member name)}``; ``print(report)``; ``report.plot()``).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.optimize
+
+from ..controller import DiscreteController
+from ._response import ss_response
+from .convert import fractional_delay, series
+from .family import FamilyMember, PlantFamily
+
+__all__ = ["margins", "loop_margins", "LoopMargins", "MarginReport", "Crossing",
+           "frequency_grid"]
+
+#: Relative gain step of the closed-loop cross-check.
+CHECK_EPS = 1e-3
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """One crossing of the loop's frequency response.
+
+    ``omega`` in rad/s.  For a real-axis crossing ``value`` is the gain
+    factor ``k = -1 / L(omega)`` that puts it on -1 (``k > 0``: negative real
+    axis); for a crossover (``|L| = 1``) it is the phase margin in degrees.
+    """
+
+    omega: float
+    value: float
+
+
+@dataclass(frozen=True, eq=False)
+class LoopMargins:
+    """Margins of one loop ``L = C G z^-d`` (module docstring for the definitions).
+
+    Attributes
+    ----------
+    name : str
+        The family member's name.
+    stable : bool
+        All closed-loop poles strictly inside the unit circle at k = 1.
+    radius : float
+        Largest closed-loop pole modulus at k = 1.
+    gain_crossings : tuple of Crossing
+        Every crossing of the negative real axis (value = k).
+    gm_upper, gm_lower : float
+        Stable gain range (lower, upper) around 1; NaN when unstable at k = 1.
+    gm_upper_omega, gm_lower_omega : float
+        Where they occur (NaN if none).
+    crossovers : tuple of Crossing
+        Every gain crossover (value = phase margin in deg, in (-180, 180]).
+    pm, pm_omega : float
+        Smallest |phase margin| (deg) and its crossover.
+    dm, dm_samples, dm_omega : float
+        Delay margin (s), in samples of h, and the crossover that sets it.
+    disk_alpha, disk_omega : float
+        Symmetric disk margin and the frequency of the peak of |S - 1/2|.
+    ms, ms_omega, mt, mt_omega : float
+        Peaks of |S| and |T| and where.
+    checks : dict
+        Closed-loop pole cross-checks: ``{"gm_upper": bool, "gm_lower": bool,
+        "delay": bool}`` (True: a pole crosses the unit circle where claimed;
+        missing when the margin is 0/inf).
+    omega, L : ndarray
+        The refined grid and the loop response on it (for plots).
+    """
+
+    name: str
+    h: float
+    delay: int
+    stable: bool
+    radius: float
+    gain_crossings: tuple
+    gm_upper: float
+    gm_upper_omega: float
+    gm_lower: float
+    gm_lower_omega: float
+    crossovers: tuple
+    pm: float
+    pm_omega: float
+    dm: float
+    dm_samples: float
+    dm_omega: float
+    disk_alpha: float
+    disk_omega: float
+    ms: float
+    ms_omega: float
+    mt: float
+    mt_omega: float
+    checks: dict = field(default_factory=dict)
+    omega: np.ndarray = field(default=None, repr=False)
+    L: np.ndarray = field(default=None, repr=False)
+
+    @property
+    def disk_gain_range(self) -> tuple[float, float]:
+        """Simultaneous gain range ``[(2-a)/(2+a), (2+a)/(2-a)]`` of the disk margin."""
+        a = self.disk_alpha
+        if a >= 2:
+            return 0.0, math.inf
+        return (2 - a) / (2 + a), (2 + a) / (2 - a)
+
+    @property
+    def disk_phase(self) -> float:
+        """Simultaneous phase margin ``2 atan(alpha/2)`` of the disk margin (deg)."""
+        return math.degrees(2 * math.atan(self.disk_alpha / 2))
+
+    @property
+    def verified(self) -> bool:
+        """True when every closed-loop cross-check passed."""
+        return all(self.checks.values())
+
+    def row(self) -> str:
+        """One table row (see :meth:`MarginReport.table`)."""
+        lo, hi = (_db(k) for k in (self.gm_lower, self.gm_upper))
+        return (f"{self.name:<18} {'yes' if self.stable else 'NO':>6} {lo:>7} {hi:>7} "
+                f"{self.pm:7.2f} {1e3 * self.dm:7.3f} {self.dm_samples:7.2f} "
+                f"{self.disk_alpha:6.3f} {self.disk_phase:6.2f} {self.ms:6.3f} "
+                f"{self.mt:6.3f} {'ok' if self.verified else 'FAIL':>5}")
+
+
+def _db(k: float) -> str:
+    """A gain factor in dB as text (``-inf`` for 0, ``nan`` for NaN)."""
+    if math.isnan(k):
+        return "nan"
+    return "-inf" if k == 0 else ("inf" if math.isinf(k) else f"{20 * math.log10(k):.2f}")
+
+
+_HEADER = (f"{'member':<18} {'stable':>6} {'GMlo dB':>7} {'GMup dB':>7} {'PM deg':>7} "
+           f"{'DM ms':>7} {'DM smp':>7} {'disk a':>6} {'dk deg':>6} {'Ms':>6} {'Mt':>6} "
+           f"{'check':>5}")
+
+#: quantity -> (attribute, True if larger is worse)
+_WORST = {"gm_upper": ("gm_upper", False), "gm_lower": ("gm_lower", True),
+          "pm": ("pm", False), "dm": ("dm", False), "disk_alpha": ("disk_alpha", False),
+          "ms": ("ms", True), "mt": ("mt", True), "radius": ("radius", True)}
+
+
+@dataclass(frozen=True, eq=False)
+class MarginReport:
+    """Margins of one controller over a family: a table and a plot.
+
+    Examples
+    --------
+    >>> from robustdesign import reference_pid
+    >>> rep = margins(reference_pid(), PlantFamily.from_benchmark(sets=("nom",)).k1_extremes())
+    >>> len(rep.members), rep.all_stable
+    (2, True)
+    >>> value, who = rep.worst()["gm_upper"]
+    >>> round(20 * math.log10(value), 1), who
+    (13.6, 'nom / k1=100')
+    """
+
+    controller: str
+    members: tuple
+
+    @property
+    def all_stable(self) -> bool:
+        """Every member's closed loop is stable."""
+        return all(m.stable for m in self.members)
+
+    def __getitem__(self, name: str) -> LoopMargins:
+        for m in self.members:
+            if m.name == name:
+                return m
+        raise KeyError(f"no member {name!r} in this report")
+
+    def worst(self) -> dict[str, tuple[float, str]]:
+        """Worst value of each quantity over the family and the member attaining it.
+
+        Examples
+        --------
+        >>> from robustdesign import reference_pid
+        >>> rep = margins(reference_pid(), PlantFamily.from_benchmark(sets=("nom",)))
+        >>> sorted(rep.worst())[:3]
+        ['disk_alpha', 'dm', 'gm_lower']
+        """
+        out = {}
+        for key, (attr, larger_worse) in _WORST.items():
+            sign = 1.0 if larger_worse else -1.0
+            # NaN (an unstable loop has no gain margins) counts as the worst
+            out[key] = max(((getattr(m, attr), m.name) for m in self.members),
+                           key=lambda vn: math.inf if math.isnan(vn[0]) else sign * vn[0])
+        return out
+
+    def table(self) -> str:
+        """The report as text: one row per member, then the worst case."""
+        lines = [f"margins of {self.controller!r} (L = C G z^-d, {len(self.members)} loops)",
+                 _HEADER, "-" * len(_HEADER)]
+        lines += [m.row() for m in self.members]
+        w = self.worst()
+        lines.append("worst: " + ", ".join(
+            f"{k} = {v:.6g} ({n})" for k, (v, n) in w.items()))
+        return "\n".join(lines)
+
+    __str__ = table
+
+    def plot(self, kind: str = "bode", members=None, fig=None):
+        """Bode or Nichols chart with the margins marked (``plotting.analysis``)."""
+        from ..plotting.analysis import plot_margins
+
+        return plot_margins(self, kind=kind, members=members, fig=fig)
+
+
+# -- frequency grid ----------------------------------------------------------------
+def frequency_grid(h: float, poles=(), omega_min: float = 1e-3, n: int = 3000) -> np.ndarray:
+    """Log grid up to ``pi/h`` (included), densified near lightly damped poles.
+
+    Parameters
+    ----------
+    h : float
+        Sample time (s).
+    poles : array_like
+        Discrete poles; each with ``0.5 < |z| < 1`` and ``0 < arg z < pi``
+        adds 81 points over +-10 half-bandwidths of its peak.
+    omega_min : float
+        Lowest frequency (rad/s).
+    n : int
+        Points of the log grid.
+
+    Examples
+    --------
+    >>> w = frequency_grid(0.0005, n=100)
+    >>> w.size, bool(w[-1] == np.pi / 0.0005)
+    (100, True)
+    """
+    top = math.pi / h
+    parts = [np.logspace(math.log10(omega_min), math.log10(top), n)]
+    for p in np.atleast_1d(np.asarray(poles, dtype=complex)):
+        r, th = abs(p), np.angle(p)
+        if 0.5 < r < 1 and 0 < th < math.pi:
+            w0, beta = th / h, -math.log(r) / h
+            local = w0 + beta * np.linspace(-10, 10, 81)
+            parts.append(local[(local > omega_min) & (local < top)])
+    w = np.unique(np.concatenate(parts))
+    w[-1] = top
+    return w
+
+
+# -- the computation ------------------------------------------------------------------
+def _loop_function(ctrl: DiscreteController, member: FamilyMember):
+    """``omega -> L(e^{j omega h})`` (vectorized, exact)."""
+    A, B, C, D = ctrl.A, ctrl.B, ctrl.C, ctrl.D
+
+    def L(omega):
+        z = np.exp(1j * np.atleast_1d(np.asarray(omega, dtype=float)) * member.h)
+        c = ss_response(A, B, C, D, z)[:, 0, 0]
+        return c * member._response(z, "y", "u", True)
+    return L
+
+
+def _roots(f, omega, values):
+    """Refined roots of a real function from the sign changes of ``values`` on ``omega``."""
+    out = []
+    s = np.sign(values)
+    for i in np.nonzero(s[:-1] * s[1:] < 0)[0]:
+        out.append(scipy.optimize.brentq(f, omega[i], omega[i + 1], xtol=1e-13, rtol=1e-14,
+                                         maxiter=200))
+    out += [float(omega[i]) for i in np.nonzero(values == 0)[0]]
+    return sorted(out)
+
+
+def _peak(g, omega, values):
+    """``(max, argmax)`` of ``g`` refined around the grid maximum."""
+    i = int(np.argmax(values))
+    if 0 < i < omega.size - 1:
+        res = scipy.optimize.minimize_scalar(lambda w: -g(w), bounds=(omega[i - 1], omega[i + 1]),
+                                             method="bounded", options={"xatol": 1e-10})
+        if -res.fun > values[i]:
+            return float(-res.fun), float(res.x)
+    return float(values[i]), float(omega[i])
+
+
+def _gain_crossings(L, omega, Lw):
+    """Crossings of the negative real axis, k = -1/L > 0 (module docstring)."""
+    def sin_phase(w):
+        v = L(w)[0]
+        return v.imag / abs(v)
+
+    found = []
+    for w in _roots(sin_phase, omega, Lw.imag / np.abs(Lw)):
+        v = L(w)[0]
+        if v.real < 0 and abs(v.imag) <= 1e-8 * abs(v):
+            found.append(Crossing(float(w), float(-1 / v.real)))
+    top = L(omega[-1])[0]                            # z = -1: L is real there
+    if top.real < 0 and abs(top.imag) <= 1e-9 * abs(top):
+        found.append(Crossing(float(omega[-1]), float(-1 / top.real)))
+    return tuple(found)
+
+
+def _crossovers(L, omega, Lw):
+    found = []
+    for w in _roots(lambda w: math.log(abs(L(w)[0])), omega, np.log(np.abs(Lw))):
+        pm = 180.0 + math.degrees(np.angle(L(w)[0]))
+        pm = (pm + 180.0) % 360.0 - 180.0
+        found.append(Crossing(float(w), 180.0 if pm == -180.0 else float(pm)))
+    return tuple(found)
+
+
+def _radius(member, ctrl, gain=1.0, delay=None) -> float:
+    return float(np.abs(member.closed_loop_poles(ctrl, gain, delay)).max())
+
+
+def _delay_check_possible(dm_samples: float, omega: float, h: float, eps: float) -> bool:
+    """True when the Thiran filter reproduces the delay's phase at ``omega`` to eps/10."""
+    for D in (dm_samples * (1 - eps), dm_samples * (1 + eps)):
+        g = fractional_delay(D, h).freqresp([omega])[0]
+        err = abs(np.angle(g * np.exp(1j * omega * D * h)))
+        if not err < 0.1 * eps * omega * D * h:
+            return False
+    return True
+
+
+def _checks(member, ctrl, up, lo, dm_samples, dm_omega) -> dict:
+    """Closed-loop pole cross-checks of the margins (module docstring)."""
+    out = {}
+    e = CHECK_EPS
+    if np.isfinite(up):
+        out["gm_upper"] = (_radius(member, ctrl, up * (1 - e)) < 1
+                           < _radius(member, ctrl, up * (1 + e)))
+    if np.isfinite(lo) and lo > 0:
+        out["gm_lower"] = (_radius(member, ctrl, lo * (1 + e)) < 1
+                           < _radius(member, ctrl, lo * (1 - e)))
+    if 0 < dm_samples < 200 and _delay_check_possible(dm_samples, dm_omega, member.h, e):
+        def delayed(D):
+            return series(fractional_delay(D, member.h), ctrl)
+        out["delay"] = (_radius(member, delayed(dm_samples * (1 - e))) < 1
+                        < _radius(member, delayed(dm_samples * (1 + e))))
+    return out
+
+
+def loop_margins(ctrl: DiscreteController, member: FamilyMember, omega=None,
+                 check: bool = True) -> LoopMargins:
+    """Margins of the loop ``L = C G z^-d`` of one family member.
+
+    Parameters
+    ----------
+    ctrl : DiscreteController
+        ``u = C(z) e``, ``e = -y``.
+    member : FamilyMember
+    omega : array_like, optional
+        The base grid (rad/s, up to ``pi/h``); default :func:`frequency_grid`
+        with the poles of plant and controller.
+    check : bool
+        Run the closed-loop pole cross-checks.
+
+    Returns
+    -------
+    LoopMargins
+
+    Examples
+    --------
+    >>> from robustdesign import reference_pid
+    >>> m = PlantFamily.from_benchmark(sets=("nom",))[0]
+    >>> lm = loop_margins(reference_pid(), m)
+    >>> lm.stable, round(lm.gm_lower, 3), round(lm.gm_upper, 3), lm.verified
+    (True, 0.272, 4.814, True)
+    """
+    if not isinstance(ctrl, DiscreteController):
+        raise TypeError(f"margins need a DiscreteController, got {type(ctrl).__name__}")
+    if not isinstance(member, FamilyMember):
+        raise TypeError(f"margins need a FamilyMember, got {type(member).__name__}")
+    ctrl.check_sample_time(member.h)
+    L = _loop_function(ctrl, member)
+    if omega is None:
+        plant_poles = np.linalg.eigvals(member.discrete.A)
+        omega = frequency_grid(member.h, np.concatenate([plant_poles, ctrl.poles()]))
+    omega = np.asarray(omega, dtype=float)
+    if omega.ndim != 1 or omega.size < 2 or np.any(np.diff(omega) <= 0) or omega[0] <= 0:
+        raise ValueError("omega must be an increasing 1-D grid of positive frequencies")
+    if omega[-1] > math.pi / member.h * (1 + 1e-12):
+        raise ValueError(f"omega must stay below the Nyquist frequency pi/h = "
+                         f"{math.pi / member.h:g} rad/s")
+    Lw = L(omega)
+    if not np.all(np.isfinite(Lw)) or np.any(Lw == 0):
+        raise ValueError("the loop has a pole or zero on the grid (on the unit circle); "
+                         "shift the grid")
+    radius = _radius(member, ctrl)
+    stable = radius < 1.0
+    gains = _gain_crossings(L, omega, Lw)
+    ks = np.array([g.value for g in gains])
+    up_i = [i for i, k in enumerate(ks) if k > 1]
+    lo_i = [i for i, k in enumerate(ks) if k < 1]
+    up = min(ks[up_i]) if up_i else math.inf
+    lo = max(ks[lo_i]) if lo_i else 0.0
+    up_w = gains[up_i[int(np.argmin(ks[up_i]))]].omega if up_i else math.nan
+    lo_w = gains[lo_i[int(np.argmax(ks[lo_i]))]].omega if lo_i else math.nan
+    xo = _crossovers(L, omega, Lw)
+    if xo:
+        j = int(np.argmin([abs(c.value) for c in xo]))
+        pm, pm_w = abs(xo[j].value), xo[j].omega
+        taus = [math.radians(c.value % 360.0) / c.omega for c in xo]
+        k = int(np.argmin(taus))
+        dm, dm_w = taus[k], xo[k].omega
+    else:
+        pm, pm_w, dm, dm_w = math.inf, math.nan, math.inf, math.nan
+
+    def s_minus_half(w):
+        v = L(w)
+        return np.abs(1 / (1 + v) - 0.5)
+    S = 1 / (1 + Lw)
+    ms, ms_w = _peak(lambda w: float(np.abs(1 / (1 + L(w)))[0]), omega, np.abs(S))
+    mt, mt_w = _peak(lambda w: float(np.abs(L(w) / (1 + L(w)))[0]), omega, np.abs(Lw * S))
+    peak, disk_w = _peak(lambda w: float(s_minus_half(w)[0]), omega, np.abs(S - 0.5))
+    alpha = 1 / peak
+    if not stable:
+        up = lo = math.nan
+        pm = dm = alpha = 0.0
+    dm_samples = dm / member.h
+    checks = _checks(member, ctrl, up, lo, dm_samples, dm_w) if (check and stable) else {}
+    return LoopMargins(member.name, member.h, member.delay, bool(stable), radius, gains,
+                       float(up), float(up_w), float(lo), float(lo_w), xo, float(pm),
+                       float(pm_w), float(dm), float(dm_samples), float(dm_w), float(alpha),
+                       float(disk_w), ms, ms_w, mt, mt_w, checks, omega, Lw)
+
+
+def margins(ctrl: DiscreteController, family, omega=None, check: bool = True) -> MarginReport:
+    """Margins of ``ctrl`` on every member of ``family`` (a family or one member).
+
+    Parameters
+    ----------
+    ctrl : DiscreteController
+    family : PlantFamily or FamilyMember
+    omega : array_like, optional
+        Base grid passed to :func:`loop_margins`.
+    check : bool
+        Run the closed-loop pole cross-checks.
+
+    Returns
+    -------
+    MarginReport
+
+    Examples
+    --------
+    >>> from robustdesign import reference_pid
+    >>> fam = PlantFamily.from_benchmark(sets=("nom",))
+    >>> rep = margins(reference_pid(), fam[-1])
+    >>> print(rep.table().splitlines()[0])
+    margins of 'reference PID' (L = C G z^-d, 1 loops)
+    """
+    members = [family] if isinstance(family, FamilyMember) else list(family)
+    if not members:
+        raise ValueError("the family is empty")
+    return MarginReport(ctrl.name, tuple(loop_margins(ctrl, m, omega, check) for m in members))

@@ -9,6 +9,7 @@ import scipy.signal
 from robustdesign import DiscreteController
 from robustdesign.analysis import PlantFamily
 from robustdesign.analysis.convert import (as_statespace, balanced_truncation, c2d, d2c,
+                                           fractional_delay,
                                            feedback, freqresp, loop, minimal_realization,
                                            parallel, poles, series, zeros)
 
@@ -192,3 +193,24 @@ def test_minimal_realization_keeps_the_response():
     small = minimal_realization(big)
     assert (big.order, small.order) == (2, 1)
     assert np.allclose(small.freqresp(OMEGA), big.freqresp(OMEGA))
+
+
+# -- fractional delay --------------------------------------------------------------------
+@pytest.mark.parametrize("D,rtol", [(0.3, 5e-3), (2.5, 1e-4), (6.87, 1e-4), (12.2, 1e-4)])
+def test_thiran_is_allpass_with_the_requested_phase_delay(D, rtol):
+    """Maximally flat phase delay at DC; the error grows with w h and |D - N|."""
+    d = fractional_delay(D, H)
+    assert np.all(np.abs(poles(d)) < 1)
+    g = d.freqresp(OMEGA)
+    assert np.allclose(np.abs(g), 1, atol=1e-12)
+    low = OMEGA * H < 0.2                                   # the band of the crossovers
+    phase_delay = -np.unwrap(np.angle(g[low])) / (OMEGA[low] * H)
+    assert np.allclose(phase_delay, D, rtol=rtol)
+    assert abs(phase_delay[0] / D - 1) < 1e-7                # w h = 5e-4
+
+
+def test_thiran_whole_delay_is_a_pure_shift():
+    d = fractional_delay(3, H)
+    assert d.order == 3 and np.allclose(d.freqresp(OMEGA), np.exp(-3j * OMEGA * H))
+    with pytest.raises(ValueError, match="stable only"):
+        fractional_delay(1.2, H, order=4)

@@ -212,7 +212,7 @@ def fractional_delay(samples: float, h: float, order: int | None = None,
     (Thiran 1971; Valimaki & Laakso, *Principles of fractional delay
     filters*, 2000, eq. 35): unit gain at every frequency and a maximally flat
     group delay ``D`` at DC; stable for ``D > N - 1``.  The default order is
-    ``N = round(D)``.  A whole ``D`` gives exactly ``z^-D``.
+    ``N = max(1, round(D))``.  A whole ``D`` gives exactly ``z^-D``.
 
     Parameters
     ----------
@@ -235,7 +235,7 @@ def fractional_delay(samples: float, h: float, order: int | None = None,
     D = float(samples)
     if not (math.isfinite(D) and D >= 0):
         raise ValueError(f"the delay must be a finite number of samples >= 0, got {samples!r}")
-    N = int(round(D)) if order is None else int(order)
+    N = max(1, int(round(D))) if order is None else int(order)
     if N < 0 or (N > 0 and not D > N - 1):
         raise ValueError(f"a Thiran filter of order {N} is stable only for delays above "
                          f"{N - 1} samples, got {D}")

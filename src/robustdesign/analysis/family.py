@@ -24,6 +24,7 @@ API
 ``FamilyMember`` (one linear model)
     ``.name`` ("M2:7 / k1=94.53"), ``.model`` ("M2:7"), ``.set`` ("nom", "M1"
     or "M2"), ``.k1`` (Nm/rad), ``.segment`` (0 = k1_low ... 4 = k1_high),
+    ``.n_segments``, ``.is_k1_low``, ``.is_k1_high``,
     ``.plant`` (:class:`robustdesign.plant.LinearPlant`), ``.h``, ``.delay``,
     ``.continuous`` and ``.discrete`` (python-control ``StateSpace`` with
     inputs (u, w, v) and outputs (y, z); python-control forbids "." in system
@@ -37,7 +38,9 @@ API
     ``.names``; ``.nominal()``, ``.k1_extremes()``, ``.select(set=, model=,
     segment=)``, ``.filter(predicate)`` return families; ``.freqresp(omega,
     output="y", input="u", discrete=True)`` -> complex array
-    (n_members, n_omega).
+    (n_members, n_omega); ``.response(omega=None, output="accel", input="u",
+    discrete=False)`` -> ``FamilyResponse`` (the curves with their labels;
+    ``.plot()`` draws the paper's Figures 4-6).
 
 Outputs for ``freqresp``: ``"y"`` (motor angle; the delayed measurement when
 ``discrete``), ``"z"`` (tool position) and, continuous only, ``"accel"``
@@ -57,7 +60,7 @@ from ..plant import LinearPlant
 from ._response import grid_points, ss_response
 from .discrete import closed_loop_matrix, zoh
 
-__all__ = ["FamilyMember", "PlantFamily", "INPUTS", "OUTPUTS"]
+__all__ = ["FamilyMember", "PlantFamily", "FamilyResponse", "INPUTS", "OUTPUTS"]
 
 #: Input names of the models, in order.
 INPUTS = ("u", "w", "v")
@@ -116,11 +119,28 @@ class FamilyMember:
     delay: int
     continuous: object
     discrete: object
+    n_segments: int = 0
+
+    def __post_init__(self):
+        if self.n_segments <= self.segment:
+            object.__setattr__(self, "n_segments", self.segment + 1)
+
+    @property
+    def is_k1_low(self) -> bool:
+        """The softest gear segment (k1_low)."""
+        return self.segment == 0
+
+    @property
+    def is_k1_high(self) -> bool:
+        """The stiffest gear segment (k1_high)."""
+        return self.segment == self.n_segments - 1
 
     @classmethod
     def from_plant(cls, model: str, plant: LinearPlant, segment: int, h: float,
-                   delay: int = 1) -> "FamilyMember":
+                   delay: int = 1, n_segments: int = 0) -> "FamilyMember":
         """Wrap a :class:`LinearPlant` (continuous) with its sampled model.
+
+        ``segment`` is the gear segment (0 = k1_low) of ``n_segments``.
 
         Examples
         --------
@@ -144,7 +164,7 @@ class FamilyMember:
         disc = control.ss(*_discrete_matrices(plant, h, int(delay)), h, inputs=list(INPUTS),
                           outputs=list(OUTPUTS), name=safe)
         return cls(label, model, _set_of(model), float(plant.k1), int(segment), plant,
-                   float(h), int(delay), cont, disc)
+                   float(h), int(delay), cont, disc, int(n_segments))
 
     # -- models ---------------------------------------------------------------
     def zoh(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -298,6 +318,54 @@ def _transmission_zeros(A, B, C, D) -> np.ndarray:
     return z[np.isfinite(z)]
 
 
+@dataclass(frozen=True, eq=False)
+class FamilyResponse:
+    """Frequency responses of a family on one grid, with the members' labels.
+
+    Attributes
+    ----------
+    omega : ndarray
+        Angular frequencies (rad/s).
+    response : ndarray of complex
+        Shape (n_members, n_omega).
+    names, models, sets : list of str
+    segments : list of int
+        Gear segment of each member (0 = k1_low, ``n_segments - 1`` = k1_high).
+    n_segments : int
+    k1 : list of float
+    output, input : str
+    discrete : bool
+
+    Examples
+    --------
+    >>> r = PlantFamily.from_benchmark(sets=("nom",)).response(np.logspace(0, 3, 50))
+    >>> r.response.shape, r.output, r.magnitude_db().shape
+    ((5, 50), 'accel', (5, 50))
+    """
+
+    omega: np.ndarray
+    response: np.ndarray
+    names: list
+    models: list
+    sets: list
+    segments: list
+    n_segments: int
+    k1: list
+    output: str
+    input: str
+    discrete: bool
+
+    def magnitude_db(self) -> np.ndarray:
+        """``20 log10 |response|``."""
+        return 20 * np.log10(np.abs(self.response))
+
+    def plot(self, segments=("low", "high"), ax=None):
+        """Amplitude curves, k1_high solid, k1_low dashed (paper, Fig. 4-6)."""
+        from ..plotting.analysis import plot_family_response
+
+        return plot_family_response(self, segments=segments, ax=ax)
+
+
 class PlantFamily(Sequence):
     """An immutable, ordered collection of :class:`FamilyMember`.
 
@@ -354,7 +422,8 @@ class PlantFamily(Sequence):
         for name in models:
             plant = bench.model(name)
             for seg, k1 in enumerate(plant.gear.slopes):
-                out.append(FamilyMember.from_plant(name, plant.linear(k1), seg, bench.h, d))
+                out.append(FamilyMember.from_plant(name, plant.linear(k1), seg, bench.h, d,
+                                                   len(plant.gear.slopes)))
         return cls(out)
 
     # -- sequence protocol ------------------------------------------------------
@@ -405,6 +474,8 @@ class PlantFamily(Sequence):
                segment: int | Iterable[int] | None = None) -> "PlantFamily":
         """Members of the given set(s), model(s) and gear segment(s) (None: any).
 
+        Segments count from 0 (k1_low); negative ones from the end (-1: k1_high).
+
         Examples
         --------
         >>> fam = PlantFamily.from_benchmark(sets=("nom", "M1"))
@@ -415,12 +486,10 @@ class PlantFamily(Sequence):
             return None if v is None else ({v} if isinstance(v, (str, int)) else builtins.set(v))
 
         sets, models, segs = as_set(set), as_set(model), as_set(segment)
-        n_seg = 1 + max((m.segment for m in self._members), default=0)
-        if segs is not None:
-            segs = {s % n_seg for s in segs}
         return self.filter(lambda m: (sets is None or m.set in sets)
                            and (models is None or m.model in models)
-                           and (segs is None or m.segment in segs))
+                           and (segs is None or m.segment in segs
+                                or m.segment - m.n_segments in segs))
 
     def nominal(self) -> "PlantFamily":
         """The members of the nominal model (all its gear slopes)."""
@@ -428,7 +497,7 @@ class PlantFamily(Sequence):
 
     def k1_extremes(self) -> "PlantFamily":
         """The members at the softest (k1_low) and stiffest (k1_high) gear segment."""
-        return self.select(segment=(0, -1))
+        return self.filter(lambda m: m.is_k1_low or m.is_k1_high)
 
     # -- frequency domain -------------------------------------------------------
     def freqresp(self, omega, output: str = "y", input: str = "u",
@@ -443,9 +512,41 @@ class PlantFamily(Sequence):
         >>> fam.freqresp([10.0, 100.0], output="accel", discrete=False).shape
         (5, 2)
         """
-        h = self._members[0].h if self._members else None
-        pts = grid_points(omega, h if discrete else None)
+        if not self._members:
+            raise ValueError("the family is empty")
+        pts = grid_points(omega, self._members[0].h if discrete else None)
         out = np.empty((len(self), pts.size), dtype=complex)
         for i, m in enumerate(self._members):
             out[i] = m._response(pts, output, input, discrete)
         return out
+
+    def response(self, omega=None, output: str = "accel", input: str = "u",
+                 discrete: bool = False) -> FamilyResponse:
+        """The responses as a :class:`FamilyResponse` (default: the paper's Fig. 4-6).
+
+        Parameters
+        ----------
+        omega : array_like, optional
+            Grid in rad/s; default 2000 log-spaced points from 1 rad/s to ``pi/h``.
+        output, input, discrete
+            As in :meth:`FamilyMember.freqresp`; the default is the motor
+            acceleration over the motor torque of the continuous model.
+
+        Examples
+        --------
+        >>> fam = PlantFamily.from_benchmark(sets=("M1",)).k1_extremes()
+        >>> r = fam.response()
+        >>> r.response.shape, sorted(set(r.segments)), r.n_segments
+        ((20, 2000), [0, 4], 5)
+        """
+        if not self._members:
+            raise ValueError("the family is empty")
+        if omega is None:
+            omega = np.logspace(0, np.log10(np.pi / self._members[0].h), 2000)
+        omega = np.asarray(omega, dtype=float)
+        ms = self._members
+        n_seg = max(m.n_segments for m in ms)
+        return FamilyResponse(omega, self.freqresp(omega, output, input, discrete),
+                              [m.name for m in ms], [m.model for m in ms], [m.set for m in ms],
+                              [m.segment for m in ms], n_seg, [m.k1 for m in ms], output, input,
+                              bool(discrete))

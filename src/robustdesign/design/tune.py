@@ -1,0 +1,451 @@
+"""Direct tuning: fixed-structure controllers optimized on the benchmark cost V.
+
+The problem (paper, section 7, eq. 17-20; BENCHMARK.md "Cost" and
+"Requirements") for a structure ``x -> C_x`` (:mod:`.structures`)::
+
+    C1:  minimize V_nom(C_x)                         subject to  g(x) <= 0 on Mnom
+    C2:  minimize beta_1 V_1(C_x) + beta_2 V_2(C_x)  subject to  g(x) <= 0 on M1, M2
+
+with ``g`` every requirement: settling times below their limit, TNOISE below
+5 Nm, stability of every run and of the linearized loop at every gear slope,
+and stability on Mnom with the loop gain x2.5 and with the 4-sample delay.
+
+The optimizer is CMA-ES (Hansen, "The CMA Evolution Strategy: A Tutorial",
+arXiv:1604.00772; the ``cma`` package) on the log10 coordinates of the
+structure, with the requirements as a graded penalty (a "death penalty" with
+a slope, so that infeasible candidates still rank by how far they are off)::
+
+    f(x) = J(x)                                    all requirements met
+         = J(x) + w * sum_i max(0, g_i(x))         settling / TNOISE violated
+         = F_SIM + ...                             a run diverged
+         = F_LIN + ...                             linearized loop unstable
+
+Each candidate is first screened on the linearized loops (all models x all
+gear slopes, the gain and delay tests) - cheap eigenvalues - and simulated
+only when that screen passes.  Candidates are scored in parallel by a
+:mod:`robustdesign.parallel` backend and handed back to CMA-ES in index
+order, so a seed gives the same run on every backend and worker count.  The
+controller returned is re-judged by the independent
+:class:`~robustdesign.evaluate.Evaluator`; ``result.met`` is its verdict.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import pickle
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from ..analysis.discrete import closed_loop_matrix, spectral_radius, zoh
+from ..benchmark import Benchmark, load_benchmark
+from ..controller import ControllerError, DiscreteController
+from ..evaluate import Evaluation, Evaluator
+from ..evaluate.checks import stability_of
+from ..evaluate.metrics import compute_metrics, set_cost, worst_metrics
+from ..parallel import Backend, get_backend
+from ..simulate import Run, Simulator
+from .result import DesignResult
+from .structures import Structure
+
+__all__ = ["Score", "TuningObjective", "Generation", "TuneResult", "tune", "print_progress"]
+
+#: Offset of candidates whose linearized loop is unstable somewhere.
+F_LINEAR = 1e6
+#: Offset of candidates with a diverged or limit-cycling simulation.
+F_SIMULATION = 1e4
+#: Penalty per unit of relative requirement violation (V points).
+W_VIOLATION = 200.0
+
+
+@dataclass(frozen=True)
+class Score:
+    """The objective's verdict on one candidate.
+
+    Attributes
+    ----------
+    f : float
+        The penalized objective handed to CMA-ES.
+    cost : float or None
+        ``V_nom`` (C1) or ``beta_1 V_1 + beta_2 V_2`` (C2); None if not simulated.
+    sets : dict
+        ``V_set`` per model set ("nom" or "M1", "M2") when simulated.
+    violation : float
+        Sum of relative violations of the settling and TNOISE limits.
+    radius : float
+        Largest closed-loop pole modulus over the screened linear loops.
+    stage : str
+        "linear" (rejected by the screen), "unstable" (a run diverged) or
+        "simulated" (a ringing run counts as a violation of 1).
+    runs : int
+        Simulations made.
+    """
+
+    f: float
+    cost: float | None
+    sets: dict
+    violation: float
+    radius: float
+    stage: str
+    runs: int
+
+    @property
+    def feasible(self) -> bool:
+        """True when every requirement held in this objective's judgement."""
+        return self.stage == "simulated" and self.violation == 0.0
+
+
+_CACHE: dict[str, Any] = {}
+_LOCK = threading.Lock()
+
+
+def _key(bench: Benchmark) -> str:
+    return hashlib.sha1(pickle.dumps(bench)).hexdigest()
+
+
+class TuningObjective:
+    """``x -> Score`` for one structure and one target ("C1" or "C2").
+
+    Picklable and cheap to send: the simulator and the sampled linear models
+    are built once per worker process and cached there.
+
+    Parameters
+    ----------
+    structure : Structure
+        Coordinates to controller.
+    target : {"C1", "C2"}
+        C1 is scored on Mnom, C2 on M1 and M2 (both with the Mnom gain/delay tests).
+    bench : Benchmark, optional
+        The definition (default: the shipped one).
+    margin : float
+        Extra relative margin on the settling and TNOISE limits (0: the limits).
+
+    Examples
+    --------
+    >>> from robustdesign.design.structures import pid_structure
+    >>> obj = TuningObjective(pid_structure(), "C1")
+    >>> s = obj(obj.structure.x0)
+    >>> round(s.cost, 1), s.feasible, s.runs
+    (100.0, False, 3)
+    """
+
+    def __init__(self, structure: Structure, target: str = "C1",
+                 bench: Benchmark | None = None, margin: float = 0.0):
+        if target not in ("C1", "C2"):
+            raise ValueError(f"target must be 'C1' or 'C2', got {target!r}")
+        self.bench = bench if bench is not None else load_benchmark()
+        if abs(structure.h - self.bench.h) > 1e-12 * self.bench.h:
+            raise ValueError(f"the structure samples at {structure.h:g} s, the benchmark "
+                             f"at {self.bench.h:g} s")
+        self.structure, self.target, self.margin = structure, target, float(margin)
+        self.key = _key(self.bench)
+        req = self.bench.requirements
+        names = ["nom"] if target == "C1" else (self.bench.model_names("M1")
+                                                 + self.bench.model_names("M2"))
+        self.runs = [Run(n, None) for n in names] + [
+            Run("nom", None, gain=req.gain_factor), Run("nom", None, delay=req.delay_test_samples)]
+
+    # -- worker-side state -----------------------------------------------------
+    def _state(self):
+        with _LOCK:
+            if self.key not in _CACHE:
+                sim = Simulator(self.bench, workers=1)
+                lin = {}
+                for name in self.bench.model_names("all"):
+                    fam = sim.plant(name).linear_family()
+                    lin[name] = [zoh(p.A, p.B[:, :1], self.bench.h) + (p.C,) for p in fam]
+                _CACHE[self.key] = (sim, lin)
+            return _CACHE[self.key]
+
+    # -- the objective ------------------------------------------------------------
+    def controller(self, x) -> DiscreteController:
+        """The candidate controller at coordinates ``x``."""
+        return self.structure.controller(np.asarray(x, dtype=float), f"{self.structure.name} "
+                                         f"{self.target}")
+
+    def radius(self, c: DiscreteController) -> float:
+        """Largest closed-loop pole modulus over every run's linearized loops."""
+        _, lin = self._state()
+        d0 = self.bench.control.delay_samples
+        r = 0.0
+        for run in self.runs:
+            delay = d0 if run.delay is None else run.delay
+            for Ad, Bd, C in lin[run.model]:
+                r = max(r, spectral_radius(closed_loop_matrix(Ad, Bd, C, c, run.gain, delay)))
+        return r
+
+    def __call__(self, x) -> Score:
+        try:
+            c = self.controller(x)
+        except (ControllerError, ValueError, FloatingPointError):
+            return Score(math.inf, None, {}, math.inf, math.inf, "linear", 0)
+        r = self.radius(c)
+        if not r < 1.0:
+            return Score(F_LINEAR * (1.0 + min(r - 1.0, 1e3)), None, {}, math.inf, r,
+                         "linear", 0)
+        return self._simulate(c, r)
+
+    def _simulate(self, c: DiscreteController, r: float) -> Score:
+        sim, _ = self._state()
+        req, metrics, rings = self.bench.requirements, {}, 0
+        for i, run in enumerate(self.runs):
+            res = sim.run(run.model, c, run.gain, run.delay)
+            if res.diverged:
+                return Score(F_SIMULATION * (1.0 + len(self.runs) - i), None, {}, math.inf, r,
+                             "unstable", i + 1)
+            rings += not stability_of(res, sim.plant(run.model), self.bench).stable
+            if run.gain == 1.0 and run.delay is None:
+                band = req.band_M2 if run.model.startswith("M2") else req.band_nom_M1
+                metrics[run.model] = compute_metrics(res.z, res.u, sim.sequence.holding,
+                                                     self.bench, band)
+        return self._score(metrics, r, rings)
+
+    def _score(self, metrics: dict[str, dict], r: float, rings: int) -> Score:
+        b, req = self.bench, self.bench.requirements
+        settle = [e.settle for e in b.sequence.events if e.settle]
+        viol = float(rings)
+        for name, m in metrics.items():
+            limit = req.settle_max_M2 if name.startswith("M2") else req.settle_max_nom_M1
+            viol += sum(max(0.0, m[t] / limit - 1.0 + self.margin) for t in settle)
+            viol += max(0.0, m["TNOISE"] / req.tnoise_max - 1.0 + self.margin)
+        if self.target == "C1":
+            sets = {"nom": set_cost(metrics["nom"], b)}
+            cost = sets["nom"]
+        else:
+            sets = {s: set_cost(worst_metrics([metrics[n] for n in b.model_names(s)]), b)
+                    for s in ("M1", "M2")}
+            cost = b.cost.beta_1 * sets["M1"] + b.cost.beta_2 * sets["M2"]
+        return Score(cost + W_VIOLATION * viol, cost, sets, viol, r, "simulated",
+                     len(self.runs))
+
+
+@dataclass(frozen=True)
+class Generation:
+    """Progress after one CMA-ES generation.
+
+    ``best_f`` and ``best_cost`` are the best so far (penalized objective, and
+    cost of a candidate meeting every requirement); ``generation_best`` the
+    best objective within this generation; ``feasible`` how many of this
+    generation's candidates met every requirement.
+    """
+
+    generation: int
+    evaluations: int
+    runs: int
+    elapsed: float
+    best_f: float
+    best_cost: float | None
+    feasible: int
+    sigma: float
+    generation_best: float
+
+    @property
+    def rate(self) -> float:
+        """Candidate evaluations per second so far."""
+        return self.evaluations / self.elapsed if self.elapsed > 0 else math.nan
+
+
+def print_progress(g: Generation) -> None:
+    """Default progress line: best V so far, evaluations/s, requirement status."""
+    best = "none feasible yet" if g.best_cost is None else f"best V {g.best_cost:8.3f} (met)"
+    print(f"gen {g.generation:4d}  evals {g.evaluations:6d}  {g.rate:6.1f} evals/s  "
+          f"{best}  best f {g.best_f:10.4g}  feasible in gen {g.feasible:3d}  "
+          f"sigma {g.sigma:.3g}", flush=True)
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class TuneResult(DesignResult):
+    """Outcome of :func:`tune` (a :class:`~robustdesign.design.result.DesignResult`).
+
+    Attributes
+    ----------
+    controller : DiscreteController
+        The tuned controller (the best candidate the Evaluator confirms).
+    x : ndarray
+        Its coordinates in ``structure``.
+    score : Score
+        The objective's verdict on it.
+    evaluation : Evaluation
+        The independent Evaluator's verdict (Mnom quick run for C1; the pair
+        ``(partner, controller)`` for C2).
+    history : list of Generation
+        One record per generation.
+    evaluations, runs : int
+        Candidates scored and simulations made.
+    wall_time : float
+        Seconds spent in the optimization loop.
+    """
+
+    target: str
+    structure: Structure
+    x: np.ndarray
+    score: Score
+    evaluation: Evaluation
+    history: list[Generation]
+    evaluations: int
+    runs: int
+    wall_time: float
+    seed: int
+    backend: str
+    workers: int
+    stop: dict = field(default_factory=dict)
+
+    @property
+    def met(self) -> bool:
+        """The Evaluator's verdict: every requirement holds."""
+        return self.evaluation.met
+
+    @property
+    def cost(self) -> float:
+        """The tuned cost: V_nom (C1) or beta_1 V_1 + beta_2 V_2 (C2)."""
+        return self.score.cost
+
+    def parameters(self) -> dict[str, float]:
+        """Physical values of the tuned parameters."""
+        return self.structure.describe(self.x)
+
+    def table(self) -> str:
+        """Summary: cost, sets, requirement status, budget and the parameters."""
+        lines = [f"direct tuning of {self.target}: {self.structure.name}, order "
+                 f"{self.structure.order}, {self.structure.n_params} parameters",
+                 f"  cost            {self.cost:10.3f}   "
+                 + "  ".join(f"V_{k} = {v:.3f}" for k, v in self.score.sets.items()),
+                 f"  requirements    {'met' if self.met else 'NOT met'} (Evaluator)",
+                 f"  evaluations     {self.evaluations:10d}   simulations {self.runs}",
+                 f"  wall time       {self.wall_time:10.1f} s  ({self.backend}, "
+                 f"{self.workers} worker(s), seed {self.seed})",
+                 f"  generations     {len(self.history):10d}   stop: "
+                 + ", ".join(f"{k}" for k in self.stop)]
+        lines += [f"  {k:<16s}{v:12.5g}" for k, v in self.parameters().items()]
+        lines += [f"  - {f}" for f in self.evaluation.failures]
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.table()
+
+    def plot(self, **kwargs):
+        """Convergence figure (see :func:`robustdesign.plotting.plot_convergence`)."""
+        from ..plotting.tune import plot_convergence
+
+        return plot_convergence(self, **kwargs)
+
+
+def _judge(c: DiscreteController, target: str, partner, evaluator: Evaluator) -> Evaluation:
+    if target == "C1":
+        return evaluator.evaluate(c, quick=True)
+    return evaluator.evaluate(c if partner is None else partner, c)
+
+
+def tune(structure: Structure, target: str = "C1", bench: Benchmark | None = None, *,
+         budget: int = 1000, popsize: int | None = None, sigma0: float = 0.1,
+         seed: int = 1, backend: str | Backend = "local", workers: int | None = None,
+         address: Any = None, partner: DiscreteController | None = None,
+         callback: Callable[[Generation], None] | None = print_progress,
+         margin: float = 0.0, verify: int = 10) -> TuneResult:
+    """Tune ``structure`` on the benchmark cost by CMA-ES (module docstring).
+
+    Parameters
+    ----------
+    structure : Structure
+        The parameterization; the search starts at ``structure.x0``.
+    target : {"C1", "C2"}
+        Nominal (V_nom on Mnom) or robust (beta_1 V_1 + beta_2 V_2 on M1, M2).
+    bench : Benchmark, optional
+        The definition (default: the shipped one).
+    budget : int
+        Maximum number of candidate evaluations, the start point included (it
+        is scored first, so a feasible start is never lost).
+    popsize : int, optional
+        CMA-ES population (default: ``4 + 3 ln n``).
+    sigma0 : float
+        Initial step size in decades.
+    seed : int
+        Seed of CMA-ES; the run is reproducible for a given seed.
+    backend, workers, address
+        Where candidates are scored: ``"local"`` (process pool), ``"serial"``,
+        ``"dask"`` (with a scheduler ``address`` or a cluster), or a
+        :class:`~robustdesign.parallel.Backend` (left open).
+    partner : DiscreteController, optional
+        For C2: the C1 it is judged with by the Evaluator (default: itself).
+    callback : callable, optional
+        Called with a :class:`Generation` after each generation.
+    margin : float
+        Relative margin on the settling and TNOISE limits inside the objective.
+    verify : int
+        How many of the best feasible candidates to re-judge, best first, until
+        the Evaluator confirms one.
+
+    Examples
+    --------
+    >>> from robustdesign.design.structures import pid_structure
+    >>> res = tune(pid_structure(), "C1", budget=12, popsize=6, backend="serial",
+    ...            callback=None)
+    >>> res.evaluations, len(res.history)
+    (12, 2)
+    """
+    import cma
+
+    bench = bench if bench is not None else load_benchmark()
+    objective = TuningObjective(structure, target, bench, margin)
+    lo, hi = structure.bounds
+    opts = {"seed": seed, "bounds": [lo.tolist(), hi.tolist()], "verbose": -9,
+            "maxfevals": budget}
+    if popsize:
+        opts["popsize"] = popsize
+    es = cma.CMAEvolutionStrategy(structure.x0.tolist(), sigma0, opts)
+    pool = get_backend(backend, workers, address)
+    kind, n_workers = pool.kind, pool.workers
+    history, elite = [], []          # elite: (f, index, x, score) of feasible candidates
+    best_f, best_x, best_s = math.inf, structure.x0, None
+    n_eval = n_runs = 0
+    t0 = time.perf_counter()
+    try:
+        # the start itself first: a feasible start is never lost
+        start = pool.map(objective, [structure.x0])[0]
+        best_f, best_s, n_eval, n_runs = start.f, start, 1, start.runs
+        if start.feasible:
+            elite.append((start.cost, 0, structure.x0, start))
+        while not es.stop() and n_eval < budget:
+            X = es.ask()
+            X = X[:budget - n_eval]
+            scores = pool.map(objective, [np.asarray(x) for x in X])
+            if len(X) == es.popsize:
+                es.tell(X, [s.f for s in scores])
+            for x, s in zip(X, scores):
+                if s.f < best_f:
+                    best_f, best_x, best_s = s.f, np.asarray(x), s
+                if s.feasible:
+                    elite.append((s.cost, n_eval, np.asarray(x), s))
+                n_eval += 1
+                n_runs += s.runs
+            elite = sorted(elite, key=lambda e: (e[0], e[1]))[:verify]
+            g = Generation(len(history) + 1, n_eval, n_runs, time.perf_counter() - t0, best_f,
+                           elite[0][0] if elite else None, sum(s.feasible for s in scores),
+                           float(es.sigma), min(s.f for s in scores))
+            history.append(g)
+            if callback:
+                callback(g)
+    finally:
+        if pool is not backend:
+            pool.close()
+    wall = time.perf_counter() - t0
+    evaluator = Evaluator(bench, keep_signals=False)
+    candidates = [(e[2], e[3]) for e in elite] or [(best_x, best_s)]
+    for x, s in candidates:
+        c = objective.controller(x)
+        ev = _judge(c, target, partner, evaluator)
+        if ev.met:
+            break
+    if s is None:
+        s = objective(x)
+    stop = dict(es.stop()) or {"budget": budget}
+    info = {"target": target, "order": structure.order, "cost": s.cost,
+            **{f"V_{k}": v for k, v in s.sets.items()}, "met": ev.met,
+            "evaluations": n_eval, "wall_time": wall}
+    return TuneResult(method="tune", controller=c, info=info, target=target,
+                      structure=structure, x=np.asarray(x), score=s, evaluation=ev,
+                      history=history, evaluations=n_eval, runs=n_runs, wall_time=wall,
+                      seed=seed, backend=kind, workers=n_workers, stop=stop)

@@ -1,0 +1,237 @@
+"""Ordered parallel map over candidates: in-process, a local process pool, or Dask.
+
+All backends share one contract: ``backend.map(fn, items)`` returns
+``[fn(item) for item in items]`` in the order of ``items``, whatever order the
+workers finish in.  With a deterministic ``fn`` the three give identical
+results, so a computation's outcome never depends on where it ran.
+
+``fn`` must be picklable for the process pool (a module-level function or an
+instance of a module-level class); Dask pickles it with cloudpickle.  Workers
+live as long as the backend: open it once (a ``with`` block) and map many
+times, so start-up and the numba kernels' cache load are paid once per
+worker, not once per call.
+
+The local pool starts workers with the ``"spawn"`` method by default: forking
+a process whose numba or BLAS threads are running can deadlock the child.
+"""
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+import os
+import threading
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any, Callable, Iterable, Sequence
+
+__all__ = ["Backend", "SerialBackend", "ProcessBackend", "DaskBackend", "get_backend"]
+
+
+class Backend:
+    """Base of the backends: an ordered ``map`` and a lifetime (context manager)."""
+
+    #: Short name ("serial", "local", "dask").
+    kind = "base"
+
+    @property
+    def workers(self) -> int:
+        """Number of workers evaluating in parallel."""
+        raise NotImplementedError
+
+    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> list:
+        """``[fn(x) for x in items]``, computed by the workers, in input order."""
+        raise NotImplementedError
+
+    def close(self) -> None:
+        """Release the workers (idempotent)."""
+
+    def __enter__(self) -> "Backend":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(workers={self.workers})"
+
+
+class SerialBackend(Backend):
+    """Evaluate in the calling process, one item after the other.
+
+    Examples
+    --------
+    >>> SerialBackend().map(abs, [-1, 2, -3])
+    [1, 2, 3]
+    """
+
+    kind = "serial"
+
+    @property
+    def workers(self) -> int:
+        return 1
+
+    def map(self, fn, items):
+        return [fn(x) for x in items]
+
+
+def _warm_worker() -> None:
+    """Pool initializer: load the compiled simulation kernels from numba's cache."""
+    from .simulate import _kernel
+
+    _kernel.warm_up()
+
+
+#: Thread counts for the workers' math libraries.  Each worker evaluates one
+#: candidate on one core; OpenBLAS's own threads on the small eigenvalue
+#: problems of the stability checks would only compete with the other workers.
+SINGLE_THREADED = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+                   "MKL_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
+_ENV_LOCK = threading.Lock()
+
+
+@contextlib.contextmanager
+def _single_threaded_environment():
+    """Set :data:`SINGLE_THREADED` in ``os.environ`` while worker processes start."""
+    with _ENV_LOCK:
+        saved = {k: os.environ.get(k) for k in SINGLE_THREADED}
+        os.environ.update(SINGLE_THREADED)
+        try:
+            yield
+        finally:
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
+
+
+class ProcessBackend(Backend):
+    """A pool of worker processes on this machine, kept alive between calls.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Number of processes (default: the number of cores).
+    context : str
+        Multiprocessing start method, ``"spawn"`` (default) or ``"forkserver"``
+        (``"fork"`` is refused: see the module docstring).
+
+    Examples
+    --------
+    >>> with ProcessBackend(workers=2) as pool:
+    ...     pool.map(abs, [-1, 2, -3])
+    [1, 2, 3]
+    """
+
+    kind = "local"
+
+    def __init__(self, workers: int | None = None, context: str = "spawn"):
+        n = (os.cpu_count() or 1) if workers is None else workers
+        if not (isinstance(n, int) and n >= 1):
+            raise ValueError(f"workers must be a positive integer, got {workers!r}")
+        if context not in ("spawn", "forkserver"):
+            raise ValueError(f"context must be 'spawn' or 'forkserver', got {context!r} "
+                             "(forking a process with running threads can deadlock)")
+        self._n = n
+        with _single_threaded_environment():
+            self._pool = ProcessPoolExecutor(max_workers=n,
+                                             mp_context=multiprocessing.get_context(context),
+                                             initializer=_warm_worker)
+            # the pool spawns workers on demand: n tasks submitted at once start all n
+            # now, while the environment asks for single-threaded BLAS
+            for fut in [self._pool.submit(os.getpid) for _ in range(n)]:
+                fut.result()
+
+    @property
+    def workers(self) -> int:
+        return self._n
+
+    def map(self, fn, items):
+        if self._pool is None:
+            raise RuntimeError("the process pool is closed")
+        return list(self._pool.map(fn, list(items), chunksize=1))
+
+    def close(self):
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+
+class DaskBackend(Backend):
+    """Evaluate on a Dask distributed cluster.
+
+    Parameters
+    ----------
+    address : str or distributed.Client or distributed.LocalCluster, optional
+        A scheduler address (``"tcp://host:8786"``), a client, or a cluster.
+        None starts a ``LocalCluster`` of ``workers`` single-threaded worker
+        processes, closed again by :meth:`close`.
+    workers : int, optional
+        Worker count of that local cluster (default: the number of cores).
+
+    Examples
+    --------
+    >>> from distributed import LocalCluster
+    >>> with LocalCluster(n_workers=1, processes=False, threads_per_worker=1,
+    ...                   dashboard_address=None) as cluster:
+    ...     with DaskBackend(cluster) as dask:
+    ...         dask.map(abs, [-1, 2, -3])
+    [1, 2, 3]
+    """
+
+    kind = "dask"
+
+    def __init__(self, address: Any = None, workers: int | None = None):
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:  # pragma: no cover - depends on the environment
+            raise ImportError("the Dask backend needs the 'distributed' package: "
+                              "pip install robustdesign[dask]") from None
+        self._own: list = []
+        if address is None:
+            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1,
+                                   threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
+            self._own.append(cluster)
+            address = cluster
+        if isinstance(address, Client):
+            self.client = address
+        else:
+            self.client = Client(address)
+            self._own.insert(0, self.client)
+
+    @property
+    def workers(self) -> int:
+        info = self.client.scheduler_info()["workers"]
+        return sum(w.get("nthreads", 1) for w in info.values()) or 1
+
+    def map(self, fn, items):
+        items = list(items)
+        futures = self.client.map(fn, items, pure=False)
+        return self.client.gather(futures)
+
+    def close(self):
+        while self._own:
+            self._own.pop(0).close()
+
+
+def get_backend(backend: str | Backend = "local", workers: int | None = None,
+                address: Any = None) -> Backend:
+    """A backend by name: ``"serial"``, ``"local"`` (process pool) or ``"dask"``.
+
+    A :class:`Backend` instance is returned as it is.
+
+    Examples
+    --------
+    >>> get_backend("serial").map(len, ["ab", "c"])
+    [2, 1]
+    """
+    if isinstance(backend, Backend):
+        return backend
+    if backend == "serial":
+        return SerialBackend()
+    if backend == "local":
+        return ProcessBackend(workers)
+    if backend == "dask":
+        return DaskBackend(address, workers)
+    raise ValueError(f"unknown backend {backend!r}: use 'serial', 'local' or 'dask'")
+

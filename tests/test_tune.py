@@ -1,0 +1,193 @@
+"""Direct tuning: structures, the objective against the Evaluator, the optimizer's claims."""
+import math
+
+import numpy as np
+import pytest
+
+from robustdesign import DiscreteController
+from robustdesign.design import (PID, Biquad, LeadLag, Structure, TuneResult,
+                                 augmented_structure, pid_structure, tune)
+from robustdesign.design.tune import F_LINEAR, TuningObjective
+from robustdesign.evaluate import Evaluator, linearized_radii
+
+H = 5e-4
+#: A PID that meets every Mnom requirement (found by a short tuning run); only
+#: a starting point here, every figure about it is computed by the Evaluator.
+FEASIBLE_PID = dict(Kp=99.109, Ki=121.01, Kd=2.1698, Tf=0.0012286)
+
+
+# -- structures -------------------------------------------------------------------
+def test_pid_part_is_the_reference_pid(bench, pid):
+    """Tustin of Kp + Ki/s + Kd s/(1 + Tf s) from the definition's gains gives the
+    definition's own num_z / den_z."""
+    ref = bench.reference_controller
+    s = pid_structure(ref.Kp, ref.Ki, ref.Kd, ref.Tf, h=bench.h)
+    num, den = s.parts[0].tf(np.array(s.parts[0].values), bench.h)
+    np.testing.assert_allclose(num, ref.num_z, rtol=1e-12)
+    np.testing.assert_allclose(den, ref.den_z, rtol=1e-12, atol=1e-15)
+    w = np.logspace(0, 3.5, 7)
+    np.testing.assert_allclose(s.controller(s.x0).freqresp(w), pid.freqresp(w), rtol=1e-9)
+
+
+@pytest.mark.parametrize("f,zeta", [(12.0, 0.05), (40.0, 0.7), (5.0, 1.0), (8.0, 2.5)])
+def test_biquad_poles_are_matched_and_dc_gain_one(f, zeta):
+    """z-poles are exp(s h) of the continuous poles of s^2 + 2 zeta w s + w^2."""
+    b = Biquad(30.0, 0.2, f, zeta)
+    c = b.controller(np.array(b.values), H)
+    w = 2 * np.pi * f
+    s_poles = np.roots([1.0, 2 * zeta * w, w * w])
+    # compare characteristic polynomials: a double root (zeta = 1) is ill-conditioned
+    np.testing.assert_allclose(np.poly(c.A), np.real(np.poly(np.exp(s_poles * H))),
+                               rtol=0, atol=1e-12)
+    assert c.dc_gain() == pytest.approx(1.0, rel=1e-12)
+    assert np.abs(c.poles()).max() < 1
+
+
+def test_leadlag_phase_lead_between_corners():
+    """(1 + s/wz)/(1 + s/wp) with fz < fp: gain ratio fp/fz at high frequency."""
+    ll = LeadLag(10.0, 100.0)
+    c = ll.controller(np.array(ll.values), H)
+    g = c.freqresp(2 * np.pi * np.array([0.01, 31.6, 900.0]))
+    assert abs(g[0]) == pytest.approx(1.0, rel=1e-4)
+    assert np.angle(g[1]) > np.radians(45)          # continuous: 54.9 deg at sqrt(fz fp)
+    assert abs(g[2]) > 5.0                          # continuous limit 10, matched ZOH less
+
+
+def test_series_realization_is_the_product():
+    s = Structure((PID(100.0, 500.0, 1.5, 5e-4), Biquad(12.0, 0.05, 14.0, 0.4),
+                   LeadLag(20.0, 60.0)), H)
+    x = s.x0
+    c = s.controller(x)
+    assert c.order == s.order == 5 and s.n_params == 10
+    w = np.logspace(0, 3.3, 9)
+    product = np.ones_like(w, dtype=complex)
+    for part, v in zip(s.parts, s.values(x)):
+        product *= part.controller(v, H).freqresp(w)
+    np.testing.assert_allclose(c.freqresp(w), product, rtol=1e-9)
+
+
+def test_augmented_structure_starts_at_the_given_controller(pid):
+    s = augmented_structure(pid, freqs=[9.0, 15.0])
+    w = np.logspace(0, 3, 5)
+    np.testing.assert_allclose(s.controller(s.x0).freqresp(w), pid.freqresp(w), rtol=1e-9)
+    lo, hi = s.bounds
+    assert np.all(lo <= s.x0) and np.all(s.x0 <= hi)
+
+
+def test_structure_rejects_bad_coordinates():
+    s = pid_structure()
+    with pytest.raises(ValueError, match="expected 4 coordinates"):
+        s.controller(np.zeros(3))
+    with pytest.raises(ValueError, match="finite"):
+        s.controller(np.array([0.0, np.nan, 0.0, 0.0]))
+    with pytest.raises(ValueError, match="positive"):
+        PID(-1.0, 1.0, 1.0, 1e-3)
+
+
+# -- the objective agrees with the Evaluator ----------------------------------------------
+def test_objective_costs_are_the_evaluator_costs(bench, pid, pid_evaluation):
+    ref = bench.reference_controller
+    s = pid_structure(ref.Kp, ref.Ki, ref.Kd, ref.Tf, h=bench.h)
+    c1 = TuningObjective(s, "C1", bench)(s.x0)
+    assert c1.cost == pytest.approx(pid_evaluation.sets["nom"].V, rel=1e-9)
+    assert not c1.feasible and c1.violation > 0          # the PID does not settle in time
+    c2 = TuningObjective(s, "C2", bench)(s.x0)
+    want = (bench.cost.beta_1 * pid_evaluation.sets["M1"].V
+            + bench.cost.beta_2 * pid_evaluation.sets["M2"].V)
+    assert c2.cost == pytest.approx(want, rel=1e-9)
+    assert c2.sets["M2"] == pytest.approx(pid_evaluation.sets["M2"].V, rel=1e-9)
+
+
+def test_linear_screen_is_the_worst_linearized_radius(bench):
+    """The screen's radius equals the largest of checks.linearized_radii over every run."""
+    s = pid_structure(**FEASIBLE_PID, h=bench.h)
+    obj = TuningObjective(s, "C2", bench)
+    c = obj.controller(s.x0)
+    req = bench.requirements
+    want = max(r for name in bench.model_names("M1") + bench.model_names("M2")
+               for _, r in linearized_radii(bench.model(name), c, bench.h))
+    want = max([want] + [r for _, r in linearized_radii(bench.model(), c, bench.h,
+                                                        gain=req.gain_factor)]
+               + [r for _, r in linearized_radii(bench.model(), c, bench.h,
+                                                 delay=req.delay_test_samples)])
+    assert obj.radius(c) == pytest.approx(want, rel=1e-12)
+
+
+def test_unstable_candidate_is_rejected_without_simulation(bench, flipped_pid):
+    s = augmented_structure(flipped_pid, gain=False)
+    score = TuningObjective(s, "C1", bench)(s.x0)
+    assert score.stage == "linear" and score.runs == 0
+    assert score.f > F_LINEAR and score.radius > 1 and not score.feasible
+
+
+# -- the optimizer ---------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def small_run():
+    return tune(pid_structure(**FEASIBLE_PID), "C1", budget=17, popsize=8, sigma0=0.1,
+                seed=7, backend="serial", callback=None)
+
+
+def test_small_run_is_deterministic(small_run):
+    again = tune(pid_structure(**FEASIBLE_PID), "C1", budget=17, popsize=8, sigma0=0.1,
+                 seed=7, backend="serial", callback=None)
+    np.testing.assert_array_equal(again.x, small_run.x)
+    assert [g.best_f for g in again.history] == [g.best_f for g in small_run.history]
+    other = tune(pid_structure(**FEASIBLE_PID), "C1", budget=8, popsize=8, sigma0=0.1,
+                 seed=8, backend="serial", callback=None)
+    assert other.history[0].generation_best != small_run.history[0].generation_best
+
+
+def test_local_pool_gives_the_serial_run(small_run):
+    pooled = tune(pid_structure(**FEASIBLE_PID), "C1", budget=17, popsize=8, sigma0=0.1,
+                  seed=7, backend="local", workers=2, callback=None)
+    np.testing.assert_array_equal(pooled.x, small_run.x)
+    assert pooled.score == small_run.score and pooled.workers == 2
+
+
+def test_claims_hold_on_an_independent_evaluation(bench, small_run):
+    """The returned C1 meets what the result claims, judged by a fresh Evaluator,
+    and it is no worse than the feasible start."""
+    assert isinstance(small_run, TuneResult) and small_run.met
+    ev = Evaluator(bench, keep_signals=False).evaluate(small_run.controller, quick=True)
+    assert ev.failures == []
+    assert ev.nom.V == pytest.approx(small_run.cost, rel=1e-12)
+    s = pid_structure(**FEASIBLE_PID)
+    start = Evaluator(bench).evaluate(s.controller(s.x0), quick=True)
+    assert start.met and ev.nom.V <= start.nom.V
+    assert [g.evaluations for g in small_run.history] == [9, 17]
+    assert "met (Evaluator)" in small_run.table()
+
+
+def test_c2_claim_is_the_pair_verdict(bench):
+    """A tiny C2 run from the reference PID (which rings on M2:1): whatever it claims,
+    a fresh Evaluator on the pair (partner, C2) says the same."""
+    ref = bench.reference_controller
+    s = pid_structure(ref.Kp, ref.Ki, ref.Kd, ref.Tf, h=bench.h)
+    p = pid_structure(**FEASIBLE_PID)
+    partner = p.controller(p.x0)
+    res = tune(s, "C2", budget=5, popsize=4, seed=1, backend="serial", partner=partner,
+               callback=None)
+    ev = Evaluator(bench, keep_signals=False).evaluate(partner, res.controller)
+    assert res.met == ev.met and res.evaluation.failures == ev.failures
+    if not res.met:
+        assert ev.failures
+    assert res.evaluations == 5 and math.isfinite(res.score.f)
+
+
+def test_progress_callback_and_plot(bench):
+    seen = []
+    res = tune(pid_structure(**FEASIBLE_PID), "C1", budget=12, popsize=6, seed=3,
+               backend="serial", callback=seen.append)
+    assert [g.generation for g in seen] == [1, 2] and seen[-1].evaluations == 12
+    assert seen[-1].best_cost is not None and seen[-1].rate > 0
+    best = [g.best_f for g in seen]
+    assert best == sorted(best, reverse=True)                  # best-so-far never rises
+    fig = res.plot()
+    assert len(fig.axes) == 2
+
+
+def test_bad_arguments(bench):
+    with pytest.raises(ValueError, match="target"):
+        TuningObjective(pid_structure(), "C3", bench)
+    with pytest.raises(ValueError, match="samples at"):
+        TuningObjective(pid_structure(h=1e-3), "C1", bench)

@@ -298,12 +298,23 @@ class FamilyMember:
         >>> np.round(m.antiresonances(), 1)  # nominal model at k1_low
         array([ 18.3,  89.6, 261.5])
         """
+        z = self.antiresonance_zeros(output)
+        return np.sort(np.abs(z[z.imag > 0]))
+
+    def antiresonance_zeros(self, output: str = "y") -> np.ndarray:
+        """Finite transmission zeros (rad/s) of the continuous model from u to ``output``.
+
+        Examples
+        --------
+        >>> m = PlantFamily.from_benchmark(sets=("nom",))[0]
+        >>> m.antiresonance_zeros().size, m.antiresonance_zeros("z").size
+        (6, 5)
+        """
         if output not in OUTPUTS:
             raise ValueError(f"unknown output {output!r}; use 'y' or 'z'")
         c = self.continuous
         i = OUTPUTS.index(output)
-        z = _transmission_zeros(c.A, c.B[:, :1], c.C[i:i + 1], c.D[i:i + 1, :1])
-        return np.sort(np.abs(z[z.imag > 0]))
+        return _transmission_zeros(c.A, c.B[:, :1], c.C[i:i + 1], c.D[i:i + 1, :1])
 
 
 def _transmission_zeros(A, B, C, D) -> np.ndarray:

@@ -25,8 +25,8 @@ contains the delay).  For each member::
     Ms, Mt          peaks of |S| = |1/(1 + L)| and |T| = |L/(1 + L)|.
 
 Frequencies: a log grid from ``omega_min`` to the Nyquist frequency ``pi/h``
-(included: L is real there), densified around every lightly damped pole of
-plant and controller; each sign change on the grid is refined by Brent's
+(included: L is real there), densified around every lightly damped pole and
+zero of plant and controller; each sign change on the grid is refined by Brent's
 method on the exact response, each peak by bounded scalar minimization.
 Each member is cross-checked by closed-loop poles
 (:func:`robustdesign.analysis.discrete.closed_loop_matrix`): stability at
@@ -257,8 +257,9 @@ def frequency_grid(h: float, poles=(), omega_min: float = 1e-3, n: int = 3000) -
     h : float
         Sample time (s).
     poles : array_like
-        Discrete poles; each with ``0.5 < |z| < 1`` and ``0 < arg z < pi``
-        adds 81 points over +-10 half-bandwidths of its peak.
+        Discrete poles (or zeros); each with ``0.5 < |z| < 1`` and
+        ``0 < arg z < pi`` adds 81 points over +-10 half-bandwidths of its
+        peak (or dip).
     omega_min : float
         Lowest frequency (rad/s).
     n : int
@@ -375,6 +376,15 @@ def _checks(member, ctrl, up, lo, dm_samples, dm_omega) -> dict:
     return out
 
 
+def _resonant_points(ctrl, member) -> np.ndarray:
+    """Discrete poles and zeros of plant and controller, where L's phase moves fast."""
+    from .convert import zeros
+
+    plant_zeros = np.exp(np.concatenate([member.antiresonance_zeros()]) * member.h)
+    return np.concatenate([np.linalg.eigvals(member.discrete.A), plant_zeros, ctrl.poles(),
+                           zeros(ctrl) if ctrl.order else np.zeros(0)])
+
+
 def loop_margins(ctrl: DiscreteController, member: FamilyMember, omega=None,
                  check: bool = True) -> LoopMargins:
     """Margins of the loop ``L = C G z^-d`` of one family member.
@@ -386,7 +396,7 @@ def loop_margins(ctrl: DiscreteController, member: FamilyMember, omega=None,
     member : FamilyMember
     omega : array_like, optional
         The base grid (rad/s, up to ``pi/h``); default :func:`frequency_grid`
-        with the poles of plant and controller.
+        with the poles and zeros of plant and controller.
     check : bool
         Run the closed-loop pole cross-checks.
 
@@ -409,8 +419,7 @@ def loop_margins(ctrl: DiscreteController, member: FamilyMember, omega=None,
     ctrl.check_sample_time(member.h)
     L = _loop_function(ctrl, member)
     if omega is None:
-        plant_poles = np.linalg.eigvals(member.discrete.A)
-        omega = frequency_grid(member.h, np.concatenate([plant_poles, ctrl.poles()]))
+        omega = frequency_grid(member.h, _resonant_points(ctrl, member))
     omega = np.asarray(omega, dtype=float)
     if omega.ndim != 1 or omega.size < 2 or np.any(np.diff(omega) <= 0) or omega[0] <= 0:
         raise ValueError("omega must be an increasing 1-D grid of positive frequencies")

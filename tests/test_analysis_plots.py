@@ -1,0 +1,97 @@
+"""Analysis figures draw exactly what the result objects hold."""
+from __future__ import annotations
+
+import math
+
+import matplotlib
+import numpy as np
+import pytest
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from robustdesign.analysis import PlantFamily  # noqa: E402
+from robustdesign.analysis.margins import margins  # noqa: E402
+from robustdesign.plotting import plot_bode, plot_family_response, plot_nichols  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def family(bench):
+    return PlantFamily.from_benchmark(bench, sets=("nom", "M1"))
+
+
+@pytest.fixture(scope="module")
+def report(pid, family):
+    return margins(pid, family.nominal().k1_extremes())
+
+
+@pytest.fixture(autouse=True)
+def _close():
+    yield
+    plt.close("all")
+
+
+def test_family_amplitude_curves_like_paper_fig_4_5(family):
+    resp = family.k1_extremes().response(np.logspace(0, 3.5, 300))
+    fig = plot_family_response(resp)
+    lines = fig.axes[0].lines
+    assert len(lines) == 2 * 11                               # nom + M1:1..10, two slopes
+    mag = resp.magnitude_db()
+    for line in lines:
+        i = next(j for j, n in enumerate(resp.names)
+                 if line.get_label().startswith("Mnom" if resp.models[j] == "nom"
+                                                else resp.models[j] + ",")
+                 and f"= {resp.k1[j]:.4g}" in line.get_label())
+        assert line.get_linestyle() == ("-" if resp.segments[i] == 4 else "--")
+        assert np.allclose(line.get_ydata(), mag[i]) and np.allclose(line.get_xdata(), resp.omega)
+    # the motor acceleration curve is flat at 1/Jm above the modes (paper, Fig. 4)
+    nom_high = resp.names.index(family.nominal()[-1].name)
+    assert mag[nom_high, -1] == pytest.approx(-20 * np.log10(5e-3), abs=0.5)
+
+
+def test_family_plot_options(family):
+    resp = family.nominal().response(np.logspace(0, 3, 50))
+    assert len(plot_family_response(resp, segments=("high",)).axes[0].lines) == 1
+    assert len(plot_family_response(resp, segments=("all",)).axes[0].lines) == 5
+    with pytest.raises(ValueError, match="segments"):
+        plot_family_response(resp, segments=("mid",))
+
+
+def test_bode_marks_the_margins(report):
+    fig = plot_bode(report)
+    ax_m, ax_p = fig.axes
+    curves = [ln for ln in ax_m.lines if ln.get_label() in {m.name for m in report.members}]
+    assert len(curves) == len(report.members)
+    for lm, curve in zip(report.members, curves):
+        assert np.allclose(curve.get_ydata(), 20 * np.log10(np.abs(lm.L)))
+    marks = [(ln.get_xdata()[0], ln.get_ydata()[0]) for ln in ax_m.lines if ln.get_marker() == "v"]
+    want = [(g.omega, -20 * math.log10(g.value)) for lm in report.members
+            for g in lm.gain_crossings]
+    assert np.allclose(sorted(marks), sorted(want))
+    dots = [ln for ln in ax_p.lines if ln.get_marker() == "o"]
+    assert len(dots) == sum(len(lm.crossovers) for lm in report.members)
+
+
+def test_nichols_marks_critical_points_and_crossovers(report):
+    fig = report.plot("nichols")
+    ax = fig.axes[0]
+    crit = [ln.get_xdata()[0] for ln in ax.lines if ln.get_marker() == "x"]
+    assert -180 in crit and all((c + 180) % 360 == 0 for c in crit)
+    xo = [ln for ln in ax.lines if ln.get_marker() == "o"]
+    assert all(ln.get_ydata()[0] == 0 for ln in xo)
+    assert len(xo) == sum(len(lm.crossovers) for lm in report.members)
+    for lm in report.members:     # each crossover dot sits on the curve at phase PM - 180 + 360 k
+        for x in lm.crossovers:
+            assert any(abs(((ln.get_xdata()[0] + 180 - x.value) + 180) % 360 - 180) < 1.0
+                       for ln in xo)
+    with pytest.raises(ValueError, match="unknown kind"):
+        report.plot("polar")
+
+
+def test_plot_selected_members(report):
+    name = report.members[0].name
+    fig = plot_nichols(report, members=name)
+    assert [ln.get_label() for ln in fig.axes[0].lines if not ln.get_label().startswith("_")] \
+        == [name]
+    with pytest.raises(KeyError, match="no member"):
+        plot_bode(report, members="nom / k1=1")

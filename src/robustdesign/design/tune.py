@@ -44,8 +44,7 @@ from ..analysis.discrete import closed_loop_matrix, spectral_radius, zoh
 from ..benchmark import Benchmark, load_benchmark
 from ..controller import ControllerError, DiscreteController
 from ..evaluate import Evaluation, Evaluator
-from ..evaluate.checks import stability_of
-from ..evaluate.metrics import compute_metrics, set_cost, worst_metrics
+from ..evaluate.metrics import compute_metrics, has_limit_cycle, set_cost, worst_metrics
 from ..parallel import Backend, get_backend
 from ..simulate import Run, Simulator
 from .result import DesignResult
@@ -190,13 +189,15 @@ class TuningObjective:
 
     def _simulate(self, c: DiscreteController, r: float) -> Score:
         sim, _ = self._state()
-        req, metrics, rings = self.bench.requirements, {}, 0
+        req, m, metrics, rings = self.bench.requirements, self.bench.metrics, {}, 0
         for i, run in enumerate(self.runs):
             res = sim.run(run.model, c, run.gain, run.delay)
             if res.diverged:
                 return Score(F_SIMULATION * (1.0 + len(self.runs) - i), None, {}, math.inf, r,
                              "unstable", i + 1)
-            rings += not stability_of(res, sim.plant(run.model), self.bench).stable
+            # the linearized loops passed the screen; the nonlinear run may still ring
+            rings += has_limit_cycle(res.z, m.limit_cycle_window, m.limit_cycle_ref_window,
+                                     m.limit_cycle_max, m.limit_cycle_decay)
             if run.gain == 1.0 and run.delay is None:
                 band = req.band_M2 if run.model.startswith("M2") else req.band_nom_M1
                 metrics[run.model] = compute_metrics(res.z, res.u, sim.sequence.holding,

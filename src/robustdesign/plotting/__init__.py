@@ -5,6 +5,7 @@ Every function takes result objects and an optional matplotlib ``Figure`` (or
 """
 from .analysis import plot_bode, plot_family_response, plot_margins, plot_nichols
 from .evaluation import plot_evaluation, plot_sequence
+from .tune import plot_convergence
 
 __all__ = ["plot_evaluation", "plot_sequence", "plot_family_response", "plot_bode",
-           "plot_nichols", "plot_margins"]
+           "plot_nichols", "plot_margins", "plot_convergence"]

@@ -211,3 +211,27 @@ def test_family_freqresp_delay_and_shapes(family, bench):
         zz = np.exp(1j * omega * bench.h)
         ref = np.array([(Cy @ np.linalg.solve(zi * np.eye(8) - Ad, Bd))[0, 0] / zi for zi in zz])
         assert np.allclose(g[i], ref, rtol=1e-10)
+
+
+# -- documentation ---------------------------------------------------------------------
+def test_public_api_has_numpydoc_examples():
+    """Every public function, class and method of the analysis layer has a
+    docstring with an ``Examples`` section (run by pytest --doctest-modules)."""
+    import importlib
+    import inspect
+
+    missing = []
+    for modname in ("robustdesign.analysis.family", "robustdesign.analysis.convert",
+                    "robustdesign.analysis.margins", "robustdesign.plotting.analysis"):
+        mod = importlib.import_module(modname)
+        for name in mod.__all__:
+            obj = getattr(mod, name)
+            items = [(name, obj)]
+            if inspect.isclass(obj):
+                items += [(f"{name}.{k}", v) for k, v in vars(obj).items()
+                          if not k.startswith("_")]
+            for label, item in items:
+                f = item.fget if isinstance(item, property) else getattr(item, "__func__", item)
+                if callable(f) and "Examples" not in (inspect.getdoc(f) or ""):
+                    missing.append(f"{modname}.{label}")
+    assert missing == []

@@ -457,6 +457,13 @@ class Reduction:
         ``2 * sum`` of the discarded Hankel singular values: an upper bound of
         ``max_omega |C(e^{j w h}) - C_r(e^{j w h})|`` (Enns 1984; Al-Saggaf
         and Franklin 1987 for discrete time).
+
+    Examples
+    --------
+    >>> c = DiscreteController.from_tf([1.0, 0.2, 0.01], [1.0, -0.9, 0.2], 0.0005)
+    >>> r = balanced_truncation(c, 1)
+    >>> r.controller.order, r.n_unstable, r.hsv.size
+    (1, 0, 2)
     """
 
     controller: DiscreteController

@@ -127,12 +127,24 @@ class FamilyMember:
 
     @property
     def is_k1_low(self) -> bool:
-        """The softest gear segment (k1_low)."""
+        """The softest gear segment (k1_low).
+
+        Examples
+        --------
+        >>> [m.is_k1_low for m in PlantFamily.from_benchmark(sets=("nom",))]
+        [True, False, False, False, False]
+        """
         return self.segment == 0
 
     @property
     def is_k1_high(self) -> bool:
-        """The stiffest gear segment (k1_high)."""
+        """The stiffest gear segment (k1_high).
+
+        Examples
+        --------
+        >>> [m.is_k1_high for m in PlantFamily.from_benchmark(sets=("nom",))]
+        [False, False, False, False, True]
+        """
         return self.segment == self.n_segments - 1
 
     @classmethod
@@ -367,11 +379,30 @@ class FamilyResponse:
     discrete: bool
 
     def magnitude_db(self) -> np.ndarray:
-        """``20 log10 |response|``."""
+        """``20 log10 |response|``.
+
+        Examples
+        --------
+        >>> fam = PlantFamily.from_benchmark(sets=("nom",))
+        >>> r = fam.response([1e4], output="accel")       # far above the modes: 1 / Jm
+        >>> bool(np.allclose(r.magnitude_db(), -20 * np.log10(5e-3), atol=0.1))
+        True
+        """
         return 20 * np.log10(np.abs(self.response))
 
     def plot(self, segments=("low", "high"), ax=None):
-        """Amplitude curves, k1_high solid, k1_low dashed (paper, Fig. 4-6)."""
+        """Amplitude curves, k1_high solid, k1_low dashed (paper, Fig. 4-6).
+
+        Delegates to :func:`robustdesign.plotting.analysis.plot_family_response`.
+
+        Examples
+        --------
+        >>> import matplotlib
+        >>> matplotlib.use("Agg")
+        >>> r = PlantFamily.from_benchmark(sets=("nom",)).response(np.logspace(0, 3, 20))
+        >>> len(r.plot().axes[0].lines)
+        2
+        """
         from ..plotting.analysis import plot_family_response
 
         return plot_family_response(self, segments=segments, ax=ax)
@@ -460,12 +491,24 @@ class PlantFamily(Sequence):
 
     @property
     def names(self) -> list[str]:
-        """Member names in order."""
+        """Member names in order.
+
+        Examples
+        --------
+        >>> PlantFamily.from_benchmark(sets=("nom",)).names[:2]
+        ['nom / k1=16.7', 'nom / k1=37.52']
+        """
         return [m.name for m in self._members]
 
     @property
     def models(self) -> list[str]:
-        """Distinct model names in order."""
+        """Distinct model names in order.
+
+        Examples
+        --------
+        >>> PlantFamily.from_benchmark(sets=("nom", "M1")).models[:3]
+        ['nom', 'M1:1', 'M1:2']
+        """
         return list(dict.fromkeys(m.model for m in self._members))
 
     # -- subsets ----------------------------------------------------------------
@@ -503,11 +546,23 @@ class PlantFamily(Sequence):
                                 or m.segment - m.n_segments in segs))
 
     def nominal(self) -> "PlantFamily":
-        """The members of the nominal model (all its gear slopes)."""
+        """The members of the nominal model (all its gear slopes).
+
+        Examples
+        --------
+        >>> len(PlantFamily.from_benchmark(sets=("nom", "M2")).nominal())
+        5
+        """
         return self.filter(lambda m: m.model == "nom")
 
     def k1_extremes(self) -> "PlantFamily":
-        """The members at the softest (k1_low) and stiffest (k1_high) gear segment."""
+        """The members at the softest (k1_low) and stiffest (k1_high) gear segment.
+
+        Examples
+        --------
+        >>> PlantFamily.from_benchmark(sets=("nom",)).k1_extremes().names
+        ['nom / k1=16.7', 'nom / k1=100']
+        """
         return self.filter(lambda m: m.is_k1_low or m.is_k1_high)
 
     # -- frequency domain -------------------------------------------------------

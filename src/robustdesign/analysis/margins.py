@@ -70,6 +70,11 @@ class Crossing:
     ``omega`` in rad/s.  For a real-axis crossing ``value`` is the gain
     factor ``k = -1 / L(omega)`` that puts it on -1 (``k > 0``: negative real
     axis); for a crossover (``|L| = 1``) it is the phase margin in degrees.
+
+    Examples
+    --------
+    >>> Crossing(1271.2, 4.81).value
+    4.81
     """
 
     omega: float
@@ -110,6 +115,13 @@ class LoopMargins:
         missing when the margin is 0/inf).
     omega, L : ndarray
         The refined grid and the loop response on it (for plots).
+
+    Examples
+    --------
+    >>> from robustdesign import reference_pid
+    >>> lm = loop_margins(reference_pid(), PlantFamily.from_benchmark(sets=("nom",))[-1])
+    >>> round(lm.pm, 1), round(lm.dm_samples, 2), [round(g.value, 3) for g in lm.gain_crossings]
+    (14.6, 6.87, [0.214, 4.767])
     """
 
     name: str
@@ -140,7 +152,15 @@ class LoopMargins:
 
     @property
     def disk_gain_range(self) -> tuple[float, float]:
-        """Simultaneous gain range ``[(2-a)/(2+a), (2+a)/(2-a)]`` of the disk margin."""
+        """Simultaneous gain range ``[(2-a)/(2+a), (2+a)/(2-a)]`` of the disk margin.
+
+        Examples
+        --------
+        >>> from robustdesign import reference_pid
+        >>> lm = loop_margins(reference_pid(), PlantFamily.from_benchmark(sets=("nom",))[0])
+        >>> [round(g, 3) for g in lm.disk_gain_range]
+        [0.641, 1.561]
+        """
         a = self.disk_alpha
         if a >= 2:
             return 0.0, math.inf
@@ -148,16 +168,40 @@ class LoopMargins:
 
     @property
     def disk_phase(self) -> float:
-        """Simultaneous phase margin ``2 atan(alpha/2)`` of the disk margin (deg)."""
+        """Simultaneous phase margin ``2 atan(alpha/2)`` of the disk margin (deg).
+
+        Examples
+        --------
+        >>> from robustdesign import reference_pid
+        >>> lm = loop_margins(reference_pid(), PlantFamily.from_benchmark(sets=("nom",))[0])
+        >>> round(lm.disk_phase, 2)
+        24.71
+        """
         return math.degrees(2 * math.atan(self.disk_alpha / 2))
 
     @property
     def verified(self) -> bool:
-        """True when every closed-loop cross-check passed."""
+        """True when every closed-loop cross-check passed.
+
+        Examples
+        --------
+        >>> from robustdesign import reference_pid
+        >>> lm = loop_margins(reference_pid(), PlantFamily.from_benchmark(sets=("nom",))[0])
+        >>> lm.verified, sorted(lm.checks)
+        (True, ['delay', 'gm_lower', 'gm_upper'])
+        """
         return all(self.checks.values())
 
     def row(self) -> str:
-        """One table row (see :meth:`MarginReport.table`)."""
+        """One table row (see :meth:`MarginReport.table`).
+
+        Examples
+        --------
+        >>> from robustdesign import reference_pid
+        >>> lm = loop_margins(reference_pid(), PlantFamily.from_benchmark(sets=("nom",))[0])
+        >>> lm.row().split()[:6]
+        ['nom', '/', 'k1=16.7', 'yes', '-11.31', '13.65']
+        """
         lo, hi = (_db(k) for k in (self.gm_lower, self.gm_upper))
         return (f"{self.name:<18} {'yes' if self.stable else 'NO':>6} {lo:>7} {hi:>7} "
                 f"{self.pm:7.2f} {1e3 * self.dm:7.3f} {self.dm_samples:7.2f} "
@@ -202,7 +246,14 @@ class MarginReport:
 
     @property
     def all_stable(self) -> bool:
-        """Every member's closed loop is stable."""
+        """Every member's closed loop is stable.
+
+        Examples
+        --------
+        >>> from robustdesign import reference_pid
+        >>> margins(reference_pid(), PlantFamily.from_benchmark(sets=("nom",))[0]).all_stable
+        True
+        """
         return all(m.stable for m in self.members)
 
     def __getitem__(self, name: str) -> LoopMargins:
@@ -230,7 +281,15 @@ class MarginReport:
         return out
 
     def table(self) -> str:
-        """The report as text: one row per member, then the worst case."""
+        """The report as text: one row per member, then the worst case.
+
+        Examples
+        --------
+        >>> from robustdesign import reference_pid
+        >>> rep = margins(reference_pid(), PlantFamily.from_benchmark(sets=("nom",))[0])
+        >>> rep.table().splitlines()[1].split()[:4]
+        ['member', 'stable', 'GMlo', 'dB']
+        """
         lines = [f"margins of {self.controller!r} (L = C G z^-d, {len(self.members)} loops)",
                  _HEADER, "-" * len(_HEADER)]
         lines += [m.row() for m in self.members]
@@ -242,7 +301,24 @@ class MarginReport:
     __str__ = table
 
     def plot(self, kind: str = "bode", members=None, fig=None):
-        """Bode or Nichols chart with the margins marked (``plotting.analysis``)."""
+        """Bode or Nichols chart with the margins marked (``plotting.analysis``).
+
+        Parameters
+        ----------
+        kind : {"bode", "nichols"}
+        members : str or list of str, optional
+            Member names to draw (default: all).
+        fig : matplotlib Figure, optional
+
+        Examples
+        --------
+        >>> import matplotlib
+        >>> matplotlib.use("Agg")
+        >>> from robustdesign import reference_pid
+        >>> rep = margins(reference_pid(), PlantFamily.from_benchmark(sets=("nom",))[0])
+        >>> len(rep.plot().axes)
+        2
+        """
         from ..plotting.analysis import plot_margins
 
         return plot_margins(self, kind=kind, members=members, fig=fig)

@@ -49,7 +49,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.optimize
 
 from ..controller import DiscreteController
 from ._response import ss_response
@@ -374,6 +373,8 @@ def _loop_function(ctrl: DiscreteController, member: FamilyMember):
 
 def _roots(f, omega, values):
     """Refined roots of a real function from the sign changes of ``values`` on ``omega``."""
+    import scipy.optimize  # deferred: the evaluator imports this package
+
     out = []
     s = np.sign(values)
     for i in np.nonzero(s[:-1] * s[1:] < 0)[0]:
@@ -385,6 +386,8 @@ def _roots(f, omega, values):
 
 def _peak(g, omega, values):
     """``(max, argmax)`` of ``g`` refined around the grid maximum."""
+    import scipy.optimize
+
     i = int(np.argmax(values))
     if 0 < i < omega.size - 1:
         res = scipy.optimize.minimize_scalar(lambda w: -g(w), bounds=(omega[i - 1], omega[i + 1]),

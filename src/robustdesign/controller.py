@@ -197,11 +197,14 @@ class DiscreteController:
         return float((self.C @ x + self.D)[0, 0])
 
     def to_control(self):
-        """The python-control ``StateSpace`` (a copy)."""
+        """The python-control ``StateSpace`` (a copy).
+
+        python-control forbids "." in system names, so its name has "_" for ".".
+        """
         import control
 
         return control.ss(np.array(self.A), np.array(self.B), np.array(self.C),
-                          np.array(self.D), self.dt, name=self.name)
+                          np.array(self.D), self.dt, name=self.name.replace(".", "_"))
 
     def check_sample_time(self, h: float) -> None:
         """Raise :class:`ControllerError` unless ``dt`` equals ``h``."""

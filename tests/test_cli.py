@@ -12,7 +12,6 @@ import re
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
 from robustdesign.cli import main

@@ -101,10 +101,10 @@ def test_perturbed_model_scales_the_nominal_by_its_csv_factors(bench, raw, csv_r
     plant = bench.model("M2:1")
     nominal = raw["plant"]
     for key in ("Jm", "Ja1", "Ja2", "Ja3", "k2", "k3", "d1", "d2", "d3", "fm"):
-        assert plant.params.__getattribute__(key) == pytest.approx(nominal[key] * f[key],
+        assert getattr(plant.params, key) == pytest.approx(nominal[key] * f[key],
                                                                    rel=1e-15)
     for key in ("fa1", "fa2", "fa3"):
-        assert plant.params.__getattribute__(key) == pytest.approx(nominal[key] * f["fa"])
+        assert getattr(plant.params, key) == pytest.approx(nominal[key] * f["fa"])
     for key in ("n", "l1", "l2", "l3", "Td"):
         assert getattr(plant.params, key) == nominal[key]
     # k1 scales every torque of the curve; the breakpoints stay
@@ -134,7 +134,7 @@ def test_sequence_steps_pulses_and_holding_level(bench, sequence):
 @pytest.mark.parametrize("channel, start, amplitude, level",
                          [("w", 6.0, 2.0, 10.0), ("v", 24.0, 1.0, 5.0)])
 def test_chirp_follows_the_phase_formula(bench, sequence, channel, start, amplitude, level):
-    h, f0, f1, tc = bench.h, 1.0, 40.0, 4.0
+    h, f0, f1, tc = bench.h, 1.0, 40.0, 4.0        # BENCHMARK.md: 1 -> 40 Hz over 4 s
     k0 = int(round(start / h))
     tau = np.arange(int(tc / h)) * h
     phase = 2 * np.pi * (f0 * tau + (f1 - f0) * tau ** 2 / (2 * tc))

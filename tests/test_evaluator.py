@@ -10,7 +10,6 @@ plant written from BENCHMARK.md's equations.
 from __future__ import annotations
 
 import json
-import math
 import re
 import warnings
 
@@ -26,6 +25,9 @@ from robustdesign.evaluate import Evaluator, linearized_radii
 # -- the reference PID -----------------------------------------------------------
 
 def test_reference_pid_scores_the_published_values(pid_evaluation, published):
+    # V_nom = 100.0 +- 0.3: issue 2.  V = 210.9: issue 8 states it for this definition
+    # (BENCHMARK.md rounds it to "the reference PID's 211").  V1 = 111.6 and V2 = 131.0
+    # are the lead's figures, held loosely (see tests/data/reference_pid.toml).
     ev = pid_evaluation
     for key, got in (("V_nom", ev.nom.V), ("V1", ev.sets["M1"].V), ("V2", ev.sets["M2"].V),
                      ("V", ev.V)):
@@ -58,7 +60,7 @@ def test_costs_and_worst_cases_recomputed_from_the_models(bench, pid_evaluation)
     assert ev.V == pytest.approx(0.6 * v_nom + 1.0 * v["M1"] + 0.3 * v["M2"], rel=1e-13)
 
 
-def _late_ring(z, bench):
+def _late_ring(z):
     """Independent limit-cycle test of BENCHMARK.md on z (m)."""
     late, ref = np.ptp(z[92000:94000]), np.ptp(z[84000:86000])
     return late >= 10e-6 and late >= 0.5 * ref
@@ -69,7 +71,7 @@ def test_requirement_verdicts_recomputed_from_the_metrics(bench, pid_evaluation)
     expected = set()
     for name, m in ev.models.items():
         pretty = "Mnom" if name == "nom" else name
-        ring = _late_ring(m.result.z, bench)
+        ring = _late_ring(m.result.z)
         assert m.stable == (not ring and m.result.diverged_at is None), name
         if ring:
             expected.add(f"unstable: model {pretty} ({'C1' if name == 'nom' else 'C2'})")
@@ -91,7 +93,7 @@ def test_requirement_verdicts_recomputed_from_the_metrics(bench, pid_evaluation)
 
 def test_pid_on_the_soft_m2_corner_is_a_limit_cycle(bench, pid_evaluation):
     m = pid_evaluation.models["M2:1"]
-    assert _late_ring(m.result.z, bench) and not m.stable
+    assert _late_ring(m.result.z) and not m.stable
     assert m.stability.limit_cycle_pp == pytest.approx(np.ptp(m.result.z[92000:94000]))
     assert "limit cycle of" in m.stability.reason()
 

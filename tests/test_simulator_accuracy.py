@@ -171,19 +171,14 @@ def _slice_metrics(z, u, holding, case: Case, band: float, h: float) -> dict[str
 
 
 @pytest.fixture(scope="module", params=CASES, ids=[c.name for c in CASES])
-def case_runs(request, bench):
+def case_runs(request, bench, pid):
     case = request.param
     seq = _sequence(bench, case)
     ref = reference_loop(case.model, seq, case.gain, case.delay)
-    runs = {s: Simulator(bench, sequence=seq, substeps=s).run(case.model, _pid(bench),
-                                                             case.gain, case.delay)
+    runs = {s: Simulator(bench, sequence=seq, substeps=s).run(case.model, pid, case.gain,
+                                                             case.delay)
             for s in (2, 8)}
     return case, seq, ref, runs
-
-
-def _pid(bench):
-    from robustdesign import reference_pid
-    return reference_pid(bench)
 
 
 def test_every_metric_agrees_to_a_tenth_of_a_percent(case_runs):

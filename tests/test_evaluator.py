@@ -60,6 +60,38 @@ def test_costs_and_worst_cases_recomputed_from_the_models(bench, pid_evaluation)
     assert ev.V == pytest.approx(0.6 * v_nom + 1.0 * v["M1"] + 0.3 * v["M2"], rel=1e-13)
 
 
+# BENCHMARK.md's event table in seconds: (start, stop) of e1..e8; Ts on e1, e3, e5, e7
+WINDOWS_S = [(1, 6), (6, 11), (11, 16), (16, 19), (19, 24), (24, 29), (29, 34), (34, 37)]
+
+
+def _metrics_from_the_text(z, u, band):
+    """The fifteen metrics written again from BENCHMARK.md ("Metrics"), h = 0.5 ms."""
+    k = lambda t: int(round(t / 0.5e-3))                       # noqa: E731
+    out = {f"e{i + 1}": 1e3 * np.ptp(z[k(a):k(b)]) for i, (a, b) in enumerate(WINDOWS_S)}
+    for j, i in enumerate((0, 2, 4, 6)):
+        seg = z[k(WINDOWS_S[i][0]):k(WINDOWS_S[i][1])]
+        outside = np.flatnonzero(np.abs(seg - seg[-1000:].mean()) > band)
+        last = outside[-1] if outside.size else None
+        out[f"Ts{j + 1}"] = (0.0 if last is None else 5.0 if last >= seg.size - 1000
+                             else (last + 1) * 0.5e-3)
+    t = np.arange(z.size) * 0.5e-3
+    s = np.where((t >= 1) & (t < 11), 10.0, 0.0) + np.where((t >= 19) & (t < 29), 5.0, 0.0)
+    out["TNOISE"] = np.ptp(u[400:2000])
+    out["TMAX"] = np.abs(u).max()
+    out["TRMS"] = np.sqrt(np.mean((u + s) ** 2))
+    return out
+
+
+@pytest.mark.parametrize("model", ["nom", "M1:1", "M1:7", "M2:3", "M2:9"])
+def test_metrics_of_real_runs_match_the_text_of_benchmark_md(pid_evaluation, model):
+    m = pid_evaluation.models[model]
+    band = 0.3e-3 if model.startswith("M2") else 0.1e-3           # paper, section 7
+    want = _metrics_from_the_text(m.result.z, m.result.u, band)
+    assert set(want) == set(m.metrics)
+    for key, value in want.items():
+        assert m.metrics[key] == pytest.approx(value, rel=1e-12, abs=1e-15), key
+
+
 def _late_ring(z):
     """Independent limit-cycle test of BENCHMARK.md on z (m)."""
     late, ref = np.ptp(z[92000:94000]), np.ptp(z[84000:86000])

@@ -18,7 +18,8 @@ import pytest
 
 import robustdesign as rd
 from robustdesign.cli import main as cli_main
-from robustdesign.report import build_report, collect, discover_designs
+from robustdesign.report import (build_report, collect, discover_designs, report_figures,
+                                 write_report)
 
 CHROMIUM, DRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
 
@@ -45,10 +46,27 @@ def designs(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="module")
-def report_dir(designs, tmp_path_factory) -> Path:
+def data(designs):
+    return collect(designs)
+
+
+@pytest.fixture(scope="module")
+def report_dir(data, tmp_path_factory) -> Path:
+    """The report as ``build_report`` writes it (collect, draw, write)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
     out = tmp_path_factory.mktemp("report")
-    build_report(out, designs)
+    write_report(data, report_figures(data), out)
     return out
+
+
+def test_build_report_entry_point(tmp_path):
+    """``build_report`` on an empty designs folder: the reference PID alone."""
+    index = build_report(tmp_path / "out", tmp_path / "no-designs")
+    results = json.loads((index.parent / "results.json").read_text())
+    assert list(results["designs"]) == ["reference PID"]
+    assert "reference PID" in index.read_text()
 
 
 def test_discovery_pairs_files(designs):
@@ -58,7 +76,9 @@ def test_discovery_pairs_files(designs):
 
 
 def test_report_files_written(report_dir):
-    for stem in ("sequence", "time_responses", "controllers_c2", "cost_terms"):
+    for stem in ("family_nom", "family_M1", "family_M2", "sequence", "time_responses",
+                 "controllers_c2", "cost_terms", "nichols_reference_pid", "nichols_soft",
+                 "nichols_stiff"):
         for ext in ("png", "svg"):
             assert (report_dir / f"{stem}.{ext}").stat().st_size > 1000
     html = (report_dir / "index.html").read_text()
@@ -96,14 +116,13 @@ def test_published_values_beside_ours(report_dir):
         assert abs(v - t["V"]) <= 0.06 + 1e-9
 
 
-def test_figures_have_content(designs):
+def test_figures_have_content(data):
     """Axes labelled with units, one line per design, legends naming the designs."""
     import matplotlib
 
     matplotlib.use("Agg")
     from robustdesign.plotting.report import plot_controller_bode, plot_time_responses
 
-    data = collect(designs)
     names = [d.name for d in data.designs]
     fig = plot_time_responses(data.designs)
     for ax in fig.axes:
@@ -155,7 +174,7 @@ def test_report_renders_in_headless_chromium(report_dir):
         driver.get((report_dir / "index.html").as_uri())
         images = driver.execute_script(
             "return Array.from(document.images).map(i => [i.src, i.complete, i.naturalWidth])")
-        assert len(images) == 4
+        assert len(images) == 10
         for src, complete, width in images:
             assert complete and width > 0, f"image did not load: {src}"
         rows = driver.execute_script(

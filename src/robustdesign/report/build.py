@@ -14,12 +14,23 @@ __all__ = ["report_figures", "build_report"]
 def report_figures(data: ReportData) -> dict[str, tuple[object, str]]:
     """The report's figures: file stem -> (figure, caption), in display order."""
     from ..plotting import plot_sequence
+    from ..plotting.analysis import plot_family_response
     from ..plotting.report import plot_controller_bode, plot_cost_terms, plot_time_responses
     from ..simulate import build_sequence
 
     bench = data.bench
     reference = dict(zip(bench.metrics.order, bench.cost.reference))
-    return {
+    fam = data.family
+    figures = {
+        "family_nom": (plot_family_response(fam.nominal().k1_extremes().response()),
+                       "Amplitude of motor acceleration over torque for Mnom: k1_high solid, "
+                       "k1_low dashed (paper, Fig. 4)"),
+        "family_M1": (plot_family_response(fam.select(set="M1").k1_extremes().response(),
+                                           segments=("high",)),
+                      "The same for every model of M1 at k1_high (paper, Fig. 5)"),
+        "family_M2": (plot_family_response(fam.select(set="M2").k1_extremes().response(),
+                                           segments=("high",)),
+                      "The same for every model of M2 at k1_high (paper, Fig. 6)"),
         "sequence": (plot_sequence(build_sequence(bench)),
                      "Disturbance sequence: torques on the motor (w) and the tool (v) "
                      "(paper, Fig. 7)"),
@@ -31,6 +42,17 @@ def report_figures(data: ReportData) -> dict[str, tuple[object, str]]:
         "cost_terms": (plot_cost_terms(data.designs, reference),
                        "Terms of V_nom relative to the reference PID (1 = PID)"),
     }
+    for d in data.designs:
+        figures[f"nichols_{_slug(d.name)}"] = (
+            d.nominal_margins.plot("nichols"),
+            f"Nichols chart of {d.name} C2 on Mnom at k1_low and k1_high, gain-margin "
+            "crossings (triangles) and crossovers (circles) marked")
+    return figures
+
+
+def _slug(name: str) -> str:
+    """A file-name-safe form of a design name."""
+    return "".join(ch if ch.isalnum() else "_" for ch in name).strip("_").lower()
 
 
 def build_report(out: str | Path = "reports", designs_dir: str | Path = "designs/controllers",

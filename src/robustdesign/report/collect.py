@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import re
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Callable
@@ -23,9 +23,17 @@ except ModuleNotFoundError:  # pragma: no cover
 
 from ..benchmark import Benchmark, load_benchmark
 from ..controller import DiscreteController, load_controller, reference_pid
+from ..analysis import MarginReport, PlantFamily, margins
 from ..evaluate import Evaluation, Evaluator, set_cost
 
-__all__ = ["DesignEntry", "ReportData", "discover_designs", "collect", "load_published"]
+__all__ = ["DesignEntry", "ReportData", "discover_designs", "collect", "load_published",
+           "worst_margins"]
+
+#: Quantities of the margin table: key of ``MarginReport.worst()`` -> (label, scale).
+MARGIN_COLUMNS = {"gm_lower": ("GM lower [dB]", "db"), "gm_upper": ("GM upper [dB]", "db"),
+                  "pm": ("PM [deg]", 1.0), "dm": ("DM [ms]", 1e3),
+                  "disk_alpha": ("disk alpha [-]", 1.0), "ms": ("Ms [-]", 1.0),
+                  "mt": ("Mt [-]", 1.0)}
 
 _PAIR = re.compile(r"^(?P<name>.+)_(?P<which>C[12])\.(json|mat)$")
 
@@ -40,7 +48,8 @@ class DesignEntry:
     files: dict[str, str]
     evaluation: Evaluation
     worst_model: str
-    margins: dict | None = None
+    margins: MarginReport | None = None
+    nominal_margins: MarginReport | None = None
 
     @property
     def orders(self) -> dict[str, int]:
@@ -57,15 +66,16 @@ class ReportData:
     published: dict
     frequency_hz: np.ndarray
     c2_response: dict[str, np.ndarray]
+    family: PlantFamily
     seconds: float = 0.0
-    extras: dict = field(default_factory=dict)
 
     def results(self) -> dict:
         """The ``results.json`` document: per design the ``evaluate --json`` shape."""
         return {
             "definition": self.bench.definition,
             "designs": {d.name: {"files": d.files, "orders": d.orders,
-                                 "worst_model": d.worst_model, "margins": d.margins,
+                                 "worst_model": d.worst_model,
+                                 "margins": worst_margins(d.margins),
                                  "evaluation": d.evaluation.to_dict()}
                         for d in self.designs},
             "published": self.published,
@@ -100,6 +110,26 @@ def load_published() -> dict:
     return tomllib.loads(path.read_text())
 
 
+def worst_margins(report: MarginReport | None) -> dict | None:
+    """Worst margins over the family in the report's units, with the members.
+
+    ``{quantity label: {"value": float | None, "member": str}}``; gain
+    margins in dB (None where there is none: 0 or infinite factor).
+    """
+    if report is None:
+        return None
+    worst, out = report.worst(), {}
+    for key, (label, scale) in MARGIN_COLUMNS.items():
+        value, member = worst[key]
+        if scale == "db":
+            value = 20 * np.log10(value) if 0 < value < np.inf else None
+        else:
+            value = value * scale
+        out[label] = {"value": None if value is None or np.isnan(value) else float(value),
+                      "member": member}
+    return out
+
+
 def _worst_model(ev: Evaluation, bench: Benchmark) -> str:
     """The C2 model (M1 or M2) whose own cost ``V_set`` is the highest."""
     scored = [(set_cost(m.metrics, bench) if m.metrics else np.inf, name)
@@ -108,8 +138,7 @@ def _worst_model(ev: Evaluation, bench: Benchmark) -> str:
 
 
 def collect(designs_dir: str | Path, bench: Benchmark | None = None,
-            progress: Callable[[str, int, int], None] | None = None,
-            margins: Callable | None = None) -> ReportData:
+            progress: Callable[[str, int, int], None] | None = None) -> ReportData:
     """Evaluate the reference PID and every design found in ``designs_dir``.
 
     Parameters
@@ -120,8 +149,9 @@ def collect(designs_dir: str | Path, bench: Benchmark | None = None,
         The definition (default: the shipped one).
     progress : callable, optional
         ``progress(design, done, total)`` after each design.
-    margins : callable, optional
-        ``margins(entry_c2) -> dict`` of worst-case margins for the table.
+
+    Each C2 gets its margins over the whole family (every model x every
+    gear slope) and over Mnom's extreme gear slopes (for the Nichols charts).
     """
     t0 = time.perf_counter()
     bench = bench if bench is not None else load_benchmark()
@@ -135,14 +165,17 @@ def collect(designs_dir: str | Path, bench: Benchmark | None = None,
         pairs.append((name, c1.with_name(f"{name} C1"), c2.with_name(f"{name} C2"),
                       {k: str(p) for k, p in paths.items()}))
     evaluator = Evaluator(bench, keep_signals=True)
+    family = PlantFamily.from_benchmark(bench)
+    nominal = family.nominal().k1_extremes()
     entries = []
     for i, (name, c1, c2, files) in enumerate(pairs):
         ev = evaluator.evaluate(c1, c2)
         entries.append(DesignEntry(name, c1, c2, files, ev, _worst_model(ev, bench),
-                                   margins(c2) if margins else None))
+                                   margins(c2, family, check=False),
+                                   margins(c2, nominal, check=False)))
         if progress:
             progress(name, i + 1, len(pairs))
     f = np.logspace(-1, np.log10(0.5 / bench.h), 600)
     response = {d.name: d.c2.freqresp(2 * np.pi * f) for d in entries}
-    return ReportData(bench, entries, load_published(), f, response,
+    return ReportData(bench, entries, load_published(), f, response, family,
                       time.perf_counter() - t0)

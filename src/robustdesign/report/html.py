@@ -124,19 +124,21 @@ def _requirements_table(data) -> str:
 
 
 def _margins_table(data) -> str:
-    keys = []
-    for d in data.designs:
-        for k in (d.margins or {}):
-            if k not in keys:
-                keys.append(k)
+    from .collect import MARGIN_COLUMNS, worst_margins
+
+    labels = [label for label, _ in MARGIN_COLUMNS.values()]
     rows = []
     for d in data.designs:
-        m = d.margins or {}
-        rows.append([html.escape(d.name), str(d.orders["C1"]), str(d.orders["C2"])]
-                    + [html.escape(str(m.get(k, "&ndash;"))) if not isinstance(m.get(k), float)
-                       else _num(m[k], 3) for k in keys])
-    return _table("margins", "Controller orders and worst-case margins of C2 over the family",
-                  ["design", "order C1", "order C2"] + [html.escape(k) for k in keys], rows)
+        worst = worst_margins(d.margins) or {}
+        cells = []
+        for label in labels:
+            w = worst.get(label)
+            cells.append("&ndash;" if w is None else
+                         f"{_num(w['value'], 2)}<br><small>{html.escape(w['member'])}</small>")
+        rows.append([html.escape(d.name), str(d.orders["C1"]), str(d.orders["C2"])] + cells)
+    return _table("margins", "Controller orders and worst-case margins of C2 over the family "
+                  "(every model x every gear slope; the member attaining each is named)",
+                  ["design", "order C1", "order C2"] + labels, rows)
 
 
 def _figure(fig_id: str, name: str, caption: str) -> str:

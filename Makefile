@@ -4,6 +4,10 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
+# small matrices everywhere: one BLAS thread each (the simulator runs its own threads)
+export OPENBLAS_NUM_THREADS ?= 1
+export OMP_NUM_THREADS ?= 1
+
 .PHONY: setup test report bench clean
 
 $(STAMP): pyproject.toml

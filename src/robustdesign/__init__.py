@@ -4,8 +4,13 @@ from .controller import (ControllerError, DiscreteController, NonlinearControlle
                          load_controller, reference_pid)
 from .plant import LinearPlant, Plant
 from .simulate import Run, RunResult, Sequence, Simulator, build_sequence
+from .analysis import (FamilyMember, MarginReport, PlantFamily, balanced_truncation, c2d, d2c,
+                       fractional_delay, margins)
+from .evaluate import Evaluation, Evaluator, evaluate
 
 __all__ = ["DefinitionError", "load_benchmark", "ControllerError", "DiscreteController",
            "NonlinearController", "load_controller", "reference_pid", "LinearPlant", "Plant",
-           "Run", "RunResult", "Sequence", "Simulator", "build_sequence"]
+           "Run", "RunResult", "Sequence", "Simulator", "build_sequence",
+           "FamilyMember", "MarginReport", "PlantFamily", "balanced_truncation", "c2d", "d2c",
+           "fractional_delay", "margins", "Evaluation", "Evaluator", "evaluate"]
 __version__ = "0.1.0"

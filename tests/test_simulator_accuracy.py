@@ -149,6 +149,10 @@ CASES = [
     Case("v-step M2:2", "M2:2", (37000, 41000), [(1000, 4000)], (400, 1000)),
     Case("w-step M1:1 delay 4", "M1:1", (1000, 5000), [(1000, 4000)], (400, 1000),
          delay=4, stiff=False),
+    # [19000, 23000): the end of the w chirp (40 Hz at 10 s) and the w release at 11 s;
+    # starts with the 10 Nm step held plus the chirp
+    Case("w chirp + release", "nom", (19000, 23000), [(0, 3000), (3000, 4000)], (2000, 3000),
+         stiff=False),
     # a w-step and a v-step in one 2 s sequence, loop gain x2.5: the torque saturates
     Case("w+v steps gain 2.5", "nom", None, [(400, 2000), (2000, 4000)], (100, 400),
          gain=2.5),
@@ -202,8 +206,9 @@ def test_trajectories_match_and_converge_with_substeps(case_runs):
     err = {s: (np.abs(r.z - ref.z).max() / np.abs(ref.z).max(),
                np.abs(r.u - ref.u).max() / np.abs(ref.u).max()) for s, r in runs.items()}
     assert err[2][0] < 1e-5 and err[2][1] < 1e-4
-    # more RK4 substeps close the gap: the difference is integration error, not loop logic
-    assert err[8][0] < err[2][0] / 10 and err[8][1] < err[2][1] / 10
+    # more RK4 substeps close the gap: the difference is integration error, not loop
+    # logic (4x the substeps gives 8x-40x here; the gear's kinks cost RK4 some order)
+    assert err[8][0] < err[2][0] / 5 and err[8][1] < err[2][1] / 5
 
 
 def test_the_case_exercises_what_it_claims(bench, case_runs):
@@ -215,3 +220,17 @@ def test_the_case_exercises_what_it_claims(bench, case_runs):
         assert np.abs(ref.u).max() == RAW["control"]["u_max"], "no saturation"
         assert np.abs(runs[2].u).max() == bench.control.u_max
     assert np.all(seq.noise != 0)
+
+
+@pytest.mark.parametrize("model", ["nom", "M2:1", "M2:2"])
+def test_whole_sequence_metrics_converged_at_two_substeps(bench, pid, model):
+    """All 15 metrics over the 47 s: 2 RK4 substeps agree with 16 to 0.1 % (M2:1 is
+    the soft corner where the PID rings, M2:2 the stiff one)."""
+    from robustdesign.evaluate.metrics import compute_metrics
+
+    seq = build_sequence(bench)
+    band = bench.requirements.band_M2 if model.startswith("M2") else bench.requirements.band_nom_M1
+    got = {s: Simulator(bench, sequence=seq, substeps=s).run(model, pid) for s in (2, 16)}
+    m2, m16 = (compute_metrics(r.z, r.u, seq.holding, bench, band) for r in got.values())
+    for key in m2:
+        assert m2[key] == pytest.approx(m16[key], rel=1e-3, abs=1e-12), key

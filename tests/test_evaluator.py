@@ -152,6 +152,8 @@ def test_flipped_pid_is_unstable_everywhere_and_stops_early(bench, evaluator, fl
         assert m.stability.radius > 1.0                      # linearized loop unstable too
     assert sum("diverged at t =" in f for f in ev.failures) == 25
     assert ev.V is None and all(s.V is None for s in ev.sets.values())
+    table = ev.table()                                    # the table prints, metrics as "-"
+    assert "stability: 0/21 models stable" in table and "diverged at t =" in table
     doc = json.loads(ev.to_json())                        # still valid, NaN-free JSON
     assert doc["V"] is None and doc["models"]["M2:3"] == {"metrics": None, "stable": False}
 
@@ -268,3 +270,24 @@ def test_closed_loop_poles_match_python_control(bench, pid, gain, delay, which):
 def test_flipped_pid_has_an_unstable_pole(bench, flipped_pid):
     radii = linearized_radii(bench.model(), flipped_pid, bench.h)
     assert all(r > 1.0 for _, r in radii)
+
+
+def test_linearized_check_alone_can_make_a_run_unstable(bench, evaluator):
+    """A proportional controller u = 100 e: its nonlinear run stays finite and settles
+    into no limit cycle, but the loop linearized at an inner gear slope has a pole
+    outside the unit circle (checked with python-control), so it is not "stable"."""
+    from robustdesign import DiscreteController
+
+    p_ctrl = DiscreteController.from_tf([100.0], [1.0], bench.h, "P 100")
+    ev = _evaluate_strict(evaluator, p_ctrl, quick=True)
+    st = ev.models["nom"].stability
+    assert st.diverged_at is None and st.limit_cycle_pp is None and not st.stable
+    radius = {}
+    for k1 in bench.gear.slopes:
+        Pd = control.c2d(_plant_from_equations(bench.plant, k1), bench.h, method="zoh")
+        z_1 = control.ss(control.tf([1.0], [1.0, 0.0], bench.h))
+        radius[k1] = np.abs(control.poles(control.feedback(100.0 * z_1 * Pd, 1))).max()
+    worst = max(radius, key=radius.get)
+    assert radius[worst] > 1.0 and st.radius_k1 == worst
+    assert st.radius == pytest.approx(radius[worst], abs=1e-9)
+    assert f"linearized loop unstable at k1 = {worst:.4g} Nm/rad" in ev.failures[0]

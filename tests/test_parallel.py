@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from robustdesign.design.structures import pid_structure
-from robustdesign.design.tune import TuningObjective
+from robustdesign.design.tune import TuningObjective, tune
 from robustdesign.parallel import (DaskBackend, ProcessBackend, SerialBackend,
                                    get_backend)
 
@@ -56,6 +56,11 @@ def test_dask_local_cluster_same_numbers(candidates, serial_scores):
             assert dask.workers == 2
             assert dask.map(slow_square, [0, 1, 2]) == [0, 1, 4]
             assert dask.map(obj, xs) == serial_scores
+            # a whole (tiny) tuning run: the same search on Dask as in-process
+            runs = [tune(pid_structure(), budget=9, popsize=4, seed=5, backend=b,
+                         callback=None) for b in (dask, "serial")]
+    np.testing.assert_array_equal(runs[0].x, runs[1].x)
+    assert runs[0].score == runs[1].score and runs[0].backend == "dask"
 
 
 def test_bad_backend_arguments():

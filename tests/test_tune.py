@@ -6,7 +6,7 @@ import pytest
 
 from robustdesign import DiscreteController
 from robustdesign.design import (PID, Biquad, LeadLag, Structure, TuneResult,
-                                 augmented_structure, pid_structure, tune)
+                                 augmented_structure, order_n_structure, pid_structure, tune)
 from robustdesign.design.tune import F_LINEAR, TuningObjective
 from robustdesign.evaluate import Evaluator, linearized_radii
 
@@ -72,6 +72,18 @@ def test_augmented_structure_starts_at_the_given_controller(pid):
     np.testing.assert_allclose(s.controller(s.x0).freqresp(w), pid.freqresp(w), rtol=1e-9)
     lo, hi = s.bounds
     assert np.all(lo <= s.x0) and np.all(s.x0 <= hi)
+
+
+@pytest.mark.parametrize("order", [2, 5, 8])
+def test_order_n_structure_has_the_order_and_starts_at_the_pid(order, pid, bench):
+    ref = bench.reference_controller
+    s = order_n_structure(order, PID(ref.Kp, ref.Ki, ref.Kd, ref.Tf), bench.h)
+    c = s.controller(s.x0)
+    assert c.order == s.order == order
+    w = np.logspace(0, 3, 5)
+    np.testing.assert_allclose(c.freqresp(w), pid.freqresp(w), rtol=1e-9)
+    with pytest.raises(ValueError, match="order"):
+        order_n_structure(1, PID(ref.Kp, ref.Ki, ref.Kd, ref.Tf), bench.h)
 
 
 def test_structure_rejects_bad_coordinates():

@@ -41,7 +41,7 @@ import numpy as np
 from ..controller import DiscreteController
 
 __all__ = ["Part", "PID", "LeadLag", "Biquad", "Gain", "Integrator", "Fixed", "Structure",
-           "pid_structure", "pid_notch_structure", "augmented_structure"]
+           "pid_structure", "pid_notch_structure", "augmented_structure", "order_n_structure"]
 
 #: Default search range of section frequencies (Hz): up to 0.8 Nyquist at h = 0.5 ms.
 FREQ_RANGE = (0.2, 800.0)
@@ -435,3 +435,27 @@ def augmented_structure(start: DiscreteController, freqs: Sequence[float] = (),
         parts.append(Gain(1.0))
     parts += [Biquad(f, zeta, f, zeta) for f in freqs]
     return Structure(tuple(parts), start.dt, f"tuned {start.name}")
+
+
+def order_n_structure(order: int, pid: PID, h: float, band: tuple[float, float] = (5.0, 50.0),
+                      zeta: float = 0.3) -> Structure:
+    """A general order-``order`` controller: ``pid`` and identity sections filling the order.
+
+    ``(order - 2) // 2`` biquads and, for an odd order, one lead-lag, all
+    starting as the identity at frequencies spread log-evenly over ``band``
+    (Hz): the start is ``pid`` itself, every candidate is stable but for the
+    integrator.
+
+    Examples
+    --------
+    >>> s = order_n_structure(7, PID(100.0, 500.0, 1.5, 5e-4), 5e-4)
+    >>> s.order, [type(p).__name__ for p in s.parts]
+    (7, ['PID', 'Biquad', 'Biquad', 'LeadLag'])
+    """
+    if not (isinstance(order, int) and order >= 2):
+        raise ValueError(f"order must be an integer >= 2 (the PID's two states), got {order!r}")
+    n_bq, n_ll = divmod(order - 2, 2)
+    f = np.geomspace(band[0], band[1], n_bq + n_ll) if n_bq + n_ll else []
+    parts: list[Part] = [pid] + [Biquad(float(fi), zeta, float(fi), zeta) for fi in f[:n_bq]]
+    parts += [LeadLag(float(fi), float(fi)) for fi in f[n_bq:]]
+    return Structure(tuple(parts), h, f"order-{order} PID + sections")

@@ -399,54 +399,76 @@ def tune(structure: Structure, target: str = "C1", bench: Benchmark | None = Non
     es = cma.CMAEvolutionStrategy(structure.x0.tolist(), sigma0, opts)
     pool = get_backend(backend, workers, address)
     kind, n_workers = pool.kind, pool.workers
-    history, elite = [], []          # elite: (f, index, x, score) of feasible candidates
-    best_f, best_x, best_s = math.inf, structure.x0, None
-    n_eval = n_runs = 0
-    t0 = time.perf_counter()
+    search = _Search(objective, pool, verify)
     try:
-        # the start itself first: a feasible start is never lost
-        start = pool.map(objective, [structure.x0])[0]
-        best_f, best_s, n_eval, n_runs = start.f, start, 1, start.runs
-        if start.feasible:
-            elite.append((start.cost, 0, structure.x0, start))
-        while not es.stop() and n_eval < budget:
-            X = es.ask()
-            X = X[:budget - n_eval]
-            scores = pool.map(objective, [np.asarray(x) for x in X])
-            if len(X) == es.popsize:
+        search.score([structure.x0])          # the start first: a feasible start is kept
+        while not es.stop() and search.evaluations < budget:
+            X = es.ask()[:budget - search.evaluations]
+            scores = search.score(X)
+            if len(X) == es.popsize:          # a generation cut by the budget is not told
                 es.tell(X, [s.f for s in scores])
-            for x, s in zip(X, scores):
-                if s.f < best_f:
-                    best_f, best_x, best_s = s.f, np.asarray(x), s
-                if s.feasible:
-                    elite.append((s.cost, n_eval, np.asarray(x), s))
-                n_eval += 1
-                n_runs += s.runs
-            elite = sorted(elite, key=lambda e: (e[0], e[1]))[:verify]
-            g = Generation(len(history) + 1, n_eval, n_runs, time.perf_counter() - t0, best_f,
-                           elite[0][0] if elite else None, sum(s.feasible for s in scores),
-                           float(es.sigma), min(s.f for s in scores))
-            history.append(g)
-            if callback:
-                callback(g)
+            search.record(scores, float(es.sigma), callback)
     finally:
         if pool is not backend:
             pool.close()
-    wall = time.perf_counter() - t0
-    evaluator = Evaluator(bench, keep_signals=False)
-    candidates = [(e[2], e[3]) for e in elite] or [(best_x, best_s)]
-    for x, s in candidates:
-        c = objective.controller(x)
-        ev = _judge(c, target, partner, evaluator)
-        if ev.met:
-            break
-    if s is None:
-        s = objective(x)
-    stop = dict(es.stop()) or {"budget": budget}
+    x, s, c, ev = search.confirm(Evaluator(bench, keep_signals=False), partner)
     info = {"target": target, "order": structure.order, "cost": s.cost,
             **{f"V_{k}": v for k, v in s.sets.items()}, "met": ev.met,
-            "evaluations": n_eval, "wall_time": wall}
+            "evaluations": search.evaluations, "wall_time": search.elapsed}
     return TuneResult(method="tune", controller=c, info=info, target=target,
-                      structure=structure, x=np.asarray(x), score=s, evaluation=ev,
-                      history=history, evaluations=n_eval, runs=n_runs, wall_time=wall,
-                      seed=seed, backend=kind, workers=n_workers, stop=stop)
+                      structure=structure, x=x, score=s, evaluation=ev,
+                      history=search.history, evaluations=search.evaluations,
+                      runs=search.runs, wall_time=search.elapsed, seed=seed, backend=kind,
+                      workers=n_workers, stop=dict(es.stop()) or {"budget": budget})
+
+
+class _Search:
+    """Book-keeping of a run: counts, best candidates, history, the final check."""
+
+    def __init__(self, objective: TuningObjective, pool: Backend, verify: int):
+        self.objective, self.pool, self.verify = objective, pool, verify
+        self.evaluations = self.runs = 0
+        self.best: tuple[float, np.ndarray, Score] | None = None
+        self.elite: list[tuple[float, int, np.ndarray, Score]] = []   # feasible, by cost
+        self.history: list[Generation] = []
+        self.t0 = time.perf_counter()
+        self.elapsed = 0.0
+
+    def score(self, X) -> list[Score]:
+        """Score candidates on the backend, in order, and keep the best ones."""
+        X = [np.asarray(x, dtype=float) for x in X]
+        scores = self.pool.map(self.objective, X)
+        for x, s in zip(X, scores):
+            if self.best is None or s.f < self.best[0]:
+                self.best = (s.f, x, s)
+            if s.feasible:
+                self.elite.append((s.cost, self.evaluations, x, s))
+            self.evaluations += 1
+            self.runs += s.runs
+        self.elite = sorted(self.elite, key=lambda e: (e[0], e[1]))[:self.verify]
+        self.elapsed = time.perf_counter() - self.t0
+        return scores
+
+    def record(self, scores: list[Score], sigma: float, callback) -> None:
+        """Append a :class:`Generation` and report it."""
+        g = Generation(len(self.history) + 1, self.evaluations, self.runs, self.elapsed,
+                       self.best[0], self.elite[0][0] if self.elite else None,
+                       sum(s.feasible for s in scores), sigma, min(s.f for s in scores))
+        self.history.append(g)
+        if callback:
+            callback(g)
+
+    def confirm(self, evaluator: Evaluator, partner):
+        """The best feasible candidate the Evaluator confirms, else the best one."""
+        tried = []
+        for _, _, x, s in self.elite:
+            c = self.objective.controller(x)
+            ev = _judge(c, self.objective.target, partner, evaluator)
+            if ev.met:
+                return x, s, c, ev
+            tried.append((x, s, c, ev))
+        if tried:
+            return tried[0]
+        _, x, s = self.best
+        c = self.objective.controller(x)
+        return x, s, c, _judge(c, self.objective.target, partner, evaluator)

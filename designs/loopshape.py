@@ -1,0 +1,89 @@
+"""Glover-McFarlane loop-shaping design of C1 (Mnom) and C2 (Mnom, M1, M2).
+
+Run from the repository root::
+
+    .venv/bin/python designs/loopshape.py
+
+Each controller: shape the plant with ``W1 = kp (s + wi)/s (s/wd + 1)/(s/wl + 1)``
+(a PI with a lead), robustly stabilize the shaped plant of one design member
+(:func:`robustdesign.design.loopshape.loopshape`, with a prescribed degree of
+stability sigma), then reduce the order to the lowest that still meets every
+requirement on the evaluator.  The shaping numbers below were found by a
+Nelder-Mead search of V (C1: V_nom; C2: V1 + 0.3 V2) over (kp, wi, wd,
+wl/wd, sigma) on the evaluator, started from kp = 60, wi = 5, wd = 20,
+wl = 200, sigma = 3; they are the design's spec, and this script re-derives
+the controllers from them.
+
+Writes ``designs/controllers/loopshape_{C1,C2}.json`` and prints each
+design's table, the order reduction, worst-case margins and the evaluation.
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import robustdesign as rd
+from robustdesign.analysis.family import PlantFamily
+from robustdesign.analysis.margins import margins
+from robustdesign.design.loopshape import loopshape
+from robustdesign.design.weights import shaping
+from robustdesign.evaluate import Evaluator
+
+HERE = Path(__file__).resolve().parent
+
+#: (design member, kp, wi, wd, wl, sigma) per controller.
+SPECS = {
+    "C1": ("nom / k1=58.35", 208.52, 2.778, 65.772, 65.772 * 6.698, 2.781),
+    "C2": ("M1:2 / k1=110", 279.211, 2.795, 75.862, 75.862 * 6.173, 2.678),
+}
+
+
+def design(key: str, family: PlantFamily, order: int | None = None):
+    member, kp, wi, wd, wl, sigma = SPECS[key]
+    return loopshape(family[member], shaping(kp, wi, wd, wl), shift=sigma, order=order,
+                     name=f"loopshape {key}")
+
+
+def evaluate(evaluator, key, ctrl, other):
+    return evaluator.evaluate(ctrl, quick=True) if key == "C1" else \
+        evaluator.evaluate(other, ctrl)
+
+
+def lowest_order(key, family, evaluator, full, other=None):
+    """The lowest order whose balanced truncation still meets every requirement."""
+    n_unstable = int(sum(abs(full.controller.poles()) >= 1 - 1e-9))  # kept by the truncation
+    for n in range(max(n_unstable, 1), full.controller.order + 1):
+        res = design(key, family, order=n) if n < full.controller.order else full
+        if any(abs(m.closed_loop_poles(res.controller)).max() >= 1 for m in family):
+            continue
+        ev = evaluate(evaluator, key, res.controller, other or res.controller)
+        if ev.met:
+            return res, ev
+    return full, evaluate(evaluator, key, full.controller, other or full.controller)
+
+
+def main():
+    t0 = time.perf_counter()
+    bench = rd.load_benchmark()
+    family = PlantFamily.from_benchmark(bench)
+    sets = {"C1": family.nominal(), "C2": family}
+    evaluator = Evaluator(bench, keep_signals=False)
+    chosen = {}
+    for key in ("C1", "C2"):
+        full = design(key, family)
+        print(full, "\n")
+        res, _ = lowest_order(key, sets[key], evaluator, full, chosen.get("C1"))
+        if res.reduction is not None:
+            print(res.reduction, "\n")
+        print(f"{key}: order {res.controller.order} (full {full.controller.order})\n")
+        chosen[key] = res.controller
+        res.save(HERE / "controllers" / f"loopshape_{key}.json")
+        print(margins(res.controller, sets[key]).worst() if key == "C2" else
+              margins(res.controller, family.nominal()).worst(), "\n")
+    evaluation = evaluator.evaluate(chosen["C1"], chosen["C2"])
+    print(evaluation)
+    print(f"\ndesign time {time.perf_counter() - t0:.1f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,328 @@
+"""Glover-McFarlane H-infinity loop shaping (normalized coprime factor design).
+
+The two steps of McFarlane & Glover (1990), as in Skogestad & Postlethwaite,
+*Multivariable Feedback Control* (2nd ed. 2005), section 9.4::
+
+          +------+   +-----+   +------+
+    e --->|  W1  |-->| K_oo|<--|  W2  |<--- (the shaped plant Gs = W2 G W1)
+          +------+   +-----+   +------+
+    1. shape the loop:  Gs = W2 G W1 (W1: integral action, a lead; W2 = 1 here)
+    2. robustly stabilize Gs against normalized coprime factor perturbations:
+       K_oo from two Riccati equations (:func:`ncfsyn`), C = W1 K_oo W2
+
+``ncfsyn`` implements S&P eq. (9.66)-(9.70) (the general, D != 0 form; in the
+book the controller is for positive feedback, ``u = K_oo y``):
+
+* (9.66)  gamma_min = (1 + rho(X Z))^(1/2),  epsilon_max = 1 / gamma_min
+* (9.67)  Z: (A - B S^-1 D' C) Z + Z (A - B S^-1 D' C)' - Z C' R^-1 C Z + B S^-1 B' = 0
+* (9.68)  X: (A - B S^-1 D' C)' X + X (A - B S^-1 D' C) - X B S^-1 B' X + C' R^-1 C = 0
+* (9.69)-(9.70)  with F = -S^-1 (D' C + B' X), L = (1 - gamma^2) I + X Z:
+  K_oo = [A + B F + gamma^2 L'^-1 Z C' (C + D F) | gamma^2 L'^-1 Z C' ; B' X | -D']
+
+with ``R = I + D D'``, ``S = I + D' D``.  The achieved robustness is the
+coprime factor stability margin ``b(Gs, K_oo) = 1 / ||[I; K_oo] (I - Gs K_oo)^-1
+[I, Gs]||_oo`` (S&P eq. 9.64 with 9.65), which equals ``1 / gamma``.
+
+Sampled design through the bilinear transform.  The benchmark's plant is the
+ZOH model with the one-sample measurement delay (``FamilyMember.discrete``).
+It is mapped *exactly* to the w-plane by ``w = (2/h)(z - 1)/(z + 1)``
+(:func:`robustdesign.analysis.convert.d2c`, Tustin), the synthesis runs there
+on continuous formulas, and the controller comes back by the inverse map
+(``convert.c2d``, Tustin).  The bilinear map sends the unit circle onto the
+imaginary axis, so the H-infinity norms and the coprime margin of the sampled
+loop are those of the w-plane loop with no approximation: the delay and the
+hold are in the model as they are, none of a Pade approximation's error.  The
+shaping filters act at warped frequencies ``(2/h) tan(omega h / 2)``, within
+1 % of ``omega`` below 350 rad/s.
+
+Prescribed degree of stability.  A lightly damped zero of the plant (the arm's
+modes with the motor locked, 18-33 rad/s over the gear's slopes) attracts a
+lightly damped pole of K_oo; when the gear slope moves the zero, the loop
+turns unstable.  With ``shift = sigma > 0`` the synthesis is run on
+``Gs(s - sigma)`` and the controller shifted back, ``K_oo(s + sigma)``: every
+closed-loop pole of the design model then has ``Re < -sigma`` (Anderson &
+Moore, *Optimal Control: Linear Quadratic Methods*, 1990, section 3.5), the
+zeros cannot be cancelled, and the design holds over the family.  The margin
+``epsilon`` is the coprime margin of the shifted loop; the unshifted loop's
+margin is reported beside it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from ..analysis.convert import balanced_truncation, c2d, d2c
+from ..analysis.family import FamilyMember
+from ..controller import DiscreteController
+from .result import DesignResult
+from .weights import check_weight
+
+__all__ = ["NCFSynthesis", "ncfsyn", "coprime_margin", "LoopShapeResult", "loopshape"]
+
+
+@dataclass(frozen=True, eq=False)
+class NCFSynthesis:
+    """Result of :func:`ncfsyn`.
+
+    Attributes
+    ----------
+    controller : control.StateSpace
+        K_oo for positive feedback ``u = K_oo y`` (S&P convention).
+    gamma_min, gamma : float
+        The optimal ``||[I; K](I - G K)^-1 [I, G]||_oo`` and the bound the
+        (central) controller is built for.
+    X, Z : ndarray
+        Stabilizing solutions of S&P eq. (9.68) and (9.67).
+    achieved : float
+        The controller's coprime margin :func:`coprime_margin` (>= 1 / gamma).
+    """
+
+    controller: object
+    gamma_min: float
+    gamma: float
+    X: np.ndarray
+    Z: np.ndarray
+    achieved: float
+
+    @property
+    def epsilon_max(self) -> float:
+        """The largest achievable coprime margin ``1 / gamma_min``."""
+        return 1.0 / self.gamma_min
+
+    @property
+    def epsilon(self) -> float:
+        """The coprime margin the controller achieves (>= ``1 / gamma``)."""
+        return self.achieved
+
+
+def _matrices(G):
+    return [np.atleast_2d(np.asarray(M, dtype=float)) for M in (G.A, G.B, G.C, G.D)]
+
+
+def ncfsyn(G, factor: float = 1.1) -> NCFSynthesis:
+    """Normalized-coprime-factor robust stabilization of a continuous plant.
+
+    Implements Skogestad & Postlethwaite (2005) eq. (9.66)-(9.70), after
+    McFarlane & Glover (1990); see the module docstring.
+
+    Parameters
+    ----------
+    G : control.StateSpace
+        Continuous, stabilizable and detectable (poles on the imaginary axis
+        are allowed).
+    factor : float
+        ``gamma = factor * gamma_min``, ``factor > 1`` (S&P suggest 1.1).
+
+    Returns
+    -------
+    NCFSynthesis
+
+    Examples
+    --------
+    For ``G = 1/s`` the optimum is ``gamma_min = sqrt(2)``
+    (``X = Z = 1``, eq. 9.66):
+
+    >>> import control
+    >>> r = ncfsyn(control.ss(control.tf([1.0], [1.0, 0.0])))
+    >>> round(r.gamma_min, 12), round(r.epsilon_max, 6)
+    (1.414213562373, 0.707107)
+    """
+    import control
+
+    if not factor > 1.0:
+        raise ValueError(f"factor must exceed 1 (gamma > gamma_min), got {factor!r}")
+    if not isinstance(G, control.StateSpace) or G.dt not in (0, None):
+        raise ValueError("ncfsyn needs a continuous python-control StateSpace")
+    A, B, C, D = _matrices(G)
+    n, m, p = A.shape[0], B.shape[1], C.shape[0]
+    S, R = np.eye(m) + D.T @ D, np.eye(p) + D @ D.T
+    Si, Ri = np.linalg.inv(S), np.linalg.inv(R)
+    Ar = A - B @ Si @ D.T @ C
+    try:
+        Z = scipy.linalg.solve_continuous_are(Ar.T, C.T, B @ Si @ B.T, R)      # eq. (9.67)
+        X = scipy.linalg.solve_continuous_are(Ar, B, C.T @ Ri @ C, S)          # eq. (9.68)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise ValueError(f"ncfsyn: no stabilizing Riccati solution ({exc}); the shaped plant "
+                         f"must be stabilizable and detectable") from exc
+    gamma_min = float(np.sqrt(1.0 + np.max(np.linalg.eigvals(X @ Z).real)))  # eq. (9.66)
+    gamma = factor * gamma_min
+    F = -Si @ (D.T @ C + B.T @ X)
+    L = (1.0 - gamma**2) * np.eye(n) + X @ Z
+    LZC = gamma**2 * np.linalg.solve(L.T, Z @ C.T)                             # eq. (9.70)
+    K = control.ss(A + B @ F + LZC @ (C + D @ F), LZC, B.T @ X, -D.T)          # eq. (9.69)
+    return NCFSynthesis(K, gamma_min, float(gamma), X, Z, coprime_margin(G, K))
+
+
+def _ncf_block(G, K):
+    """``[I; K](I - G K)^-1 [I, G]`` of a SISO positive-feedback loop (2 x 2, state space).
+
+    The loop ``y = G (u + d2) + d1``, ``u = K y`` with outputs ``(y, u)``,
+    closed as a lower LFT, so that each of G and K appears once.
+    """
+    import control
+
+    G, K = (control.ss([], [], [], [[float(x)]]) if np.isscalar(x) else control.ss(x)
+            for x in (G, K))
+    A, B, C, D = _matrices(G)
+    if not G.nstates:
+        A, B, C = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0))
+    d = D[0, 0]
+    P = control.ss(A, np.hstack([np.zeros_like(B), B, B]),
+                   np.vstack([C, np.zeros_like(C), C]),
+                   [[1.0, d, d], [0.0, 0.0, 1.0], [1.0, d, d]])
+    return P.lft(K, nu=1, ny=1)
+
+
+def coprime_margin(G, K) -> float:
+    """``b(G, K) = 1 / ||[I; K](I - G K)^-1 [I, G]||_oo`` of a SISO loop, u = K y.
+
+    The normalized coprime factor stability margin (S&P 2005 eq. 9.64-9.65;
+    McFarlane & Glover 1990), computed on the state-space closed loop by
+    python-control's ``norm(..., "inf")`` (SLICOT AB13DD); 0 if the loop is
+    unstable.
+
+    Examples
+    --------
+    For ``G = 1/s`` with the optimal gain ``K = -1`` the margin is the
+    optimum ``1/sqrt(2)``:
+
+    >>> import control
+    >>> round(coprime_margin(control.tf([1.0], [1.0, 0.0]), -1.0), 6)
+    0.707107
+    """
+    import control
+
+    T = _ncf_block(G, K)
+    if T.nstates and np.any(np.linalg.eigvals(T.A).real >= 0):
+        return 0.0
+    return float(1.0 / control.norm(T, p="inf"))
+
+
+def _siso_response(sys, points) -> np.ndarray:
+    from ..analysis._response import ss_response
+
+    A, B, C, D = _matrices(sys)
+    if sys.nstates == 0:
+        return np.full(points.shape, D[0, 0], dtype=complex)
+    return ss_response(A, B, C, D, points)[:, 0, 0]
+
+
+def _shifted(sys, sigma: float):
+    import control
+
+    A, B, C, D = _matrices(sys)
+    return control.ss(A + sigma * np.eye(A.shape[0]), B, C, D) if A.size else control.ss(sys)
+
+
+def w_plane(member: FamilyMember):
+    """The exact w-plane image (Tustin d2c) of a member's ``u -> y`` channel.
+
+    The sampled model with the measurement delay, mapped by
+    ``w = (2/h)(z - 1)/(z + 1)`` (module docstring).
+
+    Examples
+    --------
+    >>> from robustdesign.analysis.family import PlantFamily
+    >>> m = PlantFamily.from_benchmark(sets=("nom",))[0]
+    >>> g = w_plane(m)
+    >>> g.nstates, bool(abs(_siso_response(g, np.array([10j]))[0]
+    ...                      / m.freqresp([2 / m.h * np.arctan(10 * m.h / 2)])[0] - 1) < 1e-9)
+    (9, True)
+    """
+    d = member.discrete
+    return d2c(DiscreteController(d.A, d.B[:, :1], d.C[:1], d.D[:1, :1], d.dt,
+                                  member.name), "tustin")
+
+
+@dataclass(frozen=True, eq=False)
+class LoopShapeResult(DesignResult):
+    """A Glover-McFarlane design (see :func:`loopshape`).
+
+    Besides :class:`DesignResult`'s fields: ``full`` (the discrete controller
+    before reduction), ``continuous`` (its w-plane form), ``shaped`` (the
+    w-plane shaped plant ``W2 G W1``), ``synthesis`` (:class:`NCFSynthesis`
+    of the shifted problem), ``shift`` (sigma, rad/s), ``reduction``
+    (``convert.Reduction`` or None) and ``design_member`` (its name).
+    """
+
+    full: DiscreteController = None
+    continuous: object = None
+    shaped: object = None
+    synthesis: NCFSynthesis = None
+    shift: float = 0.0
+    reduction: object = None
+    design_member: str = ""
+
+    @property
+    def epsilon_max(self) -> float:
+        return self.synthesis.epsilon_max
+
+    @property
+    def epsilon(self) -> float:
+        return self.synthesis.epsilon
+
+
+def loopshape(member: FamilyMember, W1, W2=1.0, factor: float = 1.1, shift: float = 0.0,
+              order: int | None = None, name: str = "loopshape") -> LoopShapeResult:
+    """Glover-McFarlane design on one family member, discrete controller out.
+
+    Parameters
+    ----------
+    member : FamilyMember
+        The design model (its sampled ``u -> y`` channel, delay included).
+    W1, W2 : control system or float
+        Pre- and post-compensators (continuous; W1 may have poles at s = 0,
+        no poles in Re s > 0).
+    factor : float
+        ``gamma / gamma_min`` of :func:`ncfsyn`.
+    shift : float
+        Prescribed degree of stability sigma >= 0 (rad/s, module docstring).
+    order : int, optional
+        Reduce the discrete controller to this order by balanced truncation
+        (``convert.balanced_truncation``); None keeps the full order.
+    name : str
+        Name of the controller.
+
+    Returns
+    -------
+    LoopShapeResult
+        ``controller`` follows the benchmark's convention ``u = C(z) e``,
+        ``e = -y``, i.e. ``C = -W1 K_oo W2``.
+
+    Examples
+    --------
+    >>> from robustdesign.analysis.family import PlantFamily
+    >>> from robustdesign.design.weights import shaping
+    >>> m = PlantFamily.from_benchmark(sets=("nom",))[2]
+    >>> r = loopshape(m, shaping(60.0, 5.0, 20.0, 200.0), shift=3.0)
+    >>> r.controller.order, bool(abs(m.closed_loop_poles(r.controller)).max() < 1)
+    (13, True)
+    """
+    import control
+
+    if not (np.isfinite(shift) and shift >= 0):
+        raise ValueError(f"shift must be >= 0 rad/s, got {shift!r}")
+    W1 = check_weight(W1, "W1", allow_integrator=True)
+    W2 = check_weight(W2, "W2", allow_integrator=True)
+    G = w_plane(member)
+    Gs = control.series(W1, G, W2)
+    syn = ncfsyn(_shifted(Gs, shift), factor)
+    Kinf = _shifted(syn.controller, -shift)
+    Kc = -control.series(W2, Kinf, W1)
+    full = c2d(Kc, member.h, "tustin", name=name)
+    reduction, ctrl = None, full
+    if order is not None and order < full.order:
+        reduction = balanced_truncation(full, order, name=name)
+        ctrl = reduction.controller
+    info = {"design model": member.name, "shift sigma [rad/s]": float(shift),
+            "gamma_min": syn.gamma_min, "gamma": syn.gamma,
+            "epsilon_max": syn.epsilon_max, "epsilon (shifted loop)": syn.epsilon,
+            "epsilon (unshifted loop)": coprime_margin(Gs, Kinf),
+            "order (full)": full.order, "order": ctrl.order}
+    if reduction is not None:
+        info["reduction error bound"] = reduction.bound
+    return LoopShapeResult("loopshape", ctrl, info, full=full, continuous=Kc, shaped=Gs,
+                           synthesis=syn, shift=float(shift), reduction=reduction,
+                           design_member=member.name)

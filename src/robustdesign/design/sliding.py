@@ -1,0 +1,305 @@
+"""Linear discrete sliding-mode design (observer + sliding surface + reaching law).
+
+The design in the style of Zhu, Pagilla and Tomizuka (the benchmark's
+winning solution; Zhu, Tomizuka & Pagilla, *Sliding mode control of
+flexible arms*, 1992 and 2001) for the sampled plant of one family member::
+
+    x_a = [x; s; xi],  x_a+ = A x_a + B u           (design model, n_a = 10)
+    x+  = Ad x + Bd u                               8 arm states, ZOH at h
+    s+  = Cy x                                      1-sample measurement delay
+    xi+ = xi + h e = xi - h s                       integral of the error
+
+1. **Sliding surface** ``sigma = S x_a`` by the LQ-optimal method of Utkin
+   and Young (1978, "Methods for constructing discontinuity planes in
+   multidimensional variable structure systems", *Automation and Remote
+   Control* 39): an orthogonal ``T`` brings ``(A, B)`` to regular form
+   ``T B = [0; b2]``; the reduced system ``x1+ = A11 x1 + A12 x2`` (``x2``
+   acting as its input) gets the discrete LQ gain ``x2 = -K1 x1`` for the
+   state weight ``Q`` (its ``x2`` block acting as the input weight and the
+   off-diagonal block as the cross weight), and ``S = [K1, 1] T``.  On the
+   surface the motion obeys ``x1+ = (A11 - A12 K1) x1``: the *sliding poles*.
+2. **Equivalent control plus linear reaching law** (Gao, Wang & Homaifa 1995,
+   "Discrete-time variable structure control systems", *IEEE Trans. Ind.
+   Electron.* 42(2), with the switching term dropped)::
+
+       sigma+ = lam sigma   =>   u = -(S B)^-1 (S A - lam S) x_a
+
+   so the closed loop has the sliding poles plus ``lam`` (the reaching pole).
+3. **Observer** for ``[x; s]`` from ``s`` (the measurement the controller sees,
+   ``e = -s``): a steady-state Kalman filter in the current-estimate form
+   (Franklin, Powell & Workman, *Digital Control of Dynamic Systems*, sec.
+   8.2.2, eq. 8.33) with process noise on the torques ``w`` and ``v`` and the
+   measurement noise of the benchmark.  Its poles are ``eig(A_o - M C_o A_o)``.
+
+By the separation principle the loop on the design member has exactly the
+sliding poles, ``lam`` and the observer poles (:attr:`SlidingResult.claimed_poles`).
+Everything combines into one discrete linear controller ``e -> u`` of order
+10 (observer 9 + integrator 1), which :func:`sliding_mode` returns.
+
+API
+---
+``SlidingSpec`` (the weights), ``sliding_mode(member, spec, bench)`` ->
+``SlidingResult`` (a :class:`~robustdesign.design.result.DesignResult` with
+the surface, gains and poles), ``sliding_surface(A, B, Q)`` (step 1 alone).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+from ..analysis.discrete import zoh
+from ..analysis.family import FamilyMember, PlantFamily
+from ..benchmark import Benchmark, load_benchmark
+from ..controller import DiscreteController
+from .result import DesignResult
+
+__all__ = ["SlidingSpec", "SlidingResult", "sliding_surface", "sliding_mode",
+           "augmented_model"]
+
+
+@dataclass(frozen=True)
+class SlidingSpec:
+    """Weights of the sliding-mode design.
+
+    Attributes
+    ----------
+    tool : float
+        Weight on the tool position ``z`` (m^-2) in the surface's cost.
+    tool_rate : float
+        Weight on the tool velocity (s^2 m^-2).
+    integral : float
+        Weight on the error integral ``xi`` (rad^-2 s^-2).
+    motor_rate : float
+        Weight on the motor velocity (s^2 rad^-2); it is the direction that
+        ``B`` mostly drives, so it plays the role of the input weight.
+    reaching : float
+        Reaching-law pole ``lam`` in ``sigma+ = lam sigma``, ``0 <= lam < 1``.
+    process_noise : tuple of float
+        Variances (Nm^2 per sample) of the torques ``w`` and ``v`` assumed by
+        the Kalman filter; larger values give a faster, noisier observer.
+    measurement_noise : float, optional
+        Measurement standard deviation (rad); default the benchmark's sigma.
+    """
+
+    tool: float = 1.0
+    tool_rate: float = 1e-2
+    integral: float = 1.0
+    motor_rate: float = 1e-6
+    reaching: float = 0.5
+    process_noise: tuple[float, float] = (1.0, 1.0)
+    measurement_noise: float | None = None
+
+    def __post_init__(self):
+        for k in ("tool", "tool_rate", "integral", "motor_rate"):
+            if not (np.isfinite(getattr(self, k)) and getattr(self, k) >= 0):
+                raise ValueError(f"SlidingSpec.{k} must be a finite weight >= 0, "
+                                 f"got {getattr(self, k)!r}")
+        if not 0 <= self.reaching < 1:
+            raise ValueError(f"SlidingSpec.reaching is the reaching pole lam, 0 <= lam < 1; "
+                             f"got {self.reaching!r}")
+        if len(self.process_noise) != 2 or min(self.process_noise) <= 0:
+            raise ValueError("SlidingSpec.process_noise needs two positive variances "
+                             f"(w, v), got {self.process_noise!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class SlidingResult(DesignResult):
+    """A sliding-mode design: the controller and what placed its poles.
+
+    Attributes
+    ----------
+    member : str
+        Name of the family member designed for.
+    surface : ndarray
+        ``S`` (1 x 10): ``sigma = S x_a``, ``x_a = [x; s; xi]``.
+    state_gain : ndarray
+        ``K`` (1 x 10): ``u = K x_a`` (equivalent control + reaching law).
+    observer_gain : ndarray
+        ``M`` (9 x 1): current-estimator gain.
+    sliding_poles, observer_poles : ndarray
+        ``eig(A11 - A12 K1)`` (9) and ``eig(A_o - M C_o A_o)`` (9).
+    reaching : float
+        ``lam``.
+    """
+
+    member: str = ""
+    surface: np.ndarray = field(default_factory=lambda: np.zeros((1, 0)))
+    state_gain: np.ndarray = field(default_factory=lambda: np.zeros((1, 0)))
+    observer_gain: np.ndarray = field(default_factory=lambda: np.zeros((0, 1)))
+    sliding_poles: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    observer_poles: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    reaching: float = 0.0
+
+    @property
+    def claimed_poles(self) -> np.ndarray:
+        """Poles of the loop on the design member: sliding, ``lam``, observer."""
+        return np.concatenate([self.sliding_poles, [self.reaching], self.observer_poles])
+
+
+def augmented_model(member: FamilyMember) -> tuple[np.ndarray, np.ndarray]:
+    """``(A, B)`` of ``x_a = [x; s; xi]`` (module docstring), torque input only.
+
+    Examples
+    --------
+    >>> m = PlantFamily.from_benchmark(sets=("nom",))[0]
+    >>> A, B = augmented_model(m)
+    >>> A.shape, B.shape, float(A[9, 9]), float(A[9, 8]) == -m.h
+    ((10, 10), (10, 1), 1.0, True)
+    """
+    Ad, Bd, Cy = member.zoh()
+    n = Ad.shape[0]
+    A = np.zeros((n + 2, n + 2))
+    A[:n, :n], A[n, :n] = Ad, Cy[0]
+    A[n + 1, n], A[n + 1, n + 1] = -member.h, 1.0
+    B = np.zeros((n + 2, 1))
+    B[:n] = Bd
+    return A, B
+
+
+def sliding_surface(A: np.ndarray, B: np.ndarray, Q: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """LQ-optimal sliding surface of Utkin & Young (1978), discrete time.
+
+    Parameters
+    ----------
+    A, B : ndarray
+        Discrete single-input system, shapes (n, n), (n, 1).
+    Q : ndarray
+        Symmetric positive semidefinite state weight (n, n); its block along
+        ``B`` must be positive (it is the reduced problem's input weight).
+
+    Returns
+    -------
+    S : ndarray
+        Row (1, n) of the surface ``sigma = S x``, scaled so that ``S B > 0``.
+    poles : ndarray
+        The ``n - 1`` sliding poles ``eig(A11 - A12 K1)``.
+
+    Examples
+    --------
+    Double integrator: the surface is ``x2 = -k x1`` with one sliding pole.
+
+    >>> A = np.array([[1.0, 0.1], [0.0, 1.0]]); B = np.array([[0.005], [0.1]])
+    >>> S, p = sliding_surface(A, B, np.eye(2))
+    >>> S.shape, bool(0 < p[0].real < 1), bool((S @ B)[0, 0] > 0)
+    ((1, 2), True, True)
+    """
+    n = A.shape[0]
+    U, _ = np.linalg.qr(B, mode="complete")
+    T = np.vstack([U[:, 1:].T, U[:, :1].T])          # T B = [0; b2]
+    At, Qt = T @ A @ T.T, T @ Q @ T.T
+    A11, A12 = At[:n - 1, :n - 1], At[:n - 1, n - 1:]
+    Q11, Q12, Q22 = Qt[:n - 1, :n - 1], Qt[:n - 1, n - 1:], Qt[n - 1:, n - 1:]
+    if Q22[0, 0] <= 0:
+        raise ValueError("the state weight along B must be positive: it is the input "
+                         "weight of the reduced LQ problem (Utkin & Young 1978)")
+    P = scipy.linalg.solve_discrete_are(A11, A12, Q11, Q22, s=Q12)
+    K1 = np.linalg.solve(Q22 + A12.T @ P @ A12, A12.T @ P @ A11 + Q12.T)
+    S = np.hstack([K1, np.eye(1)]) @ T
+    if (S @ B)[0, 0] < 0:
+        S = -S
+    return S, np.linalg.eigvals(A11 - A12 @ K1)
+
+
+def _weight(member: FamilyMember, spec: SlidingSpec) -> np.ndarray:
+    E = np.asarray(member.plant.E[0])
+    n = E.size
+    cz, cv, cm, ci = (np.zeros(n + 2) for _ in range(4))
+    cz[:n] = E
+    cv[n // 2:n] = E[:n // 2]            # tool velocity: E applied to the rates
+    cm[n // 2] = 1.0                     # motor velocity
+    ci[n + 1] = 1.0
+    return (spec.tool * np.outer(cz, cz) + spec.tool_rate * np.outer(cv, cv)
+            + spec.motor_rate * np.outer(cm, cm) + spec.integral * np.outer(ci, ci))
+
+
+def _kalman_current(member: FamilyMember, spec: SlidingSpec, sigma: float):
+    """Current-estimator gain ``M`` of the delayed model (FPW eq. 8.33)."""
+    disc = member.discrete
+    Ao, Bw = np.array(disc.A), np.array(disc.B[:, 1:3])
+    Co = np.array(disc.C[:1])
+    W = Bw @ np.diag(spec.process_noise) @ Bw.T
+    W = W + 1e-12 * np.trace(W) * np.eye(W.shape[0])
+    P = scipy.linalg.solve_discrete_are(Ao.T, Co.T, W, np.array([[sigma ** 2]]))
+    M = P @ Co.T / (Co @ P @ Co.T + sigma ** 2)[0, 0]
+    return M, np.linalg.eigvals(Ao - M @ Co @ Ao)
+
+
+def _combine(member: FamilyMember, K: np.ndarray, M: np.ndarray, name: str):
+    """One controller ``e -> u``: states ``[x_hat (9), xi]`` (module docstring)."""
+    disc = member.discrete
+    Ao, Bo, Co = np.array(disc.A), np.array(disc.B[:, :1]), np.array(disc.C[:1])
+    no = Ao.shape[0]
+    Kx, Ki = K[:, :no], K[:, no:]
+    IMC = np.eye(no) - M @ Co                        # x_bar = IMC x_hat - M e
+    Ac = np.zeros((no + 1, no + 1))
+    Ac[:no, :no] = (Ao + Bo @ Kx) @ IMC
+    Ac[:no, no:] = Bo @ Ki
+    Ac[no, no] = 1.0
+    Bc = np.vstack([-(Ao + Bo @ Kx) @ M, [[member.h]]])
+    Cc = np.hstack([Kx @ IMC, Ki])
+    return DiscreteController(Ac, Bc, Cc, -Kx @ M, member.h, name)
+
+
+def sliding_mode(member: FamilyMember | PlantFamily | None = None,
+                 spec: SlidingSpec | None = None, bench: Benchmark | None = None,
+                 name: str = "sliding mode") -> SlidingResult:
+    """Design the linear sliding-mode controller for one family member.
+
+    Parameters
+    ----------
+    member : FamilyMember or PlantFamily, optional
+        The design model; a family means its middle member (by gear slope of
+        the nominal model when it has one).  Default: the nominal model at
+        the middle gear slope.
+    spec : SlidingSpec, optional
+        Weights (default ``SlidingSpec()``).
+    bench : Benchmark, optional
+        Only for the measurement noise level (default: the shipped one).
+    name : str
+        Name of the controller.
+
+    Returns
+    -------
+    SlidingResult
+
+    Examples
+    --------
+    >>> r = sliding_mode()
+    >>> r.controller.order, r.member
+    (10, 'nom / k1=58.35')
+    >>> bool(np.abs(r.claimed_poles).max() < 1)
+    True
+    """
+    bench = bench if bench is not None else load_benchmark()
+    spec = spec if spec is not None else SlidingSpec()
+    member = _design_member(member, bench)
+    sigma = spec.measurement_noise if spec.measurement_noise is not None else bench.noise.sigma
+    A, B = augmented_model(member)
+    S, slide = sliding_surface(A, B, _weight(member, spec))
+    K = -(S @ A - spec.reaching * S) / (S @ B)[0, 0]
+    M, obs = _kalman_current(member, spec, sigma)
+    ctrl = _combine(member, K, M, name)
+    info = {"design member": member.name, "order": ctrl.order,
+            "reaching pole": spec.reaching,
+            "slowest sliding pole |z|": float(np.abs(slide).max()),
+            "slowest observer pole |z|": float(np.abs(obs).max())}
+    return SlidingResult("sliding", ctrl, info, member.name, S, K, M, slide, obs,
+                         spec.reaching)
+
+
+def _design_member(member, bench) -> FamilyMember:
+    if member is None:
+        member = PlantFamily.from_benchmark(bench, sets=("nom",))
+    if isinstance(member, PlantFamily):
+        if len(member) == 0:
+            raise ValueError("sliding_mode needs a non-empty family")
+        pool = member.nominal() if len(member.nominal()) else member
+        pool = sorted(pool, key=lambda m: m.k1)
+        member = pool[len(pool) // 2]
+    if not isinstance(member, FamilyMember):
+        raise TypeError(f"sliding_mode designs for a FamilyMember or PlantFamily, got "
+                        f"{type(member).__name__}")
+    return member

@@ -24,7 +24,10 @@ def _controller(spec: str, bench):
     if spec.lower() in BUILTIN and not Path(spec).exists():
         return BUILTIN[spec.lower()](bench)
     c = load_controller(spec)
-    c.check_sample_time(bench.control.h)
+    try:
+        c.check_sample_time(bench.control.h)
+    except ControllerError as exc:
+        raise ControllerError(f"{spec}: {exc}") from None
     return c
 
 

@@ -8,6 +8,7 @@ measurement delay included).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 from ..analysis.discrete import closed_loop_matrix, spectral_radius, zoh
 from ..benchmark import Benchmark
@@ -56,7 +57,7 @@ class Stability:
             parts.append(f"limit cycle of {1e6 * self.limit_cycle_pp:.1f} um peak-to-peak")
         if self.radius is not None and self.radius >= 1.0:
             parts.append(f"linearized loop unstable at k1 = {self.radius_k1:.4g} Nm/rad "
-                         f"(pole modulus {self.radius:.6f})")
+                         f"(pole modulus {self.radius:.7g})")
         return ", ".join(parts)
 
 
@@ -74,10 +75,19 @@ def linearized_radii(plant: Plant, ctrl: DiscreteController, h: float, gain: flo
     """
     out = []
     for k1 in plant.gear.slopes:
-        lin = plant.linear(k1)
-        Ad, Bd = zoh(lin.A, lin.B[:, :1], h)
-        out.append((k1, spectral_radius(closed_loop_matrix(Ad, Bd, lin.C, ctrl, gain, delay))))
+        Ad, Bd, Cy = _sampled(plant, k1, h)
+        out.append((k1, spectral_radius(closed_loop_matrix(Ad, Bd, Cy, ctrl, gain, delay))))
     return out
+
+
+@lru_cache(maxsize=512)
+def _sampled(plant: Plant, k1: float, h: float):
+    """ZOH of the torque-to-angle model at one gear slope (cached: plants are frozen)."""
+    lin = plant.linear(k1)
+    Ad, Bd = zoh(lin.A, lin.B[:, :1], h)
+    for a in (Ad, Bd, lin.C):
+        a.setflags(write=False)
+    return Ad, Bd, lin.C
 
 
 def stability_of(result: RunResult, plant: Plant, bench: Benchmark) -> Stability:

@@ -275,7 +275,7 @@ class Evaluator:
                         key=lambda kr: kr[1])
             if r >= 1.0:
                 out.append(Failure(f"unstable: C2 on model Mnom, linearized loop unstable at "
-                                   f"k1 = {k1:.4g} Nm/rad (pole modulus {r:.6f})", "stable",
+                                   f"k1 = {k1:.4g} Nm/rad (pole modulus {r:.7g})", "stable",
                                    "Mnom"))
         return out
 

@@ -6,3 +6,6 @@ from .templates import CHANNELS, Templates
 __all__ = ["Templates", "CHANNELS", "Spec", "RobustStability", "Sensitivity",
            "InputDisturbance", "ToolDisturbance", "ControlEffort", "Bound", "BoundSet",
            "allowed_magnitudes", "compute_bounds"]
+from .shaping import LoopController, LoopShape, QFTResult, loop_shape, shape_loop
+
+__all__ += ["LoopController", "LoopShape", "QFTResult", "loop_shape", "shape_loop"]

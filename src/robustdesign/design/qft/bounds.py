@@ -83,8 +83,12 @@ class Spec:
         array([inf,  2.])
         """
         omega = np.asarray(omega, dtype=float)
-        w = self.weight(omega) if callable(self.weight) else self.weight
-        w = np.broadcast_to(np.asarray(w, dtype=float), omega.shape).copy()
+        w = np.asarray(self.weight(omega) if callable(self.weight) else self.weight, float)
+        if w.ndim and w.shape != omega.shape:
+            raise ValueError(f"spec {self.name!r}: an array weight needs one value per "
+                             f"frequency ({omega.size}), got {w.size}; pass a function of "
+                             "omega to use other frequencies")
+        w = np.broadcast_to(w, omega.shape).copy()
         if np.any(~(w > 0)):
             raise ValueError(f"spec {self.name!r}: weights must be positive, got {w}")
         lo, hi = self.omega_range
@@ -246,16 +250,20 @@ class ControlEffort(Spec):
 
 
 # -- the bound algorithm -------------------------------------------------------
-def _quadratic(spec: Spec, t: Templates, k: int, phase_rad: float):
-    """``a, b, c`` of the quadratic inequality per template point at frequency ``k``."""
+def _quadratic(spec: Spec, t: Templates, k: int, phase_rad):
+    """``a, b, c`` of the quadratic inequality per template point at frequency ``k``.
+
+    ``phase_rad`` a scalar or an array broadcasting against the points (n_points,).
+    """
     al, be, ga, de = (x[:, k] for x in spec.coefficients(t))
-    W2 = spec.weight_at(t.omega[k:k + 1])[0] ** 2
+    W2 = spec.weight_at(t.omega)[k] ** 2
+    e = np.exp(1j * np.asarray(phase_rad, dtype=float))
+    shape = np.broadcast_shapes(e.shape, al.shape)
     if not np.isfinite(W2):  # spec off at this frequency: 0 m^2 + 0 m + 1 >= 0
-        return np.zeros(al.size), np.zeros(al.size), np.ones(al.size)
-    e = np.exp(1j * phase_rad)
-    a = W2 * np.abs(de) ** 2 - np.abs(be) ** 2
+        return np.zeros(shape), np.zeros(shape), np.ones(shape)
+    a = np.broadcast_to(W2 * np.abs(de) ** 2 - np.abs(be) ** 2, shape)
     b = 2 * np.real((W2 * np.conj(ga) * de - np.conj(al) * be) * e)
-    c = W2 * np.abs(ga) ** 2 - np.abs(al) ** 2
+    c = np.broadcast_to(W2 * np.abs(ga) ** 2 - np.abs(al) ** 2, shape)
     return a, b, c
 
 
@@ -281,53 +289,57 @@ def allowed_magnitudes(a, b, c) -> np.ndarray:
     array([[0., 1.],
            [2., 4.]])
     """
-    a, b, c = (np.atleast_1d(np.asarray(x, dtype=float)) for x in (a, b, c))
-    lo, hi = [], []  # forbidden open intervals
+    lo, hi = _forbidden(*(np.atleast_1d(np.asarray(x, dtype=float)) for x in (a, b, c)))
+    return _complement(lo.ravel(), hi.ravel())
+
+
+def _forbidden(a, b, c):
+    """Per point, two open intervals ``(lo, hi)`` of ``m >= 0`` where the quadratic is < 0.
+
+    Arrays of shape (..., 2); an empty interval has ``lo = hi = 0``.
+    """
+    inf = np.inf
     disc = b * b - 4 * a * c
     real = disc > 0
     sq = np.sqrt(np.where(real, disc, 0.0))
     q = -0.5 * (b + np.where(b >= 0, sq, -sq))
     with np.errstate(divide="ignore", invalid="ignore"):
-        r1, r2 = q / a, np.where(q != 0, c / q, 0.0)
+        r1 = np.where(a != 0, q / np.where(a != 0, a, 1.0), 0.0)
+        r2 = np.where(q != 0, c / np.where(q != 0, q, 1.0), 0.0)
+        lin = np.where(b != 0, -c / np.where(b != 0, b, 1.0), 0.0)
     rmin, rmax = np.minimum(r1, r2), np.maximum(r1, r2)
-    quad = a != 0
-    # a > 0, two roots: forbidden between them
-    s = quad & (a > 0) & real
-    lo += list(rmin[s]); hi += list(rmax[s])
-    # a < 0: allowed between the roots only (nothing if no real roots)
-    s = quad & (a < 0)
-    sr = s & real
-    lo += list(np.zeros(sr.sum())) + list(rmax[sr]); hi += list(rmin[sr]) + [np.inf] * int(sr.sum())
-    nr = s & ~real
-    lo += [0.0] * int(nr.sum()); hi += [np.inf] * int(nr.sum())
-    # a == 0: b m + c >= 0
-    lin = ~quad
-    with np.errstate(divide="ignore", invalid="ignore"):
-        root = -c / b
-    s = lin & (b > 0)
-    lo += [0.0] * int(s.sum()); hi += list(root[s])
-    s = lin & (b < 0)
-    lo += list(root[s]); hi += [np.inf] * int(s.sum())
-    s = lin & (b == 0) & (c < 0)
-    lo += [0.0] * int(s.sum()); hi += [np.inf] * int(s.sum())
-    return _complement(np.array(lo, float), np.array(hi, float))
+    zero = np.zeros_like(a)
+    # (lo1, hi1), (lo2, hi2) per case; start empty
+    lo1, hi1, lo2, hi2 = zero.copy(), zero.copy(), zero.copy(), zero.copy()
+    s = (a > 0) & real                      # forbidden between the roots
+    lo1, hi1 = np.where(s, rmin, lo1), np.where(s, rmax, hi1)
+    s = (a < 0) & real                      # allowed between the roots only
+    hi1 = np.where(s, rmin, hi1)
+    lo2, hi2 = np.where(s, rmax, lo2), np.where(s, inf, hi2)
+    s = ((a < 0) & ~real) | ((a == 0) & (b == 0) & (c < 0))   # nothing allowed
+    hi1 = np.where(s, inf, hi1)
+    s = (a == 0) & (b > 0)                  # b m + c >= 0: m >= -c/b
+    hi1 = np.where(s, lin, hi1)
+    s = (a == 0) & (b < 0)                  # m <= -c/b
+    lo1, hi1 = np.where(s, lin, lo1), np.where(s, inf, hi1)
+    return np.stack([lo1, lo2], -1), np.stack([hi1, hi2], -1)
 
 
 def _complement(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """``(0, inf)`` minus the union of the open intervals ``(lo_i, hi_i)``."""
     keep = hi > np.maximum(lo, 0.0)
     lo, hi = np.maximum(lo[keep], 0.0), hi[keep]
+    if lo.size == 0:
+        return np.array([[0.0, np.inf]])
     order = np.argsort(lo, kind="stable")
-    out, start = [], 0.0
-    for l, h in zip(lo[order], hi[order]):
-        if l > start:
-            out.append((start, l))
-        start = max(start, h)
-        if start == np.inf:
-            break
-    if start < np.inf:
-        out.append((start, np.inf))
-    return np.array(out, float).reshape(-1, 2)
+    lo, hi = lo[order], hi[order]
+    reach = np.maximum.accumulate(hi)              # right end of the union so far
+    prev = np.concatenate([[0.0], reach[:-1]])
+    gap = lo > prev
+    out = np.column_stack([prev[gap], lo[gap]])
+    if reach[-1] < np.inf:
+        out = np.vstack([out, [[reach[-1], np.inf]]])
+    return out.reshape(-1, 2)
 
 
 def _to_db(m: np.ndarray) -> np.ndarray:
@@ -381,16 +393,26 @@ class Bound:
     templates: Templates
     phases: np.ndarray
     allowed: tuple
+    _coef: tuple = field(default=None, repr=False)
+    _weight: np.ndarray = field(default=None, repr=False)
+
+    def __post_init__(self):
+        if self._coef is None:
+            object.__setattr__(self, "_coef", self.spec.coefficients(self.templates))
+            object.__setattr__(self, "_weight", self.spec.weight_at(self.templates.omega))
 
     @classmethod
     def compute(cls, spec: Spec, templates: Templates, phases=None) -> "Bound":
         """Allowed magnitudes at every design frequency and grid phase (module doc)."""
         phases = PHASES if phases is None else np.asarray(phases, dtype=float)
-        allowed = tuple(tuple(_to_db(allowed_magnitudes(*_quadratic(spec, templates, k,
-                                                                      np.radians(p))))
-                              for p in phases)
-                        for k in range(templates.omega.size))
-        return cls(spec, templates, phases, allowed)
+        rad = np.radians(phases)[:, None]
+        allowed = []
+        for k in range(templates.omega.size):
+            lo, hi = _forbidden(*_quadratic(spec, templates, k, rad))  # (n_phase, n_pts, 2)
+            n = lo.shape[0]
+            allowed.append(tuple(_to_db(_complement(lo[p].ravel(), hi[p].ravel()))
+                                 for p in range(n)))
+        return cls(spec, templates, phases, tuple(allowed))
 
     @property
     def omega(self) -> np.ndarray:
@@ -415,7 +437,11 @@ class Bound:
         ``>= 0`` exactly when ``L0`` lies outside (on the allowed side of) the
         bound; its size says how far the worst point is from the spec.
         """
-        return self.spec.margin(self.templates, L0).min(axis=0)
+        al, be, ga, de = self._coef
+        L0 = np.asarray(L0, dtype=complex)
+        with np.errstate(divide="ignore"):
+            H = np.abs(al + be * L0) / np.abs(ga + de * L0)
+            return (20 * np.log10(self._weight / H)).min(axis=0)
 
     def satisfied(self, L0) -> np.ndarray:
         """Whether ``L0`` meets the bound at each design frequency."""
@@ -467,6 +493,21 @@ class BoundSet:
         for b in self.bounds[1:]:
             out = _intersect(out, b.allowed[k][p])
         return out
+
+    def forbidden(self, k: int, p: int) -> np.ndarray:
+        """Complement of :meth:`allowed` (dB intervals, ``-inf``/``inf`` ends): where ``L0``
+        must not be at frequency ``k``, phase index ``p``.
+
+        Examples
+        --------
+        >>> from robustdesign.analysis.family import PlantFamily
+        >>> t = Templates.from_family(PlantFamily.from_benchmark(sets=("nom",)), [10.0])
+        >>> compute_bounds([RobustStability(1.3)], t).forbidden(0, 90).round(1)
+        array([[-7. , 12.7]])
+        """
+        a = self.allowed(k, p)
+        edges = np.concatenate([[-np.inf], a.ravel(), [np.inf]]).reshape(-1, 2)
+        return edges[edges[:, 1] > edges[:, 0]]
 
     def margins(self, L0) -> np.ndarray:
         """Worst spec margin (dB) per bound and frequency, shape (n_bounds, n_freq)."""

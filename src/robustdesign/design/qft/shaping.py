@@ -1,0 +1,645 @@
+"""Nichols loop shaping of the nominal open loop against QFT bounds.
+
+The controller is shaped in the s-plane as a product of normalized factors
+(unit gain at DC, so that moving one does not change the low-frequency loop)::
+
+    C(s) = k / s^ni * prod_j Z_j(s) / prod_l P_l(s),
+    real factor     1 + s / w,
+    complex factor  s^2 / w^2 + 2 zeta s / w + 1
+
+and discretized with Tustin at the benchmark's ``h`` (optionally pre-warped)
+by :func:`robustdesign.analysis.convert.c2d`.  Its discrete response is
+computed exactly from the s-plane factors: under Tustin,
+``C_d(e^{j omega h}) = C(j alpha tan(omega h / 2))`` with ``alpha = 2 / h``
+(``omega_0 / tan(omega_0 h / 2)`` pre-warped; Franklin, Powell & Workman,
+*Digital Control of Dynamic Systems*, eq. 6.15 and 6.29).
+
+:func:`shape_loop` is the automatic shaper: it minimizes the *cost of
+feedback* (Horowitz 1993, *Quantitative Feedback Design Theory*, ch. 1),
+measured here as the noise amplification of the nominal loop, the discrete
+H2 norm ``||C / (1 + L0)||_2`` (torque rms per rad rms of white measurement
+noise, Parseval on a uniform grid to the Nyquist frequency), subject to
+``L0`` meeting every bound at every design frequency (worst spec margin
+``>= margin_db``) and to every family member's sampled closed loop being
+stable with a decay rate of at least ``decay_rate`` (1/s).  It runs SLSQP
+(Kraft 1988) from the given controller with fixed settings: deterministic.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import scipy.optimize
+
+from ...analysis.convert import c2d
+from ...analysis.family import PlantFamily
+from ...controller import DiscreteController
+from ..result import DesignResult
+from .bounds import BoundSet
+
+__all__ = ["LoopController", "LoopShape", "QFTResult", "shape_loop", "loop_shape"]
+
+
+def _check_factor(f, what: str):
+    f = tuple(float(v) for v in (f if np.ndim(f) else (f,)))
+    if len(f) not in (1, 2):
+        raise ValueError(f"{what} must be (w,) (real) or (w, zeta) (complex), got {f}")
+    if not f[0] > 0 or not math.isfinite(f[0]):
+        raise ValueError(f"{what}: frequency must be positive and finite, got {f[0]}")
+    if len(f) == 2 and not f[1] > 0:
+        raise ValueError(f"{what}: damping must be positive, got {f[1]}")
+    return f
+
+
+def _factor(f, s):
+    w = f[0]
+    return 1 + s / w if len(f) == 1 else (s / w) ** 2 + 2 * f[1] * s / w + 1
+
+
+def _poly(f):
+    w = f[0]
+    return np.array([1 / w, 1.0]) if len(f) == 1 else np.array([1 / w ** 2, 2 * f[1] / w, 1.0])
+
+
+
+@dataclass(frozen=True)
+class LoopController:
+    """A controller as gain, integrators and normalized real/complex zeros and poles.
+
+    Parameters
+    ----------
+    gain : float
+        ``k`` in ``C(s) = k / s^ni * ...`` (module doc).
+    h : float
+        Sample time of the discrete controller (s).
+    integrators : int
+        Number of poles at ``s = 0`` (``z = 1``).
+    zeros, poles : tuple of tuples
+        ``(w,)`` for a real factor ``1 + s/w``, ``(w, zeta)`` for a complex pair.
+    prewarp : float, optional
+        Tustin pre-warping frequency (rad/s).
+
+    Examples
+    --------
+    A PID with a filter: ``k (1 + s/2)(1 + s/60) / (s (1 + s/1000))``.
+
+    >>> c = LoopController(100.0, 0.0005, zeros=((2.0,), (60.0,)), poles=((1000.0,),))
+    >>> c.order, round(float(abs(c.s_response(1e-4j) * 1e-4)), 3)
+    (2, 100.0)
+    >>> d = c.add_notch(80.0, 0.05, 0.5)  # manual shaping returns a new controller
+    >>> d.order, len(d.zeros)
+    (4, 3)
+    >>> bool(np.isclose(c.freqresp([100.0])[0], c.to_controller().freqresp([100.0])[0]))
+    True
+    """
+
+    gain: float
+    h: float
+    integrators: int = 1
+    zeros: tuple = ()
+    poles: tuple = ()
+    prewarp: float | None = None
+
+    def __post_init__(self):
+        if not (math.isfinite(self.gain) and self.gain != 0):
+            raise ValueError(f"gain must be finite and non-zero, got {self.gain}")
+        if not self.h > 0:
+            raise ValueError(f"sample time must be positive, got {self.h}")
+        if not (isinstance(self.integrators, (int, np.integer)) and self.integrators >= 0):
+            raise ValueError(f"integrators must be a whole number >= 0, got {self.integrators}")
+        z = tuple(_check_factor(f, f"zero {i}") for i, f in enumerate(self.zeros))
+        p = tuple(_check_factor(f, f"pole {i}") for i, f in enumerate(self.poles))
+        if sum(map(len, z)) > sum(map(len, p)) + self.integrators:
+            raise ValueError("improper controller: more zeros than poles")
+        object.__setattr__(self, "zeros", z)
+        object.__setattr__(self, "poles", p)
+        object.__setattr__(self, "gain", float(self.gain))
+
+    # -- manual shaping ---------------------------------------------------------
+    def add_zero(self, w: float, zeta: float | None = None) -> "LoopController":
+        """A new controller with one more real (``zeta`` None) or complex zero."""
+        return replace(self, zeros=self.zeros + ((w,) if zeta is None else (w, zeta),))
+
+    def add_pole(self, w: float, zeta: float | None = None) -> "LoopController":
+        """A new controller with one more real or complex pole."""
+        return replace(self, poles=self.poles + ((w,) if zeta is None else (w, zeta),))
+
+    def add_lead(self, w: float, ratio: float) -> "LoopController":
+        """Lead (``ratio > 1``) or lag (``ratio < 1``) centred on ``w``: zero at ``w/sqrt(ratio)``."""
+        r = math.sqrt(ratio)
+        return replace(self, zeros=self.zeros + ((w / r,),), poles=self.poles + ((w * r,),))
+
+    def add_notch(self, w: float, zeta_zero: float, zeta_pole: float) -> "LoopController":
+        """Notch (``zeta_zero < zeta_pole``) or peak filter at ``w`` (unit gain far from it)."""
+        return replace(self, zeros=self.zeros + ((w, zeta_zero),),
+                       poles=self.poles + ((w, zeta_pole),))
+
+    def move_zero(self, i: int, w: float | None = None, zeta: float | None = None):
+        """A new controller with zero ``i`` at a new frequency and/or damping."""
+        return replace(self, zeros=_moved(self.zeros, i, w, zeta))
+
+    def move_pole(self, i: int, w: float | None = None, zeta: float | None = None):
+        """A new controller with pole ``i`` at a new frequency and/or damping."""
+        return replace(self, poles=_moved(self.poles, i, w, zeta))
+
+    def with_gain(self, gain: float) -> "LoopController":
+        """A new controller with gain ``gain``."""
+        return replace(self, gain=gain)
+
+    # -- responses --------------------------------------------------------------
+    @property
+    def order(self) -> int:
+        """Number of poles (states of the discrete controller)."""
+        return self.integrators + sum(map(len, self.poles))
+
+    def s_response(self, s) -> np.ndarray:
+        """``C(s)`` of the continuous prototype at complex ``s``."""
+        s = np.asarray(s, dtype=complex)
+        out = self.gain / s ** self.integrators
+        for f in self.zeros:
+            out = out * _factor(f, s)
+        for f in self.poles:
+            out = out / _factor(f, s)
+        return out
+
+    def warped(self, omega) -> np.ndarray:
+        """``j alpha tan(omega h / 2)``: the s-plane point Tustin maps to ``e^{j omega h}``."""
+        return 1j * self.alpha() * np.tan(np.asarray(omega, dtype=float) * self.h / 2)
+
+    def freqresp(self, omega) -> np.ndarray:
+        """Discrete response ``C(e^{j omega h})`` of the Tustin controller (exact)."""
+        return self.s_response(self.warped(omega))
+
+    def transfer_function(self):
+        """``(num, den)`` of the continuous prototype, descending powers of s."""
+        num, den = np.array([self.gain]), np.concatenate([[1.0], np.zeros(self.integrators)])
+        for f in self.zeros:
+            num = np.convolve(num, _poly(f))
+        for f in self.poles:
+            den = np.convolve(den, _poly(f))
+        return num, den
+
+    def alpha(self) -> float:
+        """Tustin's ``s = alpha (z - 1) / (z + 1)``: ``2 / h``, or pre-warped."""
+        w0 = self.prewarp
+        return 2.0 / self.h if not w0 else w0 / math.tan(w0 * self.h / 2)
+
+    def discrete_tf(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(num, den)`` of ``C(z)``, descending powers of z: the prototype with
+        ``s = alpha (z - 1) / (z + 1)`` substituted, both multiplied by ``(z + 1)^n``.
+
+        Equals :func:`robustdesign.analysis.convert.c2d` with Tustin (tested);
+        written out here because the shaper calls it thousands of times.
+        """
+        num, den = self.transfer_function()
+        n, a = den.size - 1, self.alpha()
+        # basis[k] = a^k (z - 1)^k (z + 1)^(n - k), all of length n + 1
+        basis = np.array([a ** k * np.convolve(_ppow((1.0, -1.0), k), _ppow((1.0, 1.0), n - k))
+                          for k in range(n + 1)])
+
+        def subst(p):  # p in descending powers of s: coefficient of s^k is p[-1 - k]
+            return p[::-1] @ basis[:p.size]
+
+        return subst(num), subst(den)
+
+    def to_controller(self, name: str = "QFT controller", fast: bool = False) -> DiscreteController:
+        """The discrete controller: Tustin of the prototype.
+
+        The balanced bilinear realization of
+        :func:`robustdesign.analysis.convert.c2d`, or with ``fast`` the
+        canonical form of :meth:`discrete_tf` (the shaper's inner loop).
+        """
+        if fast:
+            num, den = self.discrete_tf()
+            return DiscreteController.from_tf(num, den, self.h, name)
+        return c2d(self.transfer_function(), self.h, "tustin", self.prewarp, name)
+
+    # -- parameter vector (the shaper's variables) ------------------------------
+    def parameters(self) -> np.ndarray:
+        """``[log10 k, log10 w, (log10 zeta), ...]`` over zeros then poles."""
+        x = [math.log10(abs(self.gain))]
+        for f in self.zeros + self.poles:
+            x += [math.log10(f[0])] + ([math.log10(f[1])] if len(f) == 2 else [])
+        return np.array(x)
+
+    def damping_mask(self) -> np.ndarray:
+        """Which entries of :meth:`parameters` are (log10) dampings."""
+        m = [False]
+        for f in self.zeros + self.poles:
+            m += [False] + ([True] if len(f) == 2 else [])
+        return np.array(m)
+
+    def from_parameters(self, x) -> "LoopController":
+        """The controller of the same structure with parameters ``x`` (see :meth:`parameters`)."""
+        x = list(np.asarray(x, dtype=float))
+        gain = math.copysign(10 ** x.pop(0), self.gain)
+
+        def take(factors):
+            out = []
+            for f in factors:
+                out.append(tuple(10 ** x.pop(0) for _ in f))
+            return tuple(out)
+
+        return replace(self, gain=gain, zeros=take(self.zeros), poles=take(self.poles))
+
+    def table(self) -> str:
+        """The factors, one per line."""
+        def fmt(f):
+            return f"real  w = {f[0]:.5g} rad/s" if len(f) == 1 else \
+                f"pair  w = {f[0]:.5g} rad/s, zeta = {f[1]:.4g}"
+        lines = [f"C(s) = {self.gain:.6g} / s^{self.integrators} * zeros / poles "
+                 f"(order {self.order}, Tustin at h = {self.h:g} s)"]
+        lines += [f"  zero {fmt(f)}" for f in self.zeros]
+        lines += [f"  pole {fmt(f)}" for f in self.poles]
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.table()
+
+
+def _ppow(p, k: int) -> np.ndarray:
+    """Coefficients of ``p(z)^k``."""
+    out = np.array([1.0])
+    for _ in range(k):
+        out = np.convolve(out, p)
+    return out
+
+
+def _moved(factors, i, w, zeta):
+    f = list(factors[i])
+    if w is not None:
+        f[0] = w
+    if zeta is not None:
+        if len(f) == 1:
+            raise ValueError(f"factor {i} is real; it has no damping to move")
+        f[1] = zeta
+    return factors[:i] + (tuple(f),) + factors[i + 1:]
+
+
+# -- the loop against the bounds ----------------------------------------------
+@dataclass(frozen=True, eq=False)
+class LoopShape:
+    """A controller's nominal loop against a set of bounds (what the Nichols plot draws).
+
+    Attributes
+    ----------
+    loop : LoopController
+    bounds : BoundSet
+    L0 : ndarray of complex
+        Nominal open loop at the design frequencies.
+    margins : ndarray, shape (n_bounds, n_freq)
+        Worst spec margin (dB) of each bound at each frequency (``>= 0``: met).
+    omega_dense, L0_dense : ndarray
+        The loop on a dense grid (for the Nichols curve).
+    noise_gain : float
+        ``||C / (1 + L0)||_2``, Nm rms per rad rms of white measurement noise.
+    hf_gain : float
+        ``max |C|`` above the highest design frequency (Nm/rad).
+    """
+
+    loop: LoopController
+    bounds: BoundSet
+    L0: np.ndarray
+    margins: np.ndarray
+    omega_dense: np.ndarray
+    L0_dense: np.ndarray
+    noise_gain: float
+    hf_gain: float
+
+    def nichols(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(phase, dB)`` of the dense loop (phase unwrapped, starting in [-360, 0)) and
+        of the design points (each wrapped into [-360, 0), the bounds' phase range)."""
+        ph = np.degrees(np.unwrap(np.angle(self.L0_dense)))
+        ph += 360.0 * (-np.floor(ph[0] / 360.0) - 1)
+        pk = np.degrees(np.angle(self.L0)) % -360.0
+        return ph, 20 * np.log10(np.abs(self.L0_dense)), pk, 20 * np.log10(np.abs(self.L0))
+
+    @property
+    def met(self) -> bool:
+        """Every bound met at every design frequency."""
+        return bool(np.all(self.margins >= 0))
+
+    @property
+    def worst_margin(self) -> float:
+        return float(self.margins.min())
+
+    def violations(self) -> list[tuple[str, float, float]]:
+        """``(spec name, omega, margin dB)`` of every violated bound."""
+        return [(self.bounds.bounds[i].spec.name, float(self.bounds.omega[k]),
+                 float(self.margins[i, k])) for i, k in zip(*np.nonzero(self.margins < 0))]
+
+
+def _nominal_p0(bounds: BoundSet) -> np.ndarray:
+    return bounds.bounds[0].templates.p0
+
+
+def _noise_grid(h: float, n: int = 2048) -> np.ndarray:
+    """Midpoint grid on (0, pi/h): the Parseval sum for the H2 norm."""
+    return (np.arange(n) + 0.5) * (math.pi / h) / n
+
+
+def loop_shape(loop: LoopController, bounds: BoundSet, nominal) -> LoopShape:
+    """Evaluate ``loop`` against ``bounds``; ``nominal`` is the nominal FamilyMember.
+
+    Examples
+    --------
+    >>> from robustdesign.analysis.family import PlantFamily
+    >>> from robustdesign.design.qft import Templates, compute_bounds, RobustStability
+    >>> fam = PlantFamily.from_benchmark(sets=("nom",))
+    >>> t = Templates.from_family(fam, [10.0, 100.0])
+    >>> c = LoopController(100.0, 0.0005, zeros=((5.0,), (60.0,)), poles=((2000.0,),))
+    >>> ls = loop_shape(c, compute_bounds([RobustStability(1.5)], t), fam[0])
+    >>> ls.margins.shape, round(ls.noise_gain)
+    ((1, 2), 546)
+    """
+    omega = bounds.omega
+    L0 = loop.freqresp(omega) * _nominal_p0(bounds)
+    wn = _noise_grid(loop.h)
+    Cn = loop.freqresp(wn)
+    Ln = Cn * nominal.freqresp(wn)
+    noise = float(np.sqrt(np.mean(np.abs(Cn / (1 + Ln)) ** 2)))
+    dense = np.logspace(np.log10(omega[0]) - 0.5, np.log10(0.999 * math.pi / loop.h), 600)
+    Ld = loop.freqresp(dense) * nominal.freqresp(dense)
+    hf = float(np.abs(Cn[wn > omega[-1]]).max()) if np.any(wn > omega[-1]) else float("nan")
+    return LoopShape(loop, bounds, L0, bounds.margins(L0), dense, Ld, noise, hf)
+
+
+# -- stability of the family ----------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class _Loops:
+    """ZOH models of the loops whose closed-loop poles the shaper watches.
+
+    The closed-loop matrices are those of
+    :func:`robustdesign.analysis.discrete.closed_loop_matrix` (state
+    ``[x; s; xc]``), built for all loops of one delay at once so that one
+    batched eigenvalue call serves them (tested against that function).
+    """
+
+    groups: tuple  # per delay: (delay, Ad (k,n,n), Bd (k,n,1), Cy (k,1,n), gain (k,), index (k,))
+    labels: tuple
+    own: np.ndarray  # True for the family's own loops (gain 1, own delay)
+    sets: tuple  # model set of each loop
+
+    def decay(self, rate) -> np.ndarray:
+        """Required decay rate per loop from a number or a dict by model set."""
+        if isinstance(rate, dict):
+            return np.array([float(rate.get(s, 0.0)) for s in self.sets])
+        return np.full(len(self.sets), float(rate))
+
+    @classmethod
+    def of(cls, family: PlantFamily, checks=()):
+        rows, labels, own, sets = [], [], [], []
+        for m in family:
+            Ad, Bd, Cy = m.zoh()
+            rows.append((Ad, Bd, Cy, 1.0, m.delay))
+            labels.append(m.name)
+            own.append(True)
+            sets.append(m.set)
+            for gain, delay in checks if m.model == "nom" else ():
+                rows.append((Ad, Bd, Cy, float(gain), int(delay)))
+                labels.append(f"{m.name} gain {gain:g} delay {delay}")
+                own.append(False)
+                sets.append(m.set)
+        groups = []
+        for d in sorted({r[4] for r in rows}):
+            idx = np.array([i for i, r in enumerate(rows) if r[4] == d])
+            groups.append((d, *(np.array([rows[i][j] for i in idx]) for j in range(4)), idx))
+        return cls(tuple(groups), tuple(labels), np.array(own), tuple(sets))
+
+    def radius(self, ctrl: DiscreteController) -> np.ndarray:
+        """Closed-loop spectral radius of every watched loop."""
+        out = np.empty(self.own.size)
+        for d, Ad, Bd, Cy, g, idx in self.groups:
+            out[idx] = np.abs(np.linalg.eigvals(_closed_loops(Ad, Bd, Cy, ctrl, g, d))).max(-1)
+        return out
+
+
+def _closed_loops(Ad, Bd, Cy, ctrl, gain, d):
+    """Stacked closed-loop matrices, one per plant (see ``closed_loop_matrix``)."""
+    k, n = Ad.shape[:2]
+    nc = ctrl.order
+    N = n + d + nc
+    sel = np.zeros((k, 1, N))
+    if d == 0:
+        sel[:, 0, :n] = -Cy[:, 0]
+    else:
+        sel[:, 0, n + d - 1] = -1.0
+    u_row = ctrl.D[0, 0] * sel
+    u_row[:, :, n + d:] += ctrl.C
+    u_row = gain[:, None, None] * u_row
+    M = np.zeros((k, N, N))
+    M[:, :n, :n] = Ad
+    M[:, :n, :] += Bd @ u_row
+    if d:
+        M[:, n, :n] = Cy[:, 0]
+        for i in range(1, d):
+            M[:, n + i, n + i - 1] = 1.0
+    M[:, n + d:, :] = ctrl.B[None] @ sel
+    M[:, n + d:, n + d:] += ctrl.A
+    return M
+
+
+# -- the result ----------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class QFTResult(DesignResult):
+    """A QFT design: the controller, its factors, and the loop against the bounds.
+
+    Attributes
+    ----------
+    loop : LoopController
+    shape : LoopShape
+        The designed nominal loop against the bounds (``.margins``, ``.met``).
+    initial : LoopShape
+        The starting loop of the automatic shaper.
+    radius : ndarray
+        Closed-loop spectral radius of every watched loop (family, checks).
+    radius_labels : tuple of str
+    """
+
+    loop: LoopController | None = None
+    shape: LoopShape | None = None
+    initial: LoopShape | None = None
+    radius: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    radius_labels: tuple = ()
+
+    @property
+    def templates(self):
+        return self.shape.bounds.bounds[0].templates
+
+    @property
+    def bounds(self) -> BoundSet:
+        return self.shape.bounds
+
+    def table(self) -> str:
+        return "\n".join([super().table(), str(self.loop),
+                          self.bounds.table(self.shape.L0)])
+
+
+#: Merit offset of infeasible points (above any log noise cost).
+_INFEASIBLE = 1e3
+
+
+class _Problem:
+    """Cost, constraints and penalty of the automatic shaper on the parameter vector."""
+
+    def __init__(self, initial, bounds, nominal, watched, decay_rate, margin_db):
+        self.initial, self.bounds, self.watched, self.nominal = initial, bounds, watched, nominal
+        self.decay = watched.decay(decay_rate)  # per watched loop (1/s)
+        self.margin_db = margin_db
+        self.slack = 0.0  # what the search asks beyond the requirement
+        self.p0, self.wn = _nominal_p0(bounds), _noise_grid(initial.h)
+        self.Pn = nominal.freqresp(self.wn)
+
+    def cost(self, x) -> float:
+        """``log ||C / (1 + L0)||_2^2`` (Parseval on the midpoint grid)."""
+        Cn = self.initial.from_parameters(x).freqresp(self.wn)
+        return math.log(np.mean(np.abs(Cn / (1 + Cn * self.Pn)) ** 2))
+
+    def margins(self, x) -> np.ndarray:
+        """Worst spec margin minus the required one (dB), per bound and frequency."""
+        L0 = self.initial.from_parameters(x).freqresp(self.bounds.omega) * self.p0
+        return self.bounds.margins(L0).ravel() - self.margin_db
+
+    def stability(self, x) -> np.ndarray:
+        """Decay slack of the family's loops and stability slack of all, in 1/s."""
+        r = self.watched.radius(self.initial.from_parameters(x).to_controller(fast=True))
+        rate = -np.log(r) / self.initial.h
+        own = self.watched.own
+        return np.array([(rate[own] - self.decay[own]).min(), rate.min() - 2e-3])
+
+    def penalty(self, x) -> float:
+        """Squared constraint violation (dB^2, (1/s)^2)."""
+        v = np.concatenate([self.margins(x), self.stability(x)])
+        return float(np.sum(np.minimum(v, 0.0) ** 2))
+
+    def merit(self, x) -> float:
+        """Lexicographic: any infeasible point ranks after every feasible one."""
+        p = self.penalty(x)
+        return self.cost(x) if p == 0.0 else _INFEASIBLE + p
+
+
+def shape_loop(initial: LoopController, bounds: BoundSet, family: PlantFamily,
+               nominal=None, checks=(), decay_rate: float = 0.0, margin_db: float = 0.0,
+               slack_db: float = 0.2, min_damping: float = 0.15, max_evals: int = 3000,
+               seed: int = 1, sigma0: float = 0.05, name: str = "QFT controller") -> QFTResult:
+    """Automatic loop shaping: least noise amplification meeting every bound.
+
+    A seeded CMA-ES search (Hansen 2016, arXiv:1604.00772) on the log10
+    parameters minimizes the lexicographic merit "squared constraint
+    violation if any, else ``log ||C/(1+L0)||_2^2``" (every infeasible point
+    ranks after every feasible one); SLSQP (Kraft 1988) then polishes the best
+    point with the constraints as such, and the polished point is kept only
+    if it meets them and costs less.
+    Both are deterministic for a given ``seed``.
+
+    Parameters
+    ----------
+    initial : LoopController
+        Structure and starting point; every gain, frequency and damping is free
+        (within two decades of its start).
+    bounds : BoundSet
+        The bounds the nominal loop must meet at every design frequency.
+    family : PlantFamily
+        Members whose closed loops must be stable (decay ``>= decay_rate``).
+    nominal : FamilyMember, optional
+        The nominal plant (default: the member named like the templates' nominal).
+    checks : iterable of (gain, delay)
+        Extra loops of the nominal model's members that must be stable (the
+        benchmark's loop-gain and delay tests).
+    decay_rate : float or dict
+        Least decay rate (1/s) of every family member's closed-loop poles,
+        ``|p| <= exp(-decay_rate h)``; a dict gives one per model set
+        (``{"nom": 1.0, "M1": 1.0, "M2": 0.3}``, missing sets: 0).
+    margin_db : float
+        Required worst spec margin (dB) at every bound and frequency.
+    slack_db : float
+        The search asks for ``margin_db + slack_db`` (dB) and a decay rate
+        ``decay_rate + slack_db`` (1/s) so that its (penalized) optimum still
+        meets ``margin_db`` and ``decay_rate``.
+    min_damping : float
+        Least damping of the controller's complex poles and zeros (a lightly
+        damped controller pole that the loop barely moves is a slow closed-loop
+        pole, which no bound at the design frequencies sees).
+    max_evals : int
+        CMA-ES budget of candidate evaluations.
+    seed, sigma0 : int, float
+        CMA-ES seed and initial step (decades).
+    name : str
+        Name of the discrete controller.
+
+    Returns
+    -------
+    QFTResult
+        ``info`` has the noise gain, high-frequency gain, worst bound margin,
+        decay rate, evaluations and the shaper's wall time.
+
+    Examples
+    --------
+    >>> from robustdesign.analysis.family import PlantFamily
+    >>> from robustdesign.design.qft import Templates, compute_bounds, RobustStability
+    >>> fam = PlantFamily.from_benchmark(sets=("nom",)).select(segment=0)
+    >>> t = Templates.from_family(fam, [30.0, 300.0])
+    >>> c0 = LoopController(100.0, 0.0005, zeros=((3.0,), (30.0,)), poles=((1000.0,),))
+    >>> r = shape_loop(c0, compute_bounds([RobustStability(1.6)], t), fam, max_evals=60)
+    >>> r.shape.met, r.info["noise gain [Nm/rad]"] < r.initial.noise_gain
+    (True, True)
+    """
+    import cma
+
+    t0 = time.perf_counter()
+    tpl = bounds.bounds[0].templates
+    nominal = family[tpl.names[tpl.nominal]] if nominal is None else nominal
+    watched = _Loops.of(family, checks)
+    rates = ({k: v + slack_db for k, v in decay_rate.items()} if isinstance(decay_rate, dict)
+             else decay_rate + slack_db)
+    prob = _Problem(initial, bounds, nominal, watched, rates, margin_db + slack_db)
+    prob.slack = slack_db
+    x0 = initial.parameters()
+    lo, hi = x0 - 2.0, x0 + 2.0
+    damp = initial.damping_mask()
+    lo[damp] = np.maximum(lo[damp], math.log10(min_damping))
+    hi[damp] = np.minimum(hi[damp], math.log10(2.0))
+    x0 = np.clip(x0, lo, hi)
+    es = cma.CMAEvolutionStrategy(x0.tolist(), sigma0, {
+        "seed": seed, "bounds": [lo.tolist(), hi.tolist()], "verbose": -9,
+        "maxfevals": max_evals})
+    best_x, best_f = x0, prob.merit(x0)
+    while not es.stop():
+        X = es.ask()
+        f = [prob.merit(np.asarray(x)) for x in X]
+        es.tell(X, f)
+        i = int(np.argmin(f))
+        if f[i] < best_f:
+            best_x, best_f = np.asarray(X[i]), f[i]
+    x = _polish(prob, best_x, lo, hi)
+    return _result(prob, initial, x, es.result.evaluations, name, time.perf_counter() - t0)
+
+
+def _polish(prob: _Problem, x, lo, hi) -> np.ndarray:
+    """SLSQP from ``x`` with the constraints as such; ``x`` back if that fails them."""
+    cons = [{"type": "ineq", "fun": prob.margins}, {"type": "ineq", "fun": prob.stability}]
+    with np.errstate(all="ignore"):
+        res = scipy.optimize.minimize(prob.cost, x, method="SLSQP", constraints=cons,
+                                      bounds=list(zip(lo, hi)),
+                                      options={"maxiter": 100, "ftol": 1e-10})
+    ok = (np.all(np.isfinite(res.x)) and prob.penalty(res.x) == 0.0
+          and prob.cost(res.x) <= prob.cost(x))
+    return np.asarray(res.x) if ok else x
+
+
+def _result(prob: _Problem, initial, x, evaluations, name, seconds) -> QFTResult:
+    final = initial.from_parameters(x)
+    ctrl = final.to_controller(name)
+    shape = loop_shape(final, prob.bounds, prob.nominal)
+    radius = prob.watched.radius(ctrl)
+    info = {"noise gain [Nm/rad]": shape.noise_gain, "HF gain [Nm/rad]": shape.hf_gain,
+            "worst bound margin [dB]": shape.worst_margin, "bounds met": shape.met,
+            "decay rate [1/s]": float(-math.log(radius[prob.watched.own].max()) / initial.h),
+            "decay rate above required [1/s]": float(prob.stability(x)[0] + prob.slack),
+            "checks stable": bool(radius.max() < 1), "evaluations": int(evaluations),
+            "shaper time [s]": seconds}
+    return QFTResult("qft", ctrl, info, final, shape,
+                     loop_shape(initial, prob.bounds, prob.nominal), radius,
+                     prob.watched.labels)

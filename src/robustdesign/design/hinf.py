@@ -1,0 +1,414 @@
+"""H-infinity mixed-sensitivity design on the disturbance-to-tool problem.
+
+The generalized plant (one family member, its sampled model)::
+
+       d --[Wd]--+                      v --[Wv]--+
+                 |                                |
+    u0 --[WI]--+-(+)-> u_p --> +-------------------v--+ --- z (tool, mm) --[Wp]--> e_z
+               |               |  plant (u_p, v) ->   |
+               +--[Wu]--> e_u  |  (y delayed, z)      | --- y --(+)--> y_m
+                               +----------------------+       ^
+                                                    n --[Wn]--+
+    exogenous (d, v, n), errors (e_z, e_u), measurement y_m, control u0;
+    u0 = K0 y_m, and the benchmark's controller is C = -WI K0 (u = C e, e = -y)
+
+``d`` is the motor torque disturbance (the benchmark's w), ``v`` the tool
+torque, ``n`` the measurement noise; ``Wp`` weighs the tool position (what the
+cost measures), ``Wu`` the torque (it bounds the controller's gain from the
+noise, i.e. TNOISE); ``WI = (s + wi)/s`` puts the integral action the 10 Nm
+step needs into the controller by construction (a weight on S cannot hold a
+pole at s = 0: the problem's rank conditions fail on the imaginary axis,
+Skogestad & Postlethwaite, *Multivariable Feedback Control*, 2nd ed. 2005,
+section 9.3.3), and ``Wv`` is a high-pass, because no controller acting on the
+motor can undo the tool's static deflection under a constant ``v``.
+
+The synthesis is the standard two-Riccati H-infinity solution (Glover & Doyle
+1988; Doyle, Glover, Khargonekar & Francis 1989; S&P 2005 eq. 9.46-9.52) via
+SLICOT SB10AD (python-control's ``hinfsyn`` calls the same routine; it is
+called here directly to bisect on gamma from a finite start).  The result
+bounds ``||F_l(P, K0)||_oo <= gamma`` (checked on a grid by the tests).
+
+Discrete or continuous?  Sampled, through the bilinear transform.  The plant
+is the ZOH model with the one-sample measurement delay as a state
+(``FamilyMember.discrete``), mapped exactly to the w-plane by
+``w = (2/h)(z - 1)/(z + 1)``; the weights are written in the w-plane; the
+controller comes back by the inverse map (``convert.c2d``, Tustin).  The
+bilinear map carries the unit circle onto the imaginary axis, so the
+sampled loop's weighted H-infinity norm *is* gamma: the delay and the hold
+are modelled exactly, with none of the phase error of a Pade approximation
+of the 0.75 ms (hold + delay) lag, which at the 5 Nm noise budget's
+bandwidth (a few hundred rad/s) is not small.  Weight frequencies are
+warped ones, ``(2/h) tan(omega h / 2)``, within 1 % of ``omega`` below
+350 rad/s.
+
+Prescribed degree of stability.  The mixed-sensitivity controller tends to
+cancel the plant's lightly damped poles and zeros (the arm's modes); when the
+gear slope moves them the loop turns unstable.  With ``shift = sigma`` the
+problem is solved for ``P(s - sigma)`` and the controller shifted back, so
+every closed-loop pole of the design model has ``Re < -sigma`` (Anderson &
+Moore, *Optimal Control: Linear Quadratic Methods*, 1990, section 3.5) and
+the modes are damped, not cancelled.  gamma is then the bound of the shifted
+problem; the weighted norm of the unshifted loop (reported beside it) is
+lower, because the shifted loop is the unshifted one seen along Re s = sigma.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..analysis.convert import balanced_truncation, c2d
+from ..analysis.family import FamilyMember
+from ..controller import DiscreteController
+from .result import DesignResult
+from .weights import WeightError, check_weight
+
+__all__ = ["HinfError", "MixedSensitivitySpec", "HinfResult", "hinf_mixsyn",
+           "generalized_plant", "hinfsyn", "w_plane"]
+
+
+class HinfError(ValueError):
+    """The H-infinity problem has no solution for the given spec (the message says why)."""
+
+
+def w_plane(A, B, C, D, h: float):
+    """Exact bilinear image ``w = (2/h)(z-1)/(z+1)`` of a discrete (MIMO) system.
+
+    The state-space form of the inverse Tustin map (Franklin, Powell &
+    Workman, *Digital Control of Dynamic Systems*, section 6.3.1), in the
+    balanced scaling of ``convert.d2c`` (which is SISO-only):
+    ``Aw = a I - 2a (A + I)^-1``, ``Bw = sqrt(2a) (A + I)^-1 B``,
+    ``Cw = sqrt(2a) C (A + I)^-1``, ``Dw = D - C (A + I)^-1 B``, ``a = 2/h``.
+
+    Examples
+    --------
+    >>> import control
+    >>> g = control.tf([0.1], [1.0, -0.9], 0.5)
+    >>> s = control.ss(g)
+    >>> gw = control.ss(*w_plane(s.A, s.B, s.C, s.D, 0.5))
+    >>> z = np.exp(0.3j * 0.5); w = 2 / 0.5 * (z - 1) / (z + 1)
+    >>> bool(np.isclose(control.evalfr(gw, w), control.evalfr(g, z)))
+    True
+    """
+    A, B, C, D = (np.atleast_2d(np.asarray(M, dtype=float)) for M in (A, B, C, D))
+    n, a = A.shape[0], 2.0 / h
+    P = A + np.eye(n)
+    if abs(np.linalg.det(P)) < 1e-12:
+        raise HinfError("a pole at z = -1 has no image in the w-plane")
+    Pi, r = np.linalg.inv(P), math.sqrt(2 * a)
+    return a * np.eye(n) - 2 * a * Pi, r * Pi @ B, r * C @ Pi, D - C @ Pi @ B
+
+
+@dataclass(frozen=True)
+class MixedSensitivitySpec:
+    """The weights of :func:`hinf_mixsyn` (module docstring's diagram).
+
+    Attributes
+    ----------
+    Wp : weight on the tool position (mm); proper, stable.
+    Wu : weight on the torque (Nm); proper, stable, biproper (``D12`` must
+        have full rank).
+    integral : float
+        ``wi`` of ``WI = (s + wi)/s`` (rad/s).
+    Wd, Wv, Wn : weights on the motor torque disturbance, the tool torque
+        and the noise (Wn static and non-zero: ``D21`` must have full rank).
+    shift : float
+        Prescribed degree of stability sigma (rad/s); every weight's poles
+        must lie left of ``-sigma``.
+    factor : float
+        The controller is the central one for ``gamma = factor * gamma_opt``.
+    gamma_max : float or None
+        A bound the design must reach; a larger ``gamma_opt`` raises
+        :class:`HinfError` ("infeasible weights").
+    stiffness_radius : float
+        ``dk`` (Nm/rad) > 0 adds the gear-stiffness uncertainty channel
+        (module docstring): ``k1 = k1_member + delta dk``.
+    Wk : weight on that channel's input (default: high-pass ``s/(s + 2 + shift)``).
+    """
+
+    Wp: object
+    Wu: object
+    integral: float = 5.0
+    Wd: object = 1.0
+    Wv: object = None
+    Wn: object = 1e-4
+    shift: float = 0.0
+    factor: float = 1.02
+    gamma_max: float | None = None
+    stiffness_radius: float = 0.0
+    Wk: object = None
+
+
+def _weights(spec: MixedSensitivitySpec) -> dict:
+    import control
+
+    if not (np.isfinite(spec.shift) and spec.shift >= 0):
+        raise WeightError(f"shift must be >= 0 rad/s, got {spec.shift!r}")
+    if not (np.isfinite(spec.integral) and spec.integral > 0):
+        raise WeightError(f"integral must be a positive frequency, got {spec.integral!r}")
+    if abs(spec.integral - spec.shift) < 1e-3 * spec.integral:
+        raise WeightError(f"integral = {spec.integral!r} equals shift: the zero of WI would lie "
+                          f"on the shifted imaginary axis (rank condition of P12 fails)")
+    Wv = spec.Wv if spec.Wv is not None else control.tf([1.0, 0.0], [1.0, 2.0 + spec.shift])
+    out = {}
+    Wk = spec.Wk if spec.Wk is not None else control.tf([1.0, 0.0], [1.0, 2.0 + spec.shift])
+    if not (np.isfinite(spec.stiffness_radius) and spec.stiffness_radius >= 0):
+        raise WeightError(f"stiffness_radius must be >= 0, got {spec.stiffness_radius!r}")
+    for key, W in (("Wp", spec.Wp), ("Wu", spec.Wu), ("Wd", spec.Wd), ("Wv", Wv),
+                   ("Wn", spec.Wn), ("Wk", Wk)):
+        W = check_weight(W, key)
+        if W.nstates:
+            p = np.linalg.eigvals(W.A)
+            if np.any(p.real >= -spec.shift):
+                raise WeightError(f"{key} has pole(s) {np.round(p[p.real >= -spec.shift], 4)}"
+                                  f" not left of -shift = {-spec.shift}: the shifted problem "
+                                  f"would have an unstable weight")
+        out[key] = W
+    if abs(out["Wu"].D[0, 0]) == 0:
+        raise WeightError("Wu must be biproper (non-zero high-frequency gain): the torque "
+                          "weight makes D12 full rank")
+    if out["Wn"].nstates or out["Wn"].D[0, 0] == 0:
+        raise WeightError("Wn must be a non-zero constant: the noise makes D21 full rank")
+    out["WI"] = control.ss(control.tf([1.0, spec.integral], [1.0, 0.0]))
+    return out
+
+
+def generalized_plant(member: FamilyMember, spec: MixedSensitivitySpec):
+    """The w-plane generalized plant of the module docstring (unshifted).
+
+    Inputs ``(d, v, n, u0)``, outputs ``(e_z, e_u, y_m)``.
+
+    Examples
+    --------
+    >>> from robustdesign.analysis.family import PlantFamily
+    >>> from robustdesign.design.weights import constant, high_pass
+    >>> m = PlantFamily.from_benchmark(sets=("nom",))[0]
+    >>> P = generalized_plant(m, MixedSensitivitySpec(constant(1.0), high_pass(0.01, 300, 2)))
+    >>> P.ninputs, P.noutputs, P.nstates   # 9 plant + WI + Wu + Wv
+    (4, 3, 12)
+    """
+    import control
+
+    W = _weights(spec)
+    G = _plant(member, spec.stiffness_radius)
+    blocks = [G,
+              control.ss(W["WI"], inputs="u0", outputs="u", name="WI"),
+              control.ss(W["Wp"], inputs="z", outputs="e_z", name="Wp"),
+              control.ss(W["Wu"], inputs="u", outputs="e_u", name="Wu"),
+              control.ss(W["Wd"], inputs="d", outputs="dd", name="Wd"),
+              control.ss(W["Wv"], inputs="v", outputs="vp", name="Wv"),
+              control.ss(W["Wn"], inputs="n", outputs="nn", name="Wn"),
+              control.summing_junction(["u", "dd"], "up", name="sum_u"),
+              control.summing_junction(["y", "nn"], "y_m", name="sum_y")]
+    inputs, outputs = ["d", "v", "n", "u0"], ["e_z", "e_u", "y_m"]
+    if spec.stiffness_radius:
+        blocks.append(control.ss(W["Wk"], inputs="k", outputs="kp", name="Wk"))
+        inputs, outputs = ["k"] + inputs, ["e_k"] + outputs
+    return control.interconnect(blocks, inplist=inputs, outlist=outputs, name="P")
+
+
+def _plant(member: FamilyMember, dk: float):
+    """w-plane plant: inputs (up, vp[, kp]), outputs (y, z [mm][, e_k]).
+
+    The stiffness channel: a torque pair ``dk (qm - qa1)`` on motor and first
+    arm inertia, i.e. the input column ``J^-1 [-1, 1, 0, 0]' = A[4:, 0] / k1``,
+    sampled with the plant (ZOH), output ``e_k = dk (qm - qa1)``.
+    """
+    import control
+    from dataclasses import replace
+
+    from ..analysis.family import _discrete_matrices
+
+    lp = member.plant
+    cols = [0, 2]
+    if dk:
+        pair = np.concatenate([np.zeros(4), lp.A[4:, 0] / lp.k1])
+        lp = replace(lp, B=np.column_stack([lp.B, pair]))
+        cols.append(3)
+    A, B, C, D = _discrete_matrices(lp, member.h, member.delay)
+    B, D = B[:, cols], D[:, cols]
+    C = C.copy()
+    C[1] *= 1e3                       # tool position in mm
+    names = ["y", "z"]
+    if dk:
+        row = np.zeros((1, C.shape[1]))
+        row[0, 0], row[0, 1] = dk, -dk
+        C, D = np.vstack([C, row]), np.vstack([D, np.zeros((1, D.shape[1]))])
+        names.append("e_k")
+    Aw, Bw, Cw, Dw = w_plane(A, B, C, D, member.h)
+    return control.ss(Aw, Bw, Cw, Dw, inputs=["up", "vp", "kp"][:len(cols)], outputs=names,
+                      name="G")
+
+
+def _shift(A, sigma):
+    return A + sigma * np.eye(A.shape[0]) if A.size else A
+
+
+def hinfsyn(P, factor: float = 1.02, gtol: float = 1e-4):
+    """Central H-infinity controller ``u = K y`` (last input, last output of P).
+
+    Bisection on gamma by SLICOT SB10AD (``job=1``) from a start found by
+    doubling, then the central controller for ``factor * gamma_opt``
+    (``job=4``); a non-zero ``D22`` is removed before and put back after
+    (``K = K0 (I + D22 K0)^-1``, the loop shift of S&P 2005, section 9.3.3).
+
+    Returns
+    -------
+    (K, gamma_opt, gamma) : control.StateSpace, float, float
+
+    Examples
+    --------
+    A static problem: ``z = [w + u; u]``, ``y = w``; ``K = -1/2`` gives the
+    optimum ``gamma = 1/sqrt(2)``:
+
+    >>> import control
+    >>> P = control.ss([[-1.0]], [[0.0, 1.0]], [[0.0], [0.0], [0.0]],
+    ...                [[1.0, 1.0], [0.0, 1.0], [1.0, 0.0]])
+    >>> K, g_opt, g = hinfsyn(P, factor=1.0001)
+    >>> bool(abs(g_opt - 2 ** -0.5) < 1e-3)
+    True
+    """
+    import control
+    from slycot import sb10ad
+
+    A, B, C, D = (np.array(M, dtype=float) for M in (P.A, P.B, P.C, P.D))
+    n, m, p = A.shape[0], B.shape[1], C.shape[0]
+    D22 = D[-1:, -1:].copy()
+    D[-1:, -1:] = 0.0
+
+    def solve(gamma, job):
+        try:
+            return sb10ad(n, m, p, 1, 1, gamma, A, B, C, D, job=job, gtol=gtol)
+        except Exception as exc:     # slycot raises its own error classes
+            return exc
+
+    g0 = 1.0
+    for _ in range(60):
+        out = solve(g0, 4)
+        if not isinstance(out, Exception):
+            break
+        g0 *= 4.0
+    else:
+        raise HinfError(f"no stabilizing H-infinity controller for any gamma up to {g0:.3g} "
+                        f"(SB10AD: {out}); check stabilizability/detectability and that "
+                        f"D12, D21 have full rank")
+    out = solve(g0, 1)
+    gamma_opt = float(out[0]) if not isinstance(out, Exception) else g0
+    gamma = factor * gamma_opt
+    out = solve(gamma, 4)
+    if isinstance(out, Exception):
+        raise HinfError(f"SB10AD failed at gamma = {gamma:.6g}: {out}")
+    K0 = control.ss(out[1], out[2], out[3], out[4])
+    K = control.feedback(K0, control.ss([], [], [], D22), sign=-1) if D22[0, 0] else K0
+    return K, gamma_opt, float(gamma)
+
+
+@dataclass(frozen=True, eq=False)
+class HinfResult(DesignResult):
+    """A mixed-sensitivity design (see :func:`hinf_mixsyn`).
+
+    Besides :class:`DesignResult`'s fields: ``full`` (the discrete
+    controller before reduction), ``continuous`` (its w-plane form, for
+    ``u = C e``), ``K0`` (the w-plane ``u0 = K0 y_m`` controller of the
+    shifted problem), ``plant`` (the unshifted generalized plant), ``spec``,
+    ``gamma_opt``, ``gamma``, ``omega`` and ``weighted`` (the largest
+    singular value of the unshifted weighted closed loop on the grid
+    ``omega``, rad/s, true frequencies), ``reduction`` (``convert.Reduction``
+    or None).
+    """
+
+    full: DiscreteController = None
+    continuous: object = None
+    K0: object = None
+    plant: object = None
+    spec: MixedSensitivitySpec = None
+    gamma_opt: float = math.nan
+    gamma: float = math.nan
+    omega: np.ndarray = field(default=None, repr=False)
+    weighted: np.ndarray = field(default=None, repr=False)
+    reduction: object = None
+
+
+def closed_loop(P, K0):
+    """The weighted closed loop ``F_l(P, K0)`` (positive feedback ``u0 = K0 y_m``).
+
+    Examples
+    --------
+    >>> import control
+    >>> P = control.ss([[-1.0]], [[0.0, 1.0]], [[0.0], [0.0], [0.0]],
+    ...                [[1.0, 1.0], [0.0, 1.0], [1.0, 0.0]])
+    >>> float(closed_loop(P, control.ss([], [], [], [[-0.5]])).D[0, 0])
+    0.5
+    """
+    return P.lft(K0, nu=1, ny=1)
+
+
+def _sigma_max(sys, points) -> np.ndarray:
+    from ..analysis._response import ss_response
+
+    G = ss_response(sys.A, sys.B, sys.C, sys.D, points)
+    return np.linalg.svd(G, compute_uv=False)[:, 0]
+
+
+def hinf_mixsyn(member: FamilyMember, spec: MixedSensitivitySpec, order: int | None = None,
+                name: str = "hinf", n_grid: int = 2000) -> HinfResult:
+    """Mixed-sensitivity H-infinity design on one family member.
+
+    Parameters
+    ----------
+    member : FamilyMember
+        The design model.
+    spec : MixedSensitivitySpec
+    order : int, optional
+        Reduce the discrete controller by balanced truncation
+        (``convert.balanced_truncation``); None keeps the full order.
+    name : str
+    n_grid : int
+        Points of the frequency grid (log-spaced up to the Nyquist frequency)
+        on which the weighted closed loop is evaluated.
+
+    Returns
+    -------
+    HinfResult
+
+    Examples
+    --------
+    >>> from robustdesign.analysis.family import PlantFamily
+    >>> from robustdesign.design.weights import constant, high_pass
+    >>> m = PlantFamily.from_benchmark(sets=("nom",))[2]
+    >>> spec = MixedSensitivitySpec(constant(2.0), high_pass(0.02, 200.0, 3.0),
+    ...                             integral=3.0, shift=2.0)
+    >>> r = hinf_mixsyn(m, spec)
+    >>> bool(r.weighted.max() <= r.gamma * 1.01), bool(abs(m.closed_loop_poles(r.controller)).max() < 1)
+    (True, True)
+    """
+    import control
+
+    P = generalized_plant(member, spec)
+    A, B, C, D = (np.array(M) for M in (P.A, P.B, P.C, P.D))
+    Ps = control.ss(_shift(A, spec.shift), B, C, D)
+    K0s, gamma_opt, gamma = hinfsyn(Ps, spec.factor)
+    if spec.gamma_max is not None and gamma_opt > spec.gamma_max:
+        raise HinfError(f"infeasible weights: the best achievable gamma is {gamma_opt:.4g} > "
+                        f"gamma_max = {spec.gamma_max:.4g}")
+    K0 = control.ss(_shift(np.array(K0s.A), -spec.shift), K0s.B, K0s.C, K0s.D)
+    WI = _weights(spec)["WI"]
+    Kc = -control.series(K0, WI)
+    full = c2d(Kc, member.h, "tustin", name=name)
+    reduction, ctrl = None, full
+    if order is not None and order < full.order:
+        reduction = balanced_truncation(full, order, name=name)
+        ctrl = reduction.controller
+    omega = np.logspace(-2, np.log10(np.pi / member.h), n_grid)
+    warped = 2.0 / member.h * np.tan(omega * member.h / 2)
+    weighted = _sigma_max(closed_loop(P, K0), 1j * warped)
+    info = {"design model": member.name, "shift sigma [rad/s]": float(spec.shift),
+            "gamma_opt (shifted)": gamma_opt, "gamma (shifted)": gamma,
+            "weighted peak (unshifted, grid)": float(weighted.max()),
+            "order (full)": full.order, "order": ctrl.order}
+    if reduction is not None:
+        info["reduction error bound"] = reduction.bound
+    return HinfResult("hinf", ctrl, info, full=full, continuous=Kc, K0=K0, plant=P, spec=spec,
+                      gamma_opt=gamma_opt, gamma=gamma, omega=omega, weighted=weighted,
+                      reduction=reduction)

@@ -1,0 +1,152 @@
+"""H-infinity mixed-sensitivity design: what hinfsyn and hinf_mixsyn promise.
+
+* the synthesis on a textbook case with a published answer: Skogestad &
+  Postlethwaite 2005, Example 2.11 (section 2.8.3), S/KS design 1 of the
+  "disturbance process" G = 200/((10s+1)(0.05s+1)^2), wP = (s/M + wb)/(s + wb A)
+  with M = 1.5, wb = 10, A = 1e-4, wu = 1: gamma_min = 1.37; cross-checked
+  against python-control's ``mixsyn`` (a different path: SLICOT's gamma scan
+  from 1e100, no loop shift), and on a static problem solved by hand;
+* the closed loop with the full-order controller meets the weighted bound
+  gamma (within 1 %) on a dense grid, and does not beat gamma_opt (which would
+  mean the bisection stopped early);
+* the sampled loop is exactly the w-plane loop (bilinear map);
+* the reduced controller's error is within the balanced-truncation bound;
+* a run is deterministic; bad specs get errors naming the reason.
+"""
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+
+from robustdesign.analysis.family import PlantFamily
+from robustdesign.design.hinf import (HinfError, MixedSensitivitySpec, closed_loop,
+                                      generalized_plant, hinf_mixsyn, hinfsyn)
+from robustdesign.design.weights import WeightError, constant, high_pass
+
+#: S&P 2005 Example 2.11, design 1: published gamma_min (2 decimals).
+SP_EXAMPLE_2_11_GAMMA = 1.37
+
+
+@pytest.fixture(scope="module")
+def member():
+    return PlantFamily.from_benchmark(sets=("nom",))["nom / k1=58.35"]
+
+
+def spec(**kw):
+    base = dict(Wp=constant(1.2), Wu=high_pass(0.16, 100.0, 10.0), integral=10.3,
+                shift=9.35, stiffness_radius=41.65)
+    base.update(kw)
+    return MixedSensitivitySpec(**base)
+
+
+@pytest.fixture(scope="module")
+def design(member):
+    return hinf_mixsyn(member, spec())
+
+
+def sigma_max(sys, points):
+    return np.array([np.linalg.svd(np.atleast_2d(sys(p)), compute_uv=False)[0]
+                     for p in points])
+
+
+def disturbance_process_sks():
+    s = control.tf("s")
+    g = 200 / ((10 * s + 1) * (0.05 * s + 1) ** 2)
+    wp = (s / 1.5 + 10) / (s + 10 * 1e-4)
+    return g, wp, control.tf(1, 1)
+
+
+def test_textbook_mixed_sensitivity():
+    g, wp, wu = disturbance_process_sks()
+    K, gamma_opt, gamma = hinfsyn(control.augw(g, wp, wu), factor=1.0001)
+    assert gamma_opt == pytest.approx(SP_EXAMPLE_2_11_GAMMA, abs=0.005)
+    _, _, info = control.mixsyn(g, wp, wu)
+    assert gamma_opt == pytest.approx(info[0], rel=2e-3)
+    # augw measures e = w - G u and the controller is u = K e: S = 1 / (1 + G K);
+    # the design meets its bound ||[wp S; wu K S]||_oo <= gamma on a grid
+    loop = control.feedback(control.series(K, control.ss(g)), 1)
+    assert np.linalg.eigvals(loop.A).real.max() < 0
+    w = np.logspace(-3, 4, 3000)
+    S = [1 / (1 + g(1j * x) * K(1j * x)) for x in w]
+    stack = [np.hypot(abs(wp(1j * x) * s), abs(K(1j * x) * s)) for x, s in zip(w, S)]
+    assert max(stack) <= gamma * 1.001
+    assert max(stack) >= gamma_opt * 0.99
+
+
+def test_static_problem_by_hand():
+    # z = [w + u; u], y = w: with u = k y, ||z|| = sqrt((1 + k)^2 + k^2) is least at k = -1/2
+    P = control.ss([[-1.0]], [[0.0, 1.0]], [[0.0], [0.0], [0.0]],
+                   [[1.0, 1.0], [0.0, 1.0], [1.0, 0.0]])
+    K, gamma_opt, _ = hinfsyn(P, factor=1.0001)
+    assert gamma_opt == pytest.approx(2 ** -0.5, rel=2e-3)
+    assert float(control.dcgain(K)) == pytest.approx(-0.5, abs=0.02)
+
+
+def test_weighted_bound_on_dense_grid(design):
+    P = design.plant
+    sigma = design.spec.shift
+    w = np.logspace(-2, np.log10(4000.0 * 50), 4000)
+    Ps = control.ss(P.A + sigma * np.eye(P.nstates), P.B, P.C, P.D)
+    K0s = control.ss(design.K0.A + sigma * np.eye(design.K0.nstates), design.K0.B,
+                     design.K0.C, design.K0.D)
+    shifted = sigma_max(closed_loop(Ps, K0s), 1j * w)
+    assert shifted.max() <= design.gamma * 1.01
+    assert shifted.max() >= design.gamma_opt * 0.99
+    unshifted = sigma_max(closed_loop(P, design.K0), 1j * w)
+    assert unshifted.max() <= design.gamma * 1.01
+    assert design.weighted.max() == pytest.approx(design.info["weighted peak (unshifted, grid)"])
+    assert np.linalg.eigvals(closed_loop(P, design.K0).A).real.max() < -sigma * (1 - 1e-6)
+
+
+def test_sampled_loop_is_the_w_plane_loop(design, member):
+    """Tool position per motor-torque disturbance: sampled closed loop vs w-plane e_z/d."""
+    h, omega = member.h, np.array([2.0, 20.0, 60.0, 300.0, 2000.0])
+    C = design.full.freqresp(omega)
+    gy, gz = member.freqresp(omega, "y", "u"), member.freqresp(omega, "z", "u")
+    t_dz = 1e3 * gz / (1 + C * gy)                         # mm per Nm, d enters with u
+    warped = 2 / h * np.tan(omega * h / 2)
+    cl = closed_loop(design.plant, design.K0)
+    i_d = 1 if design.spec.stiffness_radius else 0         # inputs (k, d, v, n)
+    i_z = 1 if design.spec.stiffness_radius else 0         # outputs (e_k, e_z, e_u)
+    wp = float(control.tf(design.spec.Wp).num[0][0][-1] / control.tf(design.spec.Wp).den[0][0][-1])
+    ref = np.array([complex(cl(1j * x)[i_z, i_d]) for x in warped]) / wp
+    np.testing.assert_allclose(t_dz, ref, rtol=1e-6)
+
+
+def test_stable_on_every_gear_slope(design):
+    fam = PlantFamily.from_benchmark(sets=("nom",))
+    assert max(np.abs(m.closed_loop_poles(design.controller)).max() for m in fam) < 1
+
+
+def test_reduced_controller_error_within_bound(member):
+    res = hinf_mixsyn(member, spec(), order=9, n_grid=50)
+    assert res.controller.order == 9 and res.reduction is not None
+    w = np.logspace(-2, np.log10(np.pi / member.h), 4000)
+    err = np.abs(res.full.freqresp(w) - res.controller.freqresp(w)).max()
+    assert 0 < err <= res.reduction.bound * (1 + 1e-9)
+
+
+def test_deterministic(member):
+    a = hinf_mixsyn(member, spec(stiffness_radius=0.0, shift=2.0, integral=5.0), n_grid=10)
+    b = hinf_mixsyn(member, spec(stiffness_radius=0.0, shift=2.0, integral=5.0), n_grid=10)
+    for M in "ABCD":
+        assert np.array_equal(getattr(a.controller, M), getattr(b.controller, M))
+    assert a.gamma == b.gamma
+
+
+def test_bad_specs(member):
+    with pytest.raises(HinfError, match="infeasible weights"):
+        hinf_mixsyn(member, spec(gamma_max=1.0), n_grid=10)
+    with pytest.raises(WeightError, match="Wp is unstable"):
+        generalized_plant(member, spec(Wp=control.tf([1.0], [1.0, -1.0])))
+    with pytest.raises(WeightError, match="Wp is not proper"):
+        generalized_plant(member, spec(Wp=control.tf([1.0, 0.0], [1.0])))
+    with pytest.raises(WeightError, match="biproper"):
+        generalized_plant(member, spec(Wu=control.tf([1.0], [1.0, 10.0])))
+    with pytest.raises(WeightError, match="not left of -shift"):
+        generalized_plant(member, spec(Wp=control.tf([1.0], [1.0, 1.0])))
+    with pytest.raises(WeightError, match="equals shift"):
+        generalized_plant(member, spec(integral=9.35))
+    with pytest.raises(WeightError, match="Wn must be a non-zero constant"):
+        generalized_plant(member, spec(Wn=0.0))

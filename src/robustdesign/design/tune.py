@@ -345,7 +345,7 @@ def tune(structure: Structure, target: str = "C1", bench: Benchmark | None = Non
          seed: int = 1, backend: str | Backend = "local", workers: int | None = None,
          address: Any = None, partner: DiscreteController | None = None,
          callback: Callable[[Generation], None] | None = print_progress,
-         margin: float = 0.0, verify: int = 10) -> TuneResult:
+         margin: float = 0.0, tolx: float = 1e-3, verify: int = 10) -> TuneResult:
     """Tune ``structure`` on the benchmark cost by CMA-ES (module docstring).
 
     Parameters
@@ -375,6 +375,9 @@ def tune(structure: Structure, target: str = "C1", bench: Benchmark | None = Non
         Called with a :class:`Generation` after each generation.
     margin : float
         Relative margin on the settling and TNOISE limits inside the objective.
+    tolx : float
+        Stop once CMA-ES's steps in every coordinate fall below this (decades;
+        1e-3 is a 0.23 % change of a physical value).
     verify : int
         How many of the best feasible candidates to re-judge, best first, until
         the Evaluator confirms one.
@@ -393,7 +396,7 @@ def tune(structure: Structure, target: str = "C1", bench: Benchmark | None = Non
     objective = TuningObjective(structure, target, bench, margin)
     lo, hi = structure.bounds
     opts = {"seed": seed, "bounds": [lo.tolist(), hi.tolist()], "verbose": -9,
-            "maxfevals": budget}
+            "maxfevals": budget, "tolx": tolx}
     if popsize:
         opts["popsize"] = popsize
     es = cma.CMAEvolutionStrategy(structure.x0.tolist(), sigma0, opts)

@@ -7,7 +7,9 @@ __all__ = ["plot_convergence"]
 
 
 def plot_convergence(result, fig=None):
-    """Best cost of a feasible candidate and best penalized objective per evaluation.
+    """Best cost meeting the requirements, best penalized objective, step size.
+
+    Penalized values of 1000 and more (unstable candidates) are left out.
 
     Parameters
     ----------
@@ -33,8 +35,12 @@ def plot_convergence(result, fig=None):
     n = np.array([g.evaluations for g in h])
     cost = np.array([np.nan if g.best_cost is None else g.best_cost for g in h])
     f = np.array([g.best_f for g in h])
-    ax.plot(n, cost, lw=1.5, label="best cost, requirements met")
-    ax.plot(n, np.where(f < 1e3, f, np.nan), lw=0.8, ls="--", label="best penalized objective")
+    gen = np.array([g.generation_best for g in h])
+    ax.plot(n, cost, lw=1.5, drawstyle="steps-post", label="best cost, requirements met")
+    ax.plot(n, np.where(f < 1e3, f, np.nan), lw=0.8, ls="--", drawstyle="steps-post",
+            label="best penalized objective")
+    ax.plot(n, np.where(gen < 1e3, gen, np.nan), ".", ms=3, alpha=0.6,
+            label="best of each generation")
     ax.set_ylabel("cost")
     ax.set_title(f"{result.target}: {result.structure.name} (order {result.structure.order})")
     ax.legend(fontsize=8)

@@ -20,6 +20,9 @@ screen of the linearized loops (every member, gain x2.5 and 2 ms on Mnom);
 
 Writes ``designs/controllers/sliding_{C1,C2}.json`` and prints each design's
 table, its claimed and actual poles, worst-case margins and the evaluation.
+Last, the boundary-layer (switching) version of C1 runs through the
+evaluator's general path (a controller object, about 10 s) beside the
+linear C1: its torque noise against the linear one's.
 """
 from __future__ import annotations
 
@@ -32,11 +35,15 @@ import numpy as np
 import robustdesign as rd
 from robustdesign.analysis.family import PlantFamily
 from robustdesign.analysis.margins import margins
-from robustdesign.design.sliding import SlidingSpec, sliding_mode
+from robustdesign.design.sliding import BoundaryLayerController, SlidingSpec, sliding_mode
 from robustdesign.evaluate import Evaluator
 
 HERE = Path(__file__).resolve().parent
 MEMBER = "nom / k1=58.35"
+
+#: Boundary layer of the switching version: phi = PHI * (rms of sigma at rest under
+#: the linear C1, 0.0245), eta = ETA * phi.
+PHI, ETA, SIGMA_REST = 20.0, 0.3, 0.0245
 
 #: log10 weights (tool_rate, integral, motor_rate), reaching pole, log10 (w, v) noise.
 WEIGHTS = {
@@ -91,7 +98,7 @@ def main():
     family = PlantFamily.from_benchmark(bench)
     evaluator = Evaluator(bench, keep_signals=False)
     member = family[MEMBER]
-    chosen = {}
+    chosen, designs = {}, {}
     for key in ("C1", "C2"):
         x = search(key, member, family, evaluator) if args.search else WEIGHTS[key]
         res = sliding_mode(member, spec_of(x), bench, name=f"sliding {key}")
@@ -102,7 +109,7 @@ def main():
         print(f"  claimed vs actual closed-loop poles on {MEMBER}: max difference "
               f"{np.abs(actual - claimed).max():.2e}\n")
         res.save(HERE / "controllers" / f"sliding_{key}.json")
-        chosen[key] = res.controller
+        chosen[key], designs[key] = res.controller, res
     for key, fam in (("C1", family.nominal()), ("C2", family)):
         print(f"worst-case margins of {key} over {len(fam)} members:")
         for q, (value, who) in margins(chosen[key], fam).worst().items():
@@ -112,7 +119,17 @@ def main():
     print(ev.table())
     print(f"\nV_nom = {ev.sets['nom'].V:.2f}, V1 = {ev.sets['M1'].V:.2f}, "
           f"V2 = {ev.sets['M2'].V:.2f}, V = {ev.V:.2f}; orders "
-          f"{chosen['C1'].order} and {chosen['C2'].order}; {time.perf_counter() - t0:.0f} s")
+          f"{chosen['C1'].order} and {chosen['C2'].order}")
+    phi = PHI * SIGMA_REST
+    bl = BoundaryLayerController(designs["C1"], ETA * phi, phi, member)
+    ev_bl = evaluator.evaluate(bl, quick=True)
+    lin = ev.sets["nom"].metrics
+    nl = ev_bl.sets["nom"].metrics
+    print(f"\nboundary-layer C1 ({bl.name}): V_nom {ev_bl.sets['nom'].V:.2f} "
+          f"(linear {ev.sets['nom'].V:.2f}), TNOISE {nl['TNOISE']:.3f} Nm (linear "
+          f"{lin['TNOISE']:.3f} Nm), TMAX {nl['TMAX']:.2f} Nm (linear {lin['TMAX']:.2f}); "
+          f"requirements {'met' if ev_bl.met else 'NOT met: ' + '; '.join(ev_bl.failures)}")
+    print(f"{time.perf_counter() - t0:.0f} s")
 
 
 if __name__ == "__main__":

@@ -17,8 +17,8 @@ import scipy.linalg
 
 import robustdesign as rd
 from robustdesign.analysis.family import PlantFamily
-from robustdesign.design.sliding import (SlidingSpec, augmented_model, sliding_mode,
-                                         sliding_surface)
+from robustdesign.design.sliding import (BoundaryLayerController, SlidingSpec,
+                                         augmented_model, sliding_mode, sliding_surface)
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -124,3 +124,34 @@ def test_bad_member_type():
 def test_table_lists_the_design(result):
     text = str(result)
     assert "sliding design" in text and result.member in text and "order" in text
+
+
+def test_boundary_layer_with_zero_gain_is_the_linear_controller(result, family):
+    c = BoundaryLayerController(result, eta=0.0, phi=1.0, member=family[result.member])
+    lin = result.controller
+    e = np.random.default_rng(0).standard_normal(300) * 1e-3
+    c.reset()
+    x = np.zeros((lin.order, 1))
+    for ek in e:
+        u_lin = float((lin.C @ x + lin.D * ek)[0, 0])
+        x = lin.A @ x + lin.B * ek
+        assert c.step(float(ek)) == pytest.approx(u_lin, rel=1e-9, abs=1e-9)
+
+
+def test_boundary_layer_reaches_faster_outside_the_layer(result, family):
+    # sigma+ = lam sigma - eta sat(sigma / phi) on the design model: from a state
+    # with sigma >> phi the surface is approached by eta more per sample.
+    member = family[result.member]
+    A, B = augmented_model(member)
+    S, K = result.surface, result.state_gain
+    x = np.linalg.pinv(S) * 10.0                       # sigma = 10
+    eta, phi = 0.5, 0.1
+    u = (K @ x)[0, 0] - eta * np.clip((S @ x)[0, 0] / phi, -1, 1) / (S @ B)[0, 0]
+    sigma_next = (S @ (A @ x + B * u))[0, 0]
+    assert sigma_next == pytest.approx(result.reaching * 10.0 - eta, rel=1e-9)
+
+
+@pytest.mark.parametrize("eta,phi", [(-1.0, 1.0), (1.0, 0.0)])
+def test_boundary_layer_bad_parameters(result, family, eta, phi):
+    with pytest.raises(ValueError):
+        BoundaryLayerController(result, eta, phi, member=family[result.member])

@@ -40,7 +40,13 @@ API
 ---
 ``SlidingSpec`` (the weights), ``sliding_mode(member, spec, bench)`` ->
 ``SlidingResult`` (a :class:`~robustdesign.design.result.DesignResult` with
-the surface, gains and poles), ``sliding_surface(A, B, Q)`` (step 1 alone).
+the surface, gains and poles), ``sliding_surface(A, B, Q)`` (step 1 alone),
+``BoundaryLayerController(result, eta, phi)``: the same observer and
+surface with the switching term of the reaching law kept, smoothed by a
+boundary layer (``sigma+ = lam sigma - eta sat(sigma / phi)``, Gao et al.
+1995 with the saturation of Slotine & Li, *Applied Nonlinear Control*,
+1991, sec. 7.2), as a controller object (``reset()`` / ``step(e)``) for the
+evaluator's general path.
 """
 from __future__ import annotations
 
@@ -56,7 +62,7 @@ from ..controller import DiscreteController
 from .result import DesignResult
 
 __all__ = ["SlidingSpec", "SlidingResult", "sliding_surface", "sliding_mode",
-           "augmented_model"]
+           "augmented_model", "BoundaryLayerController"]
 
 
 @dataclass(frozen=True)
@@ -303,3 +309,70 @@ def _design_member(member, bench) -> FamilyMember:
         raise TypeError(f"sliding_mode designs for a FamilyMember or PlantFamily, got "
                         f"{type(member).__name__}")
     return member
+
+
+class BoundaryLayerController:
+    """Sliding-mode controller with a boundary-layer switching term (module docstring).
+
+    ``u = K x_a - eta sat(sigma / phi) / (S B)`` on the current estimate
+    ``x_a = [x_bar; xi]``, ``sigma = S x_a``: inside the layer ``|sigma| <
+    phi`` the reaching pole is ``lam - eta / phi``, outside ``sigma`` moves
+    towards the surface by at least ``eta`` per sample.  ``eta = 0`` is the
+    linear controller of the design, sample for sample.
+
+    Parameters
+    ----------
+    result : SlidingResult
+        The linear design (surface, gains, observer).
+    eta : float
+        Switching gain (units of ``sigma`` per sample), >= 0.
+    phi : float
+        Boundary-layer width, > 0.
+    member : FamilyMember, optional
+        The design member (default: rebuilt from ``result.member``).
+
+    Examples
+    --------
+    >>> r = sliding_mode()
+    >>> c = BoundaryLayerController(r, eta=0.0, phi=1.0)
+    >>> c.reset(); u = [c.step(e) for e in (1e-4, 0.0, 0.0)]
+    >>> lin = r.controller
+    >>> x = np.zeros((lin.order, 1)); v = []
+    >>> for e in (1e-4, 0.0, 0.0):
+    ...     v.append(float((lin.C @ x + lin.D * e)[0, 0])); x = lin.A @ x + lin.B * e
+    >>> bool(np.allclose(u, v, rtol=1e-9, atol=1e-12))
+    True
+    """
+
+    def __init__(self, result: SlidingResult, eta: float, phi: float,
+                 member: FamilyMember | None = None):
+        if not (np.isfinite(eta) and eta >= 0):
+            raise ValueError(f"eta must be a finite switching gain >= 0, got {eta!r}")
+        if not (np.isfinite(phi) and phi > 0):
+            raise ValueError(f"phi must be a positive boundary-layer width, got {phi!r}")
+        if member is None:
+            model = result.member.partition(" / ")[0]
+            member = PlantFamily.from_benchmark(sets=(model.partition(":")[0],))[result.member]
+        d = member.discrete
+        self.Ao, self.Bo, self.Co = (np.array(d.A), np.array(d.B[:, 0]), np.array(d.C[0]))
+        self.M = np.array(result.observer_gain[:, 0])
+        self.S, self.K = np.array(result.surface[0]), np.array(result.state_gain[0])
+        self.SB = float(self.S[:-1] @ self.Bo)
+        self.eta, self.phi, self.h = float(eta), float(phi), member.h
+        self.name = f"{result.controller.name} (boundary layer eta={eta:g}, phi={phi:g})"
+        self.reset()
+
+    def reset(self) -> None:
+        """Zero the estimate and the integral (the benchmark starts at rest)."""
+        self.x_hat = np.zeros(self.Ao.shape[0])
+        self.xi = 0.0
+
+    def step(self, e: float) -> float:
+        """One sample: error ``e_k`` in, torque ``u_k`` out (before saturation)."""
+        x_bar = self.x_hat + self.M * (-e - self.Co @ self.x_hat)
+        xa = np.append(x_bar, self.xi)
+        sigma = float(self.S @ xa)
+        u = float(self.K @ xa) - self.eta * float(np.clip(sigma / self.phi, -1, 1)) / self.SB
+        self.x_hat = self.Ao @ x_bar + self.Bo * u
+        self.xi += self.h * e
+        return u

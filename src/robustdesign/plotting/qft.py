@@ -162,7 +162,7 @@ def plot_nichols(result, which=None, fig=None, db_range=(-60.0, 80.0), grid=True
                 mec="r" if bad else "k", zorder=5)
         ax.set_xlim(-360, 0)
         ax.set_ylim(*db_range)
-        ax.set_title(f"{shape.bounds.omega[k]:g} rad/s: "
+        ax.set_title(f"{shape.bounds.omega[k]:.3g} rad/s: "
                      f"{'VIOLATED' if bad else 'met'} ({worst[k]:.2f} dB)", fontsize=9,
                      color="r" if bad else "k")
         ax.set_xlabel("phase [deg]", fontsize=8)

@@ -250,13 +250,14 @@ class ControlEffort(Spec):
 
 
 # -- the bound algorithm -------------------------------------------------------
-def _quadratic(spec: Spec, t: Templates, k: int, phase_rad):
+def _quadratic(coef, weight, k: int, phase_rad):
     """``a, b, c`` of the quadratic inequality per template point at frequency ``k``.
 
+    ``coef`` is ``spec.coefficients(t)``, ``weight`` is ``spec.weight_at(t.omega)``;
     ``phase_rad`` a scalar or an array broadcasting against the points (n_points,).
     """
-    al, be, ga, de = (x[:, k] for x in spec.coefficients(t))
-    W2 = spec.weight_at(t.omega)[k] ** 2
+    al, be, ga, de = (x[:, k] for x in coef)
+    W2 = weight[k] ** 2
     e = np.exp(1j * np.asarray(phase_rad, dtype=float))
     shape = np.broadcast_shapes(e.shape, al.shape)
     if not np.isfinite(W2):  # spec off at this frequency: 0 m^2 + 0 m + 1 >= 0
@@ -342,6 +343,25 @@ def _complement(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return out.reshape(-1, 2)
 
 
+def _complement_rows(lo: np.ndarray, hi: np.ndarray) -> list:
+    """:func:`_complement` of every row of ``lo``, ``hi`` (shape (rows, n)), vectorized."""
+    empty = ~(hi > np.maximum(lo, 0.0))
+    lo = np.where(empty, 0.0, np.maximum(lo, 0.0))
+    hi = np.where(empty, 0.0, hi)
+    order = np.argsort(lo, axis=1, kind="stable")
+    lo, hi = np.take_along_axis(lo, order, 1), np.take_along_axis(hi, order, 1)
+    reach = np.maximum.accumulate(hi, axis=1)
+    prev = np.concatenate([np.zeros((lo.shape[0], 1)), reach[:, :-1]], axis=1)
+    gap = lo > prev
+    out = []
+    for r in range(lo.shape[0]):
+        iv = np.column_stack([prev[r, gap[r]], lo[r, gap[r]]])
+        if reach[r, -1] < np.inf:
+            iv = np.vstack([iv, [[reach[r, -1], np.inf]]])
+        out.append(iv.reshape(-1, 2))
+    return out
+
+
 def _to_db(m: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore"):
         return 20 * np.log10(m)
@@ -406,13 +426,13 @@ class Bound:
         """Allowed magnitudes at every design frequency and grid phase (module doc)."""
         phases = PHASES if phases is None else np.asarray(phases, dtype=float)
         rad = np.radians(phases)[:, None]
+        coef, weight = spec.coefficients(templates), spec.weight_at(templates.omega)
         allowed = []
         for k in range(templates.omega.size):
-            lo, hi = _forbidden(*_quadratic(spec, templates, k, rad))  # (n_phase, n_pts, 2)
-            n = lo.shape[0]
-            allowed.append(tuple(_to_db(_complement(lo[p].ravel(), hi[p].ravel()))
-                                 for p in range(n)))
-        return cls(spec, templates, phases, tuple(allowed))
+            lo, hi = _forbidden(*_quadratic(coef, weight, k, rad))  # (n_phase, n_pts, 2)
+            allowed.append(tuple(_to_db(a) for a in _complement_rows(
+                lo.reshape(lo.shape[0], -1), hi.reshape(hi.shape[0], -1))))
+        return cls(spec, templates, phases, tuple(allowed), coef, weight)
 
     @property
     def omega(self) -> np.ndarray:
@@ -428,7 +448,7 @@ class Bound:
         >>> Bound.compute(Sensitivity(2.0), t).intervals(0, 0.0)  # |1+L| >= 1/2: all of it
         array([[-inf,  inf]])
         """
-        return _to_db(allowed_magnitudes(*_quadratic(self.spec, self.templates, k,
+        return _to_db(allowed_magnitudes(*_quadratic(self._coef, self._weight, k,
                                                      np.radians(phase_deg))))
 
     def margin(self, L0) -> np.ndarray:

@@ -11,8 +11,11 @@ stability sigma), then reduce the order to the lowest that still meets every
 requirement on the evaluator.  The shaping numbers below were found by a
 Nelder-Mead search of V (C1: V_nom; C2: V1 + 0.3 V2) over (kp, wi, wd,
 wl/wd, sigma) on the evaluator, started from kp = 60, wi = 5, wd = 20,
-wl = 200, sigma = 3; they are the design's spec, and this script re-derives
-the controllers from them.
+wl = 200, sigma = 3 (C2: from C1's numbers, on the stiff, light corner model
+M1:2, the design member from which every model of the family stays stable);
+they are the design's spec, and this script re-derives the controllers from
+them.  (A longer search finds V1 = 69.6 for C2, but with the disk margin on
+M2:1 down from 0.23 to 0.13; the more robust point is kept.)
 
 Writes ``designs/controllers/loopshape_{C1,C2}.json`` and prints each
 design's table, the order reduction, worst-case margins and the evaluation.
@@ -78,8 +81,11 @@ def main():
         print(f"{key}: order {res.controller.order} (full {full.controller.order})\n")
         chosen[key] = res.controller
         res.save(HERE / "controllers" / f"loopshape_{key}.json")
-        print(margins(res.controller, sets[key]).worst() if key == "C2" else
-              margins(res.controller, family.nominal()).worst(), "\n")
+        worst = margins(res.controller, sets[key]).worst()
+        print(f"{key} worst-case margins over {len(sets[key])} members:")
+        for q, (value, where) in worst.items():
+            print(f"  {q:<11} {value:10.4g}   ({where})")
+        print()
     evaluation = evaluator.evaluate(chosen["C1"], chosen["C2"])
     print(evaluation)
     print(f"\ndesign time {time.perf_counter() - t0:.1f} s")

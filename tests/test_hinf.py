@@ -107,8 +107,10 @@ def test_sampled_loop_is_the_w_plane_loop(design, member):
     t_dz = 1e3 * gz / (1 + C * gy)                         # mm per Nm, d enters with u
     warped = 2 / h * np.tan(omega * h / 2)
     cl = closed_loop(design.plant, design.K0)
-    i_d = 1 if design.spec.stiffness_radius else 0         # inputs (k, d, v, n)
-    i_z = 1 if design.spec.stiffness_radius else 0         # outputs (e_k, e_z, e_u)
+    from robustdesign.design.hinf import _spring_radii
+
+    n_k = sum(1 for r in _spring_radii(member, design.spec) if r)
+    i_d = i_z = n_k          # inputs (k.., d, v, n), outputs (e_k.., e_z, e_u)
     wp = float(control.tf(design.spec.Wp).num[0][0][-1] / control.tf(design.spec.Wp).den[0][0][-1])
     ref = np.array([complex(cl(1j * x)[i_z, i_d]) for x in warped]) / wp
     np.testing.assert_allclose(t_dz, ref, rtol=1e-6)
@@ -150,3 +152,38 @@ def test_bad_specs(member):
         generalized_plant(member, spec(integral=9.35))
     with pytest.raises(WeightError, match="Wn must be a non-zero constant"):
         generalized_plant(member, spec(Wn=0.0))
+
+
+@pytest.mark.parametrize("channel,dk", [(0, 20.0), (1, 0.3), (2, 0.3)])
+def test_spring_channel_is_the_lft_of_a_stiffness_change(member, channel, dk):
+    """Closing channel i with delta = 1 gives the plant with that spring stiffer by dk_i."""
+    from dataclasses import replace
+
+    from robustdesign import load_benchmark
+    from robustdesign.analysis.family import FamilyMember
+    from robustdesign.design.hinf import _plant, _spring_radii
+
+    s = spec(stiffness_radius=dk if channel == 0 else 0.0,
+             arm_stiffness=dk if channel else 0.0)
+    radii = [r if i == channel else 0.0 for i, r in enumerate(_spring_radii(member, s))]
+    G = _plant(member, radii)                       # inputs (up, vp, k), outputs (y, z, e_k)
+    closed = G.feedback(_selector(), sign=1)
+    bench = load_benchmark()
+    p = bench.model("nom")
+    key = ("k2", "k3")[channel - 1] if channel else None
+    if key:
+        p = replace(p, params=replace(p.params, **{key: getattr(p.params, key) * (1 + dk)}))
+    stiff = FamilyMember.from_plant("nom", p.linear(member.k1 + (dk if not key else 0.0)),
+                                    2, member.h)
+    omega = np.array([1.0, 5.0, 20.0, 50.0])
+    warped = 2 / member.h * np.tan(omega * member.h / 2)
+    got = np.array([complex(closed(1j * w)[0, 0]) for w in warped])
+    want = stiff.freqresp(omega, "y", "u")
+    np.testing.assert_allclose(got, want, rtol=0.02)
+
+
+def _selector():
+    """Feedback matrix from outputs (y, z, e_k) to inputs (up, vp, k): k = e_k."""
+    F = np.zeros((3, 3))
+    F[2, 2] = 1.0
+    return F

@@ -41,6 +41,19 @@ bandwidth (a few hundred rad/s) is not small.  Weight frequencies are
 warped ones, ``(2/h) tan(omega h / 2)``, within 1 % of ``omega`` below
 350 rad/s.
 
+Spring uncertainty channels.  With ``stiffness_radius = dk`` (and
+``arm_stiffness`` for k2, k3) the plant gets, per spring, an input ``k_i``
+(a torque pair on the two inertias the spring joins) and an output
+``e_ki = dk_i (q_{i-1} - q_i)``: closing ``k_i = delta_i e_ki`` changes the
+spring by ``delta_i dk_i``, the standard LFT model of a real parameter
+(Zhou, Doyle & Glover, *Robust and Optimal Control*, 1996, section 10.2; S&P
+2005 section 7.7).  The channels enter the same H-infinity norm, so they
+weigh the design toward controllers that keep the loop well-behaved as the
+modes move; with gamma > 1 they are a robustness weight rather than a
+small-gain certificate (the family check is done by the evaluator).  Their
+inputs pass the high-pass ``Wk``: a static change of stiffness moves the tool
+under a constant load, which no motor-side controller can undo.
+
 Prescribed degree of stability.  The mixed-sensitivity controller tends to
 cancel the plant's lightly damped poles and zeros (the arm's modes); when the
 gear slope moves them the loop turns unstable.  With ``shift = sigma`` the
@@ -124,7 +137,16 @@ class MixedSensitivitySpec:
     stiffness_radius : float
         ``dk`` (Nm/rad) > 0 adds the gear-stiffness uncertainty channel
         (module docstring): ``k1 = k1_member + delta dk``.
+    arm_stiffness : float
+        Relative radius (e.g. 0.4) of the same channels for the arm's springs
+        k2 and k3: ``k_i = k_i,member (1 + delta_i arm_stiffness)``.
+    Wt : weight on the motor angle (rad), optional: with the noise input it
+        weighs the complementary sensitivity ``T`` (robust stability against
+        multiplicative uncertainty at the measurement, S&P 2005 eq. 7.33).
     Wk : weight on that channel's input (default: high-pass ``s/(s + 2 + shift)``).
+    WI : pre-compensator replacing ``(s + integral)/s`` (e.g. a loop shape of
+        :func:`robustdesign.design.weights.shaping`; it must hold the pole at
+        s = 0 and no pole in Re s > 0).
     """
 
     Wp: object
@@ -137,7 +159,10 @@ class MixedSensitivitySpec:
     factor: float = 1.02
     gamma_max: float | None = None
     stiffness_radius: float = 0.0
+    arm_stiffness: float = 0.0
+    Wt: object = None
     Wk: object = None
+    WI: object = None
 
 
 def _weights(spec: MixedSensitivitySpec) -> dict:
@@ -153,10 +178,13 @@ def _weights(spec: MixedSensitivitySpec) -> dict:
     Wv = spec.Wv if spec.Wv is not None else control.tf([1.0, 0.0], [1.0, 2.0 + spec.shift])
     out = {}
     Wk = spec.Wk if spec.Wk is not None else control.tf([1.0, 0.0], [1.0, 2.0 + spec.shift])
-    if not (np.isfinite(spec.stiffness_radius) and spec.stiffness_radius >= 0):
-        raise WeightError(f"stiffness_radius must be >= 0, got {spec.stiffness_radius!r}")
-    for key, W in (("Wp", spec.Wp), ("Wu", spec.Wu), ("Wd", spec.Wd), ("Wv", Wv),
-                   ("Wn", spec.Wn), ("Wk", Wk)):
+    for key in ("stiffness_radius", "arm_stiffness"):
+        v = getattr(spec, key)
+        if not (np.isfinite(v) and v >= 0):
+            raise WeightError(f"{key} must be >= 0, got {v!r}")
+    pairs = [("Wp", spec.Wp), ("Wu", spec.Wu), ("Wd", spec.Wd), ("Wv", Wv), ("Wn", spec.Wn),
+             ("Wk", Wk)] + ([("Wt", spec.Wt)] if spec.Wt is not None else [])
+    for key, W in pairs:
         W = check_weight(W, key)
         if W.nstates:
             p = np.linalg.eigvals(W.A)
@@ -170,7 +198,12 @@ def _weights(spec: MixedSensitivitySpec) -> dict:
                           "weight makes D12 full rank")
     if out["Wn"].nstates or out["Wn"].D[0, 0] == 0:
         raise WeightError("Wn must be a non-zero constant: the noise makes D21 full rank")
-    out["WI"] = control.ss(control.tf([1.0, spec.integral], [1.0, 0.0]))
+    if spec.WI is None:
+        out["WI"] = control.ss(control.tf([1.0, spec.integral], [1.0, 0.0]))
+    else:
+        out["WI"] = check_weight(spec.WI, "WI", allow_integrator=True)
+        if not np.any(np.abs(np.linalg.eigvals(out["WI"].A)) < 1e-9):
+            raise WeightError("WI must hold the integrator (a pole at s = 0)")
     return out
 
 
@@ -191,7 +224,8 @@ def generalized_plant(member: FamilyMember, spec: MixedSensitivitySpec):
     import control
 
     W = _weights(spec)
-    G = _plant(member, spec.stiffness_radius)
+    radii = _spring_radii(member, spec)
+    G = _plant(member, radii)
     blocks = [G,
               control.ss(W["WI"], inputs="u0", outputs="u", name="WI"),
               control.ss(W["Wp"], inputs="z", outputs="e_z", name="Wp"),
@@ -202,18 +236,37 @@ def generalized_plant(member: FamilyMember, spec: MixedSensitivitySpec):
               control.summing_junction(["u", "dd"], "up", name="sum_u"),
               control.summing_junction(["y", "nn"], "y_m", name="sum_y")]
     inputs, outputs = ["d", "v", "n", "u0"], ["e_z", "e_u", "y_m"]
-    if spec.stiffness_radius:
-        blocks.append(control.ss(W["Wk"], inputs="k", outputs="kp", name="Wk"))
-        inputs, outputs = ["k"] + inputs, ["e_k"] + outputs
+    if "Wt" in W:
+        blocks.append(control.ss(W["Wt"], inputs="y", outputs="e_t", name="Wt"))
+        outputs = ["e_z", "e_u", "e_t", "y_m"]
+    for i in reversed(range(3)):
+        if radii[i]:
+            blocks.append(control.ss(W["Wk"], inputs=f"k{i + 1}", outputs=f"k{i + 1}p",
+                                     name=f"Wk{i + 1}"))
+            inputs, outputs = [f"k{i + 1}"] + inputs, [f"e_k{i + 1}"] + outputs
     return control.interconnect(blocks, inplist=inputs, outlist=outputs, name="P")
 
 
-def _plant(member: FamilyMember, dk: float):
-    """w-plane plant: inputs (up, vp[, kp]), outputs (y, z [mm][, e_k]).
+def _spring_radii(member: FamilyMember, spec) -> list[float]:
+    """Absolute radii (Nm/rad) of the three spring channels: k1's, then k2 and k3's.
 
-    The stiffness channel: a torque pair ``dk (qm - qa1)`` on motor and first
-    arm inertia, i.e. the input column ``J^-1 [-1, 1, 0, 0]' = A[4:, 0] / k1``,
-    sampled with the plant (ZOH), output ``e_k = dk (qm - qa1)``.
+    The arm's stiffnesses are read off the model's ``A = [[0, I], [-J^-1 K, .]]``
+    (eq. 12): ``1/Ja1 = A[5,0]/k1``, ``k2 = A[5,2] Ja1``, ``1/Ja3 = B[7,2]``,
+    ``k3 = A[7,2] Ja3``.
+    """
+    A, B, k1 = member.plant.A, member.plant.B, member.plant.k1
+    k2 = A[5, 2] * k1 / A[5, 0]
+    k3 = A[7, 2] / B[7, 2]
+    return [spec.stiffness_radius, spec.arm_stiffness * k2, spec.arm_stiffness * k3]
+
+
+def _plant(member: FamilyMember, radii):
+    """w-plane plant: inputs (up, vp, k1p, k2p, k3p), outputs (y, z [mm], e_k1, e_k2, e_k3).
+
+    Spring channel i (``radii[i] > 0`` only): a torque pair ``dk_i (q_{i-1} -
+    q_i)`` on the two inertias the spring joins, i.e. the input column
+    ``J^-1 (e_i - e_{i-1})`` (``J^-1`` from B's and A's entries), sampled with
+    the plant (ZOH); output ``e_ki = dk_i (q_{i-1} - q_i)`` (undelayed).
     """
     import control
     from dataclasses import replace
@@ -221,24 +274,33 @@ def _plant(member: FamilyMember, dk: float):
     from ..analysis.family import _discrete_matrices
 
     lp = member.plant
-    cols = [0, 2]
-    if dk:
-        pair = np.concatenate([np.zeros(4), lp.A[4:, 0] / lp.k1])
-        lp = replace(lp, B=np.column_stack([lp.B, pair]))
-        cols.append(3)
+    A0, B0 = lp.A, lp.B
+    jinv = np.array([B0[4, 0], A0[5, 0] / lp.k1, A0[6, 1] / (A0[5, 2] * lp.k1 / A0[5, 0]),
+                     B0[7, 2]])
+    cols, rows, names_in = [0, 2], [], ["up", "vp"]
+    extra = []
+    for i, dk in enumerate(radii):
+        if dk:
+            col = np.zeros(8)
+            col[4 + i], col[5 + i] = -jinv[i], jinv[i + 1]
+            extra.append(col)
+            row = np.zeros(8)
+            row[i], row[i + 1] = dk, -dk
+            rows.append(row)
+            names_in.append(f"k{i + 1}p")
+    if extra:
+        lp = replace(lp, B=np.column_stack([B0] + extra))
+        cols += list(range(3, 3 + len(extra)))
     A, B, C, D = _discrete_matrices(lp, member.h, member.delay)
     B, D = B[:, cols], D[:, cols]
     C = C.copy()
     C[1] *= 1e3                       # tool position in mm
-    names = ["y", "z"]
-    if dk:
-        row = np.zeros((1, C.shape[1]))
-        row[0, 0], row[0, 1] = dk, -dk
-        C, D = np.vstack([C, row]), np.vstack([D, np.zeros((1, D.shape[1]))])
-        names.append("e_k")
+    names = ["y", "z"] + [f"e_{n[:2]}" for n in names_in[2:]]
+    if rows:
+        R = np.hstack([np.array(rows), np.zeros((len(rows), C.shape[1] - 8))])
+        C, D = np.vstack([C, R]), np.vstack([D, np.zeros((len(rows), D.shape[1]))])
     Aw, Bw, Cw, Dw = w_plane(A, B, C, D, member.h)
-    return control.ss(Aw, Bw, Cw, Dw, inputs=["up", "vp", "kp"][:len(cols)], outputs=names,
-                      name="G")
+    return control.ss(Aw, Bw, Cw, Dw, inputs=names_in, outputs=names, name="G")
 
 
 def _shift(A, sigma):
@@ -328,6 +390,12 @@ class HinfResult(DesignResult):
     omega: np.ndarray = field(default=None, repr=False)
     weighted: np.ndarray = field(default=None, repr=False)
     reduction: object = None
+
+    def plot(self, fig=None):
+        """Weighted closed loop against gamma (:func:`robustdesign.plotting.hinf.plot_hinf`)."""
+        from ..plotting.hinf import plot_hinf
+
+        return plot_hinf(self, fig)
 
 
 def closed_loop(P, K0):

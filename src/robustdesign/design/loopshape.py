@@ -48,7 +48,7 @@ margin is reported beside it.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
@@ -244,7 +244,10 @@ class LoopShapeResult(DesignResult):
     before reduction), ``continuous`` (its w-plane form), ``shaped`` (the
     w-plane shaped plant ``W2 G W1``), ``synthesis`` (:class:`NCFSynthesis`
     of the shifted problem), ``shift`` (sigma, rad/s), ``reduction``
-    (``convert.Reduction`` or None) and ``design_member`` (its name).
+    (``convert.Reduction`` or None), ``design_member`` (its name), and on
+    the grid ``omega`` (rad/s, true frequencies) the responses of the shaped
+    plant ``Gs`` and of the loop ``C G`` of the design member (sampled, with
+    the reduced controller), complex arrays.
     """
 
     full: DiscreteController = None
@@ -254,6 +257,15 @@ class LoopShapeResult(DesignResult):
     shift: float = 0.0
     reduction: object = None
     design_member: str = ""
+    omega: np.ndarray = field(default=None, repr=False)
+    shaped_response: np.ndarray = field(default=None, repr=False)
+    loop_response: np.ndarray = field(default=None, repr=False)
+
+    def plot(self, fig=None):
+        """Shaped plant and achieved loop (:func:`robustdesign.plotting.hinf.plot_loopshape`)."""
+        from ..plotting.hinf import plot_loopshape
+
+        return plot_loopshape(self, fig)
 
     @property
     def epsilon_max(self) -> float:
@@ -323,6 +335,10 @@ def loopshape(member: FamilyMember, W1, W2=1.0, factor: float = 1.1, shift: floa
             "order (full)": full.order, "order": ctrl.order}
     if reduction is not None:
         info["reduction error bound"] = reduction.bound
+    omega = np.logspace(-1, np.log10(np.pi / member.h), 600)
+    warped = 2.0 / member.h * np.tan(omega * member.h / 2)
     return LoopShapeResult("loopshape", ctrl, info, full=full, continuous=Kc, shaped=Gs,
                            synthesis=syn, shift=float(shift), reduction=reduction,
-                           design_member=member.name)
+                           design_member=member.name, omega=omega,
+                           shaped_response=_siso_response(Gs, 1j * warped),
+                           loop_response=ctrl.freqresp(omega) * member.freqresp(omega))

@@ -13,10 +13,11 @@ Run from the repository root::
 
 (b) Fixed-order controllers for all family members at once
     (:func:`robustdesign.design.lmi.fixed_order`): the closed-loop poles of
-    every vertex in the disk ``|z| < RADIUS`` (0.9995 for C1, 0.9997 for C2) plus the smallest common H2
-    bound of ``(w, v, noise) -> (1e3 z, u)``, by alternating dilated LMIs
-    (de Oliveira, Bernussou & Geromel 1999; de Oliveira, Geromel & Bernussou
-    2002).  Start: the sliding-mode controllers of ``designs/sliding.py``
+    every vertex in the disk ``|z| < RADIUS`` (0.9995 for C1, 0.9997 for C2)
+    plus the smallest common H2 bound of ``(w, v, noise) -> (1e3 z, u)``, by
+    convex steps on the dilated LMIs with the slack frozen at a certificate of
+    the current loop (de Oliveira, Bernussou & Geromel 1999; de Oliveira,
+    Geromel & Bernussou 2002).  Start: the sliding-mode controllers of ``designs/sliding.py``
     reduced by balanced truncation to ORDER.  Vertices: C1 - the nominal
     model at k1_low and k1_high; C2 - the nominal model and the corner models
     M1:1, M1:2, M2:1, M2:2 (soft/heavy/weakly damped and stiff/light/well

@@ -1,4 +1,4 @@
-"""LMI designs: gamma against the Riccati route, certificates, regions, infeasibility, solver errors.
+"""LMI designs: gamma vs the Riccati route, certificates, regions, infeasibility, solver errors.
 
 References: the closed-loop H-infinity norm computed by ``control.norm``
 (SLICOT AB13DD) for the controllers of both routes; the Riccati controller

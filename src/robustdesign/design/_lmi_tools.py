@@ -51,7 +51,7 @@ def solve(problem, solver: str = DEFAULT_SOLVER) -> tuple[str, float]:
     >>> solve(cp.Problem(cp.Minimize(x), [x >= 1]), solver="NOSUCH")
     Traceback (most recent call last):
     ...
-    robustdesign.design._lmi_tools.SolverError: the SDP solver 'NOSUCH' is not installed (installed: ...); install it, e.g. `pip install nosuch`, or pass solver='CLARABEL' after `pip install clarabel`
+    robustdesign.design._lmi_tools.SolverError: the SDP solver 'NOSUCH' is not installed ...
     """
     cp = _cvxpy()
     name = str(solver).upper()

@@ -90,7 +90,7 @@ from ._lmi_tools import DEFAULT_SOLVER, SolverError, min_eig, null_basis, solve,
 from .result import DesignResult
 
 __all__ = ["HinfLMIResult", "hinf_plant", "hinf_lmi", "SolverError", "Region", "Vertex",
-           "FixedOrderResult", "fixed_order", "STABLE"]
+           "FixedOrderResult", "fixed_order", "certify", "STABLE"]
 
 
 # -- (a) full-order H-infinity by LMIs -------------------------------------------------
@@ -141,7 +141,8 @@ class HinfLMIResult:
         Continuous controller ``u = K y`` (positive-feedback convention of
         ``control.hinfsyn``).
     R, S : ndarray
-        Certificates at ``gamma_controller`` (strictly feasible there), in the coordinates the LMIs were solved
+        Certificates at ``gamma_controller`` (strictly feasible there), in the
+        coordinates the LMIs were solved
         in: states scaled by the balancing ``T`` and time by ``w0``
         (``scaling = (T, w0)``: ``A' = T^-1 A T / w0``, ``B' = T^-1 B / sqrt(w0)``,
         ``C' = C T / sqrt(w0)``; gamma is invariant).
@@ -281,7 +282,8 @@ def hinf_lmi(P, nmeas: int = 1, ncon: int = 1, solver: str = DEFAULT_SOLVER,
               ku * D12, ky * D21)
     lmis = _riccati_lmis(*scaled)
     n = A.shape[0]
-    R, S, g = cp.Variable((n, n), symmetric=True), cp.Variable((n, n), symmetric=True), cp.Variable()
+    R, S = cp.Variable((n, n), symmetric=True), cp.Variable((n, n), symmetric=True)
+    g = cp.Variable()
     eps = 1e-9
     cons = [sym(f(R, S, g)) >> eps * np.eye(f(np.eye(n), np.eye(n), 1.0).shape[0])
             for f in lmis.values()]
@@ -453,7 +455,8 @@ def _vertex(member: FamilyMember, nk: int, ky: np.ndarray, Om_ref=None, gain: fl
     Czl = np.hstack([Cz, np.zeros((2, nk))])
     Dzu = np.zeros((2, nk + 1))
     Dzu[1, nk] = weights[1] * gain
-    name = m.name + (f" x{gain:g}" if gain != 1.0 else "") + (f" delay {d}" if d != member.delay else "")
+    name = (m.name + (f" x{gain:g}" if gain != 1.0 else "")
+            + (f" delay {d}" if d != member.delay else ""))
     return Vertex(name, A0, B0, C0, Bw, Czl, Dzu, Dyw, performance)
 
 
@@ -560,7 +563,8 @@ class FixedOrderResult(DesignResult):
         for v, c in zip(self.vertices, self.certificates):
             A, B, C, D = v.closed_loop(self.omega)
             reg = self.region if v.performance else STABLE
-            e = {"P_D": min_eig(c["P_D"]), "region": min_eig(_region_lmi(c["P_D"], c["G_D"], A, reg))}
+            e = {"P_D": min_eig(c["P_D"]),
+                 "region": min_eig(_region_lmi(c["P_D"], c["G_D"], A, reg))}
             if v.performance:
                 l1, l2 = _h2_lmis(c["P_H"], c["G_H"], c["W"], A, B, C, D)
                 e.update({"P_H": min_eig(c["P_H"]), "H2 (P)": min_eig(l1), "H2 (W)": min_eig(l2)})
@@ -794,6 +798,15 @@ def certify(vertices, Om, region):
     loop is in the region, and ``mu = max_i tr W_i`` is then the H2 bound.
     Returns ``(certificates, mu)``; raises ``ValueError`` if a vertex leaves
     the region.
+
+    Examples
+    --------
+    >>> from robustdesign import reference_pid
+    >>> r = fixed_order(PlantFamily.from_benchmark(sets=("nom",)), reference_pid(),
+    ...                 Region(0.0, 0.9999), iters=1, stability_checks=False, verbose=False)
+    >>> certs, mu = certify(r.vertices, r.omega, r.region)
+    >>> mu == r.mu, sorted(certs[0])
+    (True, ['G_D', 'G_H', 'P_D', 'P_H', 'W'])
     """
     certs, mu = [], 0.0
     for v in vertices:

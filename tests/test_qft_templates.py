@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from robustdesign.analysis.family import PlantFamily
-from robustdesign.design.qft import CHANNELS, Templates
+from robustdesign.design.qft import CHANNELS, Templates, gear_grid_family
 
 OMEGA = np.array([0.7, 18.0, 31.0, 78.0, 300.0, 3000.0])
 
@@ -83,3 +83,19 @@ def test_bad_input(family):
         Templates.from_family(family, [10.0], channels=("zz",))
     with pytest.raises(ValueError, match="whole number"):
         Templates.from_family(family, [10.0]).delayed(1.5)
+
+
+def test_finer_gear_grid_contains_the_segment_slopes(family):
+    """Slopes are evenly spaced, so a 9-point grid has the 5 segment slopes at even indices."""
+    fine = gear_grid_family(sets=("nom", "M2"), n=9)
+    assert len(fine) == 11 * 9
+    t = Templates.from_family(fine, OMEGA)
+    coarse = family.select(set=("nom", "M2"))
+    for name in ("nom", "M2:1", "M2:7"):
+        rows = [i for i, n in enumerate(t.names) if n.split(" / ")[0] == name]
+        ref = coarse.select(model=name).freqresp(OMEGA)
+        np.testing.assert_allclose(t.points[rows[::2]], ref, rtol=1e-10)
+        # the in-between slopes give points the segment template lacks
+        assert not np.any(np.all(np.isclose(t.points[rows[1]], ref), axis=1))
+    with pytest.raises(ValueError, match=">= 2"):
+        gear_grid_family(n=1)

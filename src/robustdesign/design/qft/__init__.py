@@ -1,9 +1,9 @@
 """Quantitative feedback theory: templates, bounds and Nichols loop shaping."""
 from .bounds import (Bound, BoundSet, ControlEffort, InputDisturbance, RobustStability,
                      Sensitivity, Spec, ToolDisturbance, allowed_magnitudes, compute_bounds)
-from .templates import CHANNELS, Templates
+from .templates import CHANNELS, Templates, gear_grid_family
 
-__all__ = ["Templates", "CHANNELS", "Spec", "RobustStability", "Sensitivity",
+__all__ = ["Templates", "CHANNELS", "gear_grid_family", "Spec", "RobustStability", "Sensitivity",
            "InputDisturbance", "ToolDisturbance", "ControlEffort", "Bound", "BoundSet",
            "allowed_magnitudes", "compute_bounds"]
 from .shaping import LoopController, LoopShape, QFTResult, loop_shape, shape_loop

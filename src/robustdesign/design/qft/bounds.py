@@ -68,6 +68,15 @@ class Spec:
         The spec applies at design frequencies in ``[lo, hi]`` only.
     name : str
         Label for tables and plots.
+
+    Examples
+    --------
+    Subclasses give the bilinear coefficients; a spec with a weight that
+    depends on frequency:
+
+    >>> s = Sensitivity(lambda w: 1.0 + w / 100.0)
+    >>> s.weight_at([0.0, 100.0])
+    array([1., 2.])
     """
 
     weight: float | Sequence[float] | Callable = 1.0
@@ -96,8 +105,18 @@ class Spec:
         return w
 
     def coefficients(self, t: Templates):
-        """``alpha, beta, gamma, delta``, arrays (n_points, n_freq) (module doc)."""
-        raise NotImplementedError
+        """``alpha, beta, gamma, delta``, arrays (n_points, n_freq) (module doc).
+
+        Examples
+        --------
+        >>> from robustdesign.analysis.family import PlantFamily
+        >>> t = Templates.from_family(PlantFamily.from_benchmark(sets=("nom",)), [10.0])
+        >>> al, be, ga, de = RobustStability().coefficients(t)
+        >>> bool(np.all(al == 0) and np.allclose(de, t.ratio()))
+        True
+        """
+        raise NotImplementedError(f"{type(self).__name__} defines no coefficients; use a "
+                                  "subclass such as RobustStability or Sensitivity")
 
     def transfer(self, t: Templates, L0) -> np.ndarray:
         """``|H_i|`` at every template point for the nominal loop values ``L0`` (n_freq,).
@@ -115,7 +134,16 @@ class Spec:
         return np.abs(al + be * L0) / np.abs(ga + de * L0)
 
     def margin(self, t: Templates, L0) -> np.ndarray:
-        """Spec margin ``20 log10(W / |H_i|)`` (dB) per point and frequency; ``>= 0`` holds."""
+        """Spec margin ``20 log10(W / |H_i|)`` (dB) per point and frequency; ``>= 0`` holds.
+
+        Examples
+        --------
+        >>> from robustdesign.analysis.family import PlantFamily
+        >>> t = Templates.from_family(PlantFamily.from_benchmark(sets=("nom",)), [10.0])
+        >>> m = Sensitivity(1.0).margin(t, np.array([1.0 + 0j]))  # |S| = 1/2 at the nominal
+        >>> round(float(m[t.nominal, 0]), 3)
+        6.021
+        """
         with np.errstate(divide="ignore"):
             return 20 * np.log10(self.weight_at(t.omega) / self.transfer(t, L0))
 
@@ -138,15 +166,16 @@ class RobustStability(Spec):
 
     @property
     def gain_margin_db(self) -> float:
-        """Smallest gain margin implied by a constant ``mu`` (dB)."""
+        """Smallest gain margin implied by a constant ``mu`` (dB); example in the class."""
         return float(20 * np.log10(1 + 1 / float(np.min(self.weight))))
 
     @property
     def phase_margin_deg(self) -> float:
-        """Smallest phase margin implied by a constant ``mu`` (deg)."""
+        """Smallest phase margin implied by a constant ``mu`` (deg); example in the class."""
         return float(np.degrees(2 * np.arcsin(0.5 / float(np.min(self.weight)))))
 
     def coefficients(self, t):
+        """See :meth:`Spec.coefficients` and the table of the module doc."""
         r = t.ratio()
         return np.zeros_like(r), r, np.ones_like(r), r
 
@@ -165,6 +194,7 @@ class Sensitivity(Spec):
     name: str = "|S| <= W"
 
     def coefficients(self, t):
+        """See :meth:`Spec.coefficients` and the table of the module doc."""
         r = t.ratio()
         return np.ones_like(r), np.zeros_like(r), np.ones_like(r), r
 
@@ -196,6 +226,7 @@ class InputDisturbance(Spec):
             object.__setattr__(self, "name", f"|P_{self.output}w/(1+L)| <= W")
 
     def coefficients(self, t):
+        """See :meth:`Spec.coefficients` and the table of the module doc."""
         r = t.ratio()
         if self.output == "y":
             al = t.points
@@ -222,6 +253,7 @@ class ToolDisturbance(Spec):
     name: str = "|z/v| <= W"
 
     def coefficients(self, t):
+        """See :meth:`Spec.coefficients` and the table of the module doc."""
         for c in ("zv", "zu", "yv"):
             if c not in t.channels:
                 raise ValueError(f"templates lack channel {c!r} (build them with it)")
@@ -245,6 +277,7 @@ class ControlEffort(Spec):
     name: str = "|C/(1+L)| <= W"
 
     def coefficients(self, t):
+        """See :meth:`Spec.coefficients` and the table of the module doc."""
         r = t.ratio()
         return np.zeros_like(r), np.ones_like(r) / t.p0, np.ones_like(r), r
 
@@ -423,7 +456,16 @@ class Bound:
 
     @classmethod
     def compute(cls, spec: Spec, templates: Templates, phases=None) -> "Bound":
-        """Allowed magnitudes at every design frequency and grid phase (module doc)."""
+        """Allowed magnitudes at every design frequency and grid phase (module doc).
+
+        Examples
+        --------
+        >>> from robustdesign.analysis.family import PlantFamily
+        >>> t = Templates.from_family(PlantFamily.from_benchmark(sets=("nom",)), [10.0, 50.0])
+        >>> b = Bound.compute(Sensitivity(2.0), t, phases=[-180.0, -90.0])
+        >>> len(b.allowed), len(b.allowed[0])  # frequencies x phases
+        (2, 2)
+        """
         phases = PHASES if phases is None else np.asarray(phases, dtype=float)
         rad = np.radians(phases)[:, None]
         coef, weight = spec.coefficients(templates), spec.weight_at(templates.omega)
@@ -436,6 +478,7 @@ class Bound:
 
     @property
     def omega(self) -> np.ndarray:
+        """The design frequencies (rad/s)."""
         return self.templates.omega
 
     def intervals(self, k: int, phase_deg: float) -> np.ndarray:
@@ -456,6 +499,14 @@ class Bound:
 
         ``>= 0`` exactly when ``L0`` lies outside (on the allowed side of) the
         bound; its size says how far the worst point is from the spec.
+
+        Examples
+        --------
+        >>> from robustdesign.analysis.family import PlantFamily
+        >>> t = Templates.from_family(PlantFamily.from_benchmark(sets=("nom",)), [10.0])
+        >>> b = Bound.compute(RobustStability(1.3), t)
+        >>> b.margin([100.0 + 0j]) > 0, b.satisfied([-1.2 + 0j])  # far away / next to -1
+        (array([ True]), array([False]))
         """
         al, be, ga, de = self._coef
         L0 = np.asarray(L0, dtype=complex)
@@ -464,7 +515,7 @@ class Bound:
             return (20 * np.log10(self._weight / H)).min(axis=0)
 
     def satisfied(self, L0) -> np.ndarray:
-        """Whether ``L0`` meets the bound at each design frequency."""
+        """Whether ``L0`` meets the bound at each design frequency (example: :meth:`margin`)."""
         return self.margin(L0) >= 0
 
 
@@ -501,14 +552,27 @@ class BoundSet:
 
     @property
     def omega(self) -> np.ndarray:
+        """The design frequencies (rad/s)."""
         return self.bounds[0].omega
 
     @property
     def phases(self) -> np.ndarray:
+        """The phase grid (deg) of :meth:`allowed`."""
         return self.bounds[0].phases
 
     def allowed(self, k: int, p: int) -> np.ndarray:
-        """Intersection of every bound's allowed intervals (dB) at frequency ``k``, phase index ``p``."""
+        """Intersection of every bound's allowed intervals (dB) at frequency ``k``, phase index ``p``.
+
+        Examples
+        --------
+        >>> from robustdesign.analysis.family import PlantFamily
+        >>> t = Templates.from_family(PlantFamily.from_benchmark(sets=("nom",)), [10.0])
+        >>> bs = compute_bounds([RobustStability(1.3), Sensitivity(1.5)], t)
+        >>> p = int(np.argmin(abs(bs.phases + 180)))
+        >>> bs.allowed(0, p).round(1)  # |S| <= 1.5 narrows the low branch of |T| <= 1.3
+        array([[ -inf, -11.6],
+               [ 12.7,   inf]])
+        """
         out = self.bounds[0].allowed[k][p]
         for b in self.bounds[1:]:
             out = _intersect(out, b.allowed[k][p])
@@ -530,19 +594,30 @@ class BoundSet:
         return edges[edges[:, 1] > edges[:, 0]]
 
     def margins(self, L0) -> np.ndarray:
-        """Worst spec margin (dB) per bound and frequency, shape (n_bounds, n_freq)."""
+        """Worst spec margin (dB) per bound and frequency, shape (n_bounds, n_freq).
+
+        Examples
+        --------
+        >>> from robustdesign.analysis.family import PlantFamily
+        >>> t = Templates.from_family(PlantFamily.from_benchmark(sets=("nom",)), [10.0, 30.0])
+        >>> bs = compute_bounds([RobustStability(1.3), Sensitivity(1.5)], t)
+        >>> bs.margins([100.0, 100.0]).shape, bool(bs.satisfied([100.0, 100.0]).all())
+        ((2, 2), True)
+        >>> print(bs.table([100.0, 100.0]).splitlines()[0])
+        QFT bounds: |T| <= mu; |S| <= W
+        """
         return np.array([b.margin(L0) for b in self.bounds])
 
     def margin(self, L0) -> np.ndarray:
-        """Worst spec margin over every bound, per frequency (``>= 0``: all met)."""
+        """Worst spec margin over every bound, per frequency (``>= 0``: all met); see :meth:`margins`."""
         return self.margins(L0).min(axis=0)
 
     def satisfied(self, L0) -> np.ndarray:
-        """Whether ``L0`` meets every bound, per frequency."""
+        """Whether ``L0`` meets every bound, per frequency; see :meth:`margins`."""
         return self.margin(L0) >= 0
 
     def table(self, L0=None) -> str:
-        """Bounds and, given ``L0``, the worst margin of each (dB) per frequency."""
+        """Bounds and, given ``L0``, the worst margin of each (dB) per frequency; see :meth:`margins`."""
         names = [b.spec.name for b in self.bounds]
         lines = ["QFT bounds: " + "; ".join(names)]
         if L0 is not None:

@@ -119,43 +119,90 @@ class LoopController:
 
     # -- manual shaping ---------------------------------------------------------
     def add_zero(self, w: float, zeta: float | None = None) -> "LoopController":
-        """A new controller with one more real (``zeta`` None) or complex zero."""
+        """A new controller with one more real (``zeta`` None) or complex zero.
+
+        Examples
+        --------
+        >>> LoopController(1.0, 0.0005).add_zero(5.0).add_pole(50.0).zeros
+        ((5.0,),)"""
         return replace(self, zeros=self.zeros + ((w,) if zeta is None else (w, zeta),))
 
     def add_pole(self, w: float, zeta: float | None = None) -> "LoopController":
-        """A new controller with one more real or complex pole."""
+        """A new controller with one more real or complex pole.
+
+        Examples
+        --------
+        >>> LoopController(1.0, 0.0005).add_pole(80.0, 0.3).poles
+        ((80.0, 0.3),)"""
         return replace(self, poles=self.poles + ((w,) if zeta is None else (w, zeta),))
 
     def add_lead(self, w: float, ratio: float) -> "LoopController":
-        """Lead (``ratio > 1``) or lag (``ratio < 1``) centred on ``w``: zero at ``w/sqrt(ratio)``."""
+        """Lead (``ratio > 1``) or lag (``ratio < 1``) centred on ``w``: zero at ``w/sqrt(ratio)``.
+
+        Examples
+        --------
+        >>> c = LoopController(1.0, 0.0005).add_lead(100.0, 4.0)
+        >>> c.zeros, c.poles
+        (((50.0,),), ((200.0,),))"""
         r = math.sqrt(ratio)
         return replace(self, zeros=self.zeros + ((w / r,),), poles=self.poles + ((w * r,),))
 
     def add_notch(self, w: float, zeta_zero: float, zeta_pole: float) -> "LoopController":
-        """Notch (``zeta_zero < zeta_pole``) or peak filter at ``w`` (unit gain far from it)."""
+        """Notch (``zeta_zero < zeta_pole``) or peak filter at ``w`` (unit gain far from it).
+
+        Examples
+        --------
+        >>> c = LoopController(1.0, 0.0005, integrators=0).add_notch(60.0, 0.05, 0.5)
+        >>> round(float(abs(c.s_response(60j))), 6)  # zeta_zero / zeta_pole at the centre
+        0.1"""
         return replace(self, zeros=self.zeros + ((w, zeta_zero),),
                        poles=self.poles + ((w, zeta_pole),))
 
     def move_zero(self, i: int, w: float | None = None, zeta: float | None = None):
-        """A new controller with zero ``i`` at a new frequency and/or damping."""
+        """A new controller with zero ``i`` at a new frequency and/or damping.
+
+        Examples
+        --------
+        >>> LoopController(1.0, 0.0005, zeros=((5.0, 0.5),), poles=((9.0,),)).move_zero(0, zeta=0.7).zeros
+        ((5.0, 0.7),)"""
         return replace(self, zeros=_moved(self.zeros, i, w, zeta))
 
     def move_pole(self, i: int, w: float | None = None, zeta: float | None = None):
-        """A new controller with pole ``i`` at a new frequency and/or damping."""
+        """A new controller with pole ``i`` at a new frequency and/or damping.
+
+        Examples
+        --------
+        >>> LoopController(1.0, 0.0005, poles=((900.0,),)).move_pole(0, w=700.0).poles
+        ((700.0,),)"""
         return replace(self, poles=_moved(self.poles, i, w, zeta))
 
     def with_gain(self, gain: float) -> "LoopController":
-        """A new controller with gain ``gain``."""
+        """A new controller with gain ``gain``.
+
+        Examples
+        --------
+        >>> LoopController(1.0, 0.0005).with_gain(3.0).gain
+        3.0"""
         return replace(self, gain=gain)
 
     # -- responses --------------------------------------------------------------
     @property
     def order(self) -> int:
-        """Number of poles (states of the discrete controller)."""
+        """Number of poles (states of the discrete controller).
+
+        Examples
+        --------
+        >>> LoopController(1.0, 0.0005, poles=((9.0, 0.2),)).order
+        3"""
         return self.integrators + sum(map(len, self.poles))
 
     def s_response(self, s) -> np.ndarray:
-        """``C(s)`` of the continuous prototype at complex ``s``."""
+        """``C(s)`` of the continuous prototype at complex ``s``.
+
+        Examples
+        --------
+        >>> complex(LoopController(2.0, 0.0005, integrators=0, zeros=((1.0,),), poles=((1.0, 1.0),)).s_response(0j))
+        (2+0j)"""
         s = np.asarray(s, dtype=complex)
         out = self.gain / s ** self.integrators
         for f in self.zeros:
@@ -165,15 +212,32 @@ class LoopController:
         return out
 
     def warped(self, omega) -> np.ndarray:
-        """``j alpha tan(omega h / 2)``: the s-plane point Tustin maps to ``e^{j omega h}``."""
+        """``j alpha tan(omega h / 2)``: the s-plane point Tustin maps to ``e^{j omega h}``.
+
+        Examples
+        --------
+        >>> c = LoopController(1.0, 0.0005)
+        >>> bool(np.isclose(c.warped([1.0])[0], 1j, rtol=1e-6))  # no warping far below Nyquist
+        True"""
         return 1j * self.alpha() * np.tan(np.asarray(omega, dtype=float) * self.h / 2)
 
     def freqresp(self, omega) -> np.ndarray:
-        """Discrete response ``C(e^{j omega h})`` of the Tustin controller (exact)."""
+        """Discrete response ``C(e^{j omega h})`` of the Tustin controller (exact).
+
+        Examples
+        --------
+        >>> c = LoopController(1.0, 0.0005)  # Tustin integrator: h/2 (z+1)/(z-1), zero at Nyquist
+        >>> abs(complex(c.freqresp([0.999999 * np.pi / 0.0005])[0])) < 1e-6
+        True"""
         return self.s_response(self.warped(omega))
 
     def transfer_function(self):
-        """``(num, den)`` of the continuous prototype, descending powers of s."""
+        """``(num, den)`` of the continuous prototype, descending powers of s.
+
+        Examples
+        --------
+        >>> LoopController(10.0, 0.0005, zeros=((2.0,),)).transfer_function()
+        (array([ 5., 10.]), array([1., 0.]))"""
         num, den = np.array([self.gain]), np.concatenate([[1.0], np.zeros(self.integrators)])
         for f in self.zeros:
             num = np.convolve(num, _poly(f))
@@ -182,7 +246,12 @@ class LoopController:
         return num, den
 
     def alpha(self) -> float:
-        """Tustin's ``s = alpha (z - 1) / (z + 1)``: ``2 / h``, or pre-warped."""
+        """Tustin's ``s = alpha (z - 1) / (z + 1)``: ``2 / h``, or pre-warped.
+
+        Examples
+        --------
+        >>> LoopController(1.0, 0.0005).alpha()
+        4000.0"""
         w0 = self.prewarp
         return 2.0 / self.h if not w0 else w0 / math.tan(w0 * self.h / 2)
 
@@ -192,6 +261,12 @@ class LoopController:
 
         Equals :func:`robustdesign.analysis.convert.c2d` with Tustin (tested);
         written out here because the shaper calls it thousands of times.
+
+        Examples
+        --------
+        >>> num, den = LoopController(1.0, 0.0005).discrete_tf()  # 1/s -> (h/2)(z+1)/(z-1)
+        >>> num, den / 4000
+        (array([1., 1.]), array([ 1., -1.]))
         """
         num, den = self.transfer_function()
         n, a = den.size - 1, self.alpha()
@@ -210,6 +285,12 @@ class LoopController:
         The balanced bilinear realization of
         :func:`robustdesign.analysis.convert.c2d`, or with ``fast`` the
         canonical form of :meth:`discrete_tf` (the shaper's inner loop).
+
+        Examples
+        --------
+        >>> c = LoopController(100.0, 0.0005, zeros=((5.0,),), poles=((900.0,),)).to_controller()
+        >>> c.order, c.dt
+        (2, 0.0005)
         """
         if fast:
             num, den = self.discrete_tf()
@@ -218,21 +299,37 @@ class LoopController:
 
     # -- parameter vector (the shaper's variables) ------------------------------
     def parameters(self) -> np.ndarray:
-        """``[log10 k, log10 w, (log10 zeta), ...]`` over zeros then poles."""
+        """``[log10 k, log10 w, (log10 zeta), ...]`` over zeros then poles.
+
+        Examples
+        --------
+        >>> LoopController(100.0, 0.0005, zeros=((10.0, 0.1),), poles=((1000.0,),)).parameters()
+        array([ 2.,  1., -1.,  3.])"""
         x = [math.log10(abs(self.gain))]
         for f in self.zeros + self.poles:
             x += [math.log10(f[0])] + ([math.log10(f[1])] if len(f) == 2 else [])
         return np.array(x)
 
     def damping_mask(self) -> np.ndarray:
-        """Which entries of :meth:`parameters` are (log10) dampings."""
+        """Which entries of :meth:`parameters` are (log10) dampings.
+
+        Examples
+        --------
+        >>> LoopController(100.0, 0.0005, zeros=((10.0, 0.1),), poles=((1000.0,),)).damping_mask()
+        array([False, False,  True, False])"""
         m = [False]
         for f in self.zeros + self.poles:
             m += [False] + ([True] if len(f) == 2 else [])
         return np.array(m)
 
     def from_parameters(self, x) -> "LoopController":
-        """The controller of the same structure with parameters ``x`` (see :meth:`parameters`)."""
+        """The controller of the same structure with parameters ``x`` (see :meth:`parameters`).
+
+        Examples
+        --------
+        >>> c = LoopController(100.0, 0.0005, zeros=((10.0,),), poles=((1000.0,),))
+        >>> c.from_parameters([1.0, 0.0, 2.0]).gain, c.from_parameters([1.0, 0.0, 2.0]).poles
+        (10.0, ((100.0,),))"""
         x = list(np.asarray(x, dtype=float))
         gain = math.copysign(10 ** x.pop(0), self.gain)
 
@@ -245,7 +342,12 @@ class LoopController:
         return replace(self, gain=gain, zeros=take(self.zeros), poles=take(self.poles))
 
     def table(self) -> str:
-        """The factors, one per line."""
+        """The factors, one per line.
+
+        Examples
+        --------
+        >>> print(LoopController(5.0, 0.0005, poles=((80.0, 0.3),)).table().splitlines()[1])
+          pole pair  w = 80 rad/s, zeta = 0.3"""
         def fmt(f):
             return f"real  w = {f[0]:.5g} rad/s" if len(f) == 1 else \
                 f"pair  w = {f[0]:.5g} rad/s, zeta = {f[1]:.4g}"
@@ -297,6 +399,19 @@ class LoopShape:
         ``||C / (1 + L0)||_2``, Nm rms per rad rms of white measurement noise.
     hf_gain : float
         ``max |C|`` above the highest design frequency (Nm/rad).
+
+    Examples
+    --------
+    >>> from robustdesign.analysis.family import PlantFamily
+    >>> from robustdesign.design.qft import Templates, compute_bounds, RobustStability
+    >>> fam = PlantFamily.from_benchmark(sets=("nom",))
+    >>> bs = compute_bounds([RobustStability(1.5)], Templates.from_family(fam, [10.0, 100.0]))
+    >>> ls = loop_shape(LoopController(300.0, 0.0005, zeros=((5.0,),)), bs, fam[0])
+    >>> ls.met, [(name, w) for name, w, _ in ls.violations()]  # |L| near 1 at -180 deg
+    (False, [('|T| <= mu', 100.0)])
+    >>> ph, db, pk, dbk = ls.nichols()
+    >>> bool(-360 <= ph[0] < 0), pk.shape
+    (True, (2,))
     """
 
     loop: LoopController
@@ -323,6 +438,7 @@ class LoopShape:
 
     @property
     def worst_margin(self) -> float:
+        """Smallest spec margin (dB) over every bound and design frequency."""
         return float(self.margins.min())
 
     def violations(self) -> list[tuple[str, float, float]]:
@@ -456,6 +572,12 @@ class QFTResult(DesignResult):
     radius : ndarray
         Closed-loop spectral radius of every watched loop (family, checks).
     radius_labels : tuple of str
+
+    Examples
+    --------
+    See :func:`shape_loop`, which returns one; ``.templates`` and ``.bounds``
+    are those of ``.shape``, ``.table()`` prints the design, the factors and
+    the margin of every bound at every design frequency.
     """
 
     loop: LoopController | None = None
@@ -466,13 +588,16 @@ class QFTResult(DesignResult):
 
     @property
     def templates(self):
+        """The templates of the first bound (the family's)."""
         return self.shape.bounds.bounds[0].templates
 
     @property
     def bounds(self) -> BoundSet:
+        """The bounds the loop was shaped against."""
         return self.shape.bounds
 
     def table(self) -> str:
+        """Figures of the design, its factors, and every bound's margin per frequency."""
         return "\n".join([super().table(), str(self.loop),
                           self.bounds.table(self.shape.L0)])
 
@@ -585,6 +710,8 @@ def shape_loop(initial: LoopController, bounds: BoundSet, family: PlantFamily,
     >>> r = shape_loop(c0, compute_bounds([RobustStability(1.6)], t), fam, max_evals=60)
     >>> r.shape.met, r.info["noise gain [Nm/rad]"] < r.initial.noise_gain
     (True, True)
+    >>> print(r.table().splitlines()[0])
+    qft design: QFT controller (order 2)
     """
     import cma
 

@@ -21,12 +21,60 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ...analysis.family import PlantFamily
+from ...analysis.family import FamilyMember, PlantFamily
+from ...benchmark import load_benchmark
 
-__all__ = ["Templates", "CHANNELS"]
+__all__ = ["Templates", "CHANNELS", "gear_grid_family"]
 
 #: Channel name -> (output, input) of the family's models.
 CHANNELS = {"zw": ("z", "w"), "zu": ("z", "u"), "yv": ("y", "v"), "zv": ("z", "v")}
+
+
+def gear_grid_family(bench=None, sets=("nom",), n: int = 9) -> PlantFamily:
+    """Each model of ``sets`` at ``n`` gear slopes evenly spaced over its curve's range.
+
+    A finer parameter grid than the benchmark's five segment slopes, for
+    templates that fill in between them (the linearization at a slope the
+    curve takes between two segments, e.g. around a breakpoint).
+
+    Parameters
+    ----------
+    bench : Benchmark, optional
+    sets : iterable of str
+        Model sets ("nom", "M1", "M2").
+    n : int
+        Slopes per model, from its k1_low to its k1_high (>= 2).
+
+    Returns
+    -------
+    PlantFamily
+        The members' ``segment`` is their index on this grid (0 .. n-1).
+
+    Examples
+    --------
+    With ``n = 5`` the grid is the benchmark's own slopes (evenly spaced):
+
+    >>> fam = gear_grid_family(n=5)
+    >>> ref = PlantFamily.from_benchmark(sets=("nom",))
+    >>> bool(np.allclose(fam.freqresp([20.0]), ref.freqresp([20.0]), rtol=1e-12))
+    True
+    >>> len(gear_grid_family(sets=("nom", "M1"), n=9))
+    99
+    """
+    bench = bench if bench is not None else load_benchmark()
+    if not (isinstance(n, (int, np.integer)) and n >= 2):
+        raise ValueError(f"n must be a whole number >= 2, got {n!r}")
+    names: list[str] = []
+    for st in (sets,) if isinstance(sets, str) else sets:
+        names += [m for m in bench.model_names(st) if m not in names]
+    members = []
+    for name in names:
+        plant = bench.model(name)
+        slopes = np.asarray(plant.gear.slopes, dtype=float)
+        for i, k1 in enumerate(np.linspace(slopes.min(), slopes.max(), n)):
+            members.append(FamilyMember.from_plant(name, plant.linear(float(k1)), i, bench.h,
+                                                   bench.control.delay_samples))
+    return PlantFamily(members)
 
 
 @dataclass(frozen=True, eq=False)
@@ -194,11 +242,25 @@ class Templates:
 
     @property
     def p0(self) -> np.ndarray:
-        """The nominal plant's response at the design frequencies."""
+        """The nominal plant's response at the design frequencies.
+
+        Examples
+        --------
+        >>> t = Templates.from_family(PlantFamily.from_benchmark(sets=("nom",)), [10.0])
+        >>> bool(t.p0[0] == t.points[t.nominal, 0])
+        True
+        """
         return self.points[self.nominal]
 
     def ratio(self) -> np.ndarray:
-        """``P_i / P_0``: how each point moves the nominal open loop (n_points, n_freq)."""
+        """``P_i / P_0``: how each point moves the nominal open loop (n_points, n_freq).
+
+        Examples
+        --------
+        >>> t = Templates.from_family(PlantFamily.from_benchmark(sets=("nom",)), [10.0])
+        >>> float(abs(t.ratio()[t.nominal, 0] - 1))
+        0.0
+        """
         return self.points / self.p0
 
     def nichols(self, k: int) -> tuple[np.ndarray, np.ndarray]:
@@ -217,7 +279,14 @@ class Templates:
         return ph, 20 * np.log10(np.abs(p))
 
     def table(self) -> str:
-        """Size of each template: phase spread (deg) and magnitude spread (dB)."""
+        """Size of each template: phase spread (deg) and magnitude spread (dB).
+
+        Examples
+        --------
+        >>> t = Templates.from_family(PlantFamily.from_benchmark(sets=("nom",)), [1.0, 20.0])
+        >>> print(t.table().splitlines()[0])
+        templates: 5 points, nominal 'nom / k1=16.7'
+        """
         lines = [f"templates: {len(self)} points, nominal {self.names[self.nominal]!r}",
                  f"  {'omega [rad/s]':>14} {'phase spread [deg]':>19} {'gain spread [dB]':>17}"]
         for k, w in enumerate(self.omega):

@@ -31,9 +31,10 @@ OMEGA_COARSE = np.array([0.5, 1, 2, 4, 7, 10, 13, 16, 18, 20, 22, 25, 28, 31, 34
                          55, 65, 78, 90, 100, 120, 150, 200, 300, 400, 500, 650, 800, 1200,
                          2000, 3500])
 
-#: Design frequencies (rad/s) of the final stage: 3 % apart from 7 to 130 rad/s, where the arm's
-#: lightly damped antiresonances and resonances of the family lie (first pair
-#: 11-40 rad/s and 45-100 rad/s over M2 and the gear slopes), sparse elsewhere.
+#: Design frequencies (rad/s) of the final stage: 3 % apart from 7 to 130 rad/s,
+#: where the arm's lightly damped antiresonances and resonances of the family
+#: lie (first pair 11-40 and 45-100 rad/s over M2 and the gear slopes), 5 %
+#: apart to 1300 rad/s (crossover, delay), sparse elsewhere.
 OMEGA = np.unique(np.concatenate([
     [0.5, 1, 2, 3, 4, 5, 6], np.geomspace(7.0, 130.0, 100), np.geomspace(130.0, 1300.0, 45),
     [1600, 2000, 2700, 3500]]))
@@ -43,8 +44,11 @@ SETS = {"C1": ("nom",), "C2": ("nom", "M1", "M2")}
 #: The nominal plant of the templates: Mnom at rest (softest gear segment).
 NOMINAL = "nom / k1=16.7"
 
-#: Spec levels and decay rates of each design; C2 starts from C1 with a
-#: neutral lead/lag added (zero and pole at 200 rad/s, ratio 1.01).
+#: Spec levels and decay rates of each design (arguments of :func:`specs` and
+#: ``shape_loop``'s ``decay_rate``).  C2's specs are looser than C1's: the
+#: same levels are infeasible over M2 for a controller of order <= 7 with the
+#: decay rates asked; the decay rates keep settling inside the requirements.
+#: C2 starts from C1 with a neutral lead/lag added (zero and pole near 200 rad/s).
 CHOICES = {
     "C1": dict(decay_rate=1.5),
     "C2": dict(mu=2.2, stiff=2.5, stiff_v=1.2, cap_w=1.5e-3, cap_v=8e-3,
@@ -74,9 +78,10 @@ def specs(family: PlantFamily, nominal: Templates, bench, stiff=1.0, stiff_v=1.0
 
     * robust stability ``|T| <= mu`` at every template point;
     * output sensitivity ``|S| <= 2.5`` (8 dB);
-    * disturbance rejection at the tool: ``|z / w|`` and ``|z / v|`` below
-      ``low`` rad/s at most ``stiff`` times what the reference PID gives
-      (worst over the same family): as stiff as the PID; above, at most
+    * disturbance rejection at the tool, weights from the reference PID
+      (:func:`reference_weight`): ``|z / w|`` at most ``stiff`` and ``|z / v|``
+      at most ``stiff_v`` times what the PID gives below ``low`` rad/s (worst
+      over the same family: as stiff as the PID), rising to the flat caps
       ``cap_w`` (to 300 rad/s) and ``cap_v`` (to 100 rad/s) m/Nm, well below
       the PID's resonance peaks (1.97 and 6.8 mm/Nm on Mnom);
     * noise: ``|C / (1 + L)| <= noise`` Nm/rad above 500 rad/s;

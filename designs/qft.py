@@ -133,12 +133,13 @@ def initial(h: float) -> LoopController:
     return c.add_notch(90.0, 0.3, 0.3)
 
 
-def problem(target: str, bench, omega=OMEGA, **spec_args):
-    """``(family, bounds)`` of a design: its plant family and the intersected bounds."""
+def problem(target: str, bench, omega=OMEGA, phases=None, **spec_args):
+    """``(family, bounds)`` of a design: its plant family and the intersected bounds
+    (on the phase grid ``phases``, default 2 deg steps; margins do not depend on it)."""
     fam = PlantFamily.from_benchmark(bench, sets=SETS[target])
     t = Templates.from_family(fam, omega, nominal=NOMINAL)
     tnom = t if target == "C1" else Templates.from_family(fam.nominal(), omega, nominal=NOMINAL)
-    return fam, compute_bounds(specs(fam, tnom, bench, **spec_args), t)
+    return fam, compute_bounds(specs(fam, tnom, bench, **spec_args), t, phases)
 
 
 def spec_args(target: str) -> dict:

@@ -134,7 +134,9 @@ def bench():
 @pytest.fixture(scope="module", params=["C1", "C2"])
 def shipped(request, script, bench):
     target = request.param
-    fam, bounds = script.problem(target, bench, **script.spec_args(target))
+    # margins and exact intervals do not use the phase grid: a short one is enough
+    fam, bounds = script.problem(target, bench, phases=[-180.0, -90.0],
+                                 **script.spec_args(target))
     ctrl = rd.load_controller(ROOT / "designs" / "controllers" / f"qft_{target}.json")
     return target, fam, bounds, ctrl
 

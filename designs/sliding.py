@@ -18,6 +18,11 @@ V1 + 0.3 V2 (C2) on the evaluator plus 50 per unmet requirement, after a
 screen of the linearized loops (every member, gain x2.5 and 2 ms on Mnom);
 ``--search`` repeats that search (a few minutes) and uses its result.
 
+The order-10 controllers are then reduced by balanced truncation to ORDER:
+the lowest order that meets every requirement with a cost (V_nom for C1,
+V1 + 0.3 V2 for C2) within 1 % of the full order's; the script re-checks
+every order and prints the table.
+
 Writes ``designs/controllers/sliding_{C1,C2}.json`` and prints each design's
 table, its claimed and actual poles, worst-case margins and the evaluation.
 Last, the boundary-layer (switching) version of C1 runs through the
@@ -33,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 import robustdesign as rd
+from robustdesign.analysis.convert import balanced_truncation
 from robustdesign.analysis.family import PlantFamily
 from robustdesign.analysis.margins import margins
 from robustdesign.design.sliding import BoundaryLayerController, SlidingSpec, sliding_mode
@@ -40,6 +46,9 @@ from robustdesign.evaluate import Evaluator
 
 HERE = Path(__file__).resolve().parent
 MEMBER = "nom / k1=58.35"
+
+#: Shipped orders after balanced truncation (the rule in the module docstring).
+ORDER = {"C1": 5, "C2": 7}
 
 #: Boundary layer of the switching version: phi = PHI * (rms of sigma at rest under
 #: the linear C1, 0.0245), eta = ETA * phi.
@@ -89,6 +98,32 @@ def search(key, member, family, evaluator, evals=160):
     return list(es.result.xbest)
 
 
+def cost(key, ev):
+    """V_nom (C1) or V1 + 0.3 V2 (C2) of an evaluation."""
+    return ev.sets["nom"].V if key == "C1" else ev.sets["M1"].V + 0.3 * ev.sets["M2"].V
+
+
+def reduce(key, full, evaluator, members, c1=None):
+    """Balanced truncation to ORDER[key], after printing the cost of every order."""
+    def judge(c):
+        return evaluator.evaluate(c, quick=True) if key == "C1" else evaluator.evaluate(c1, c)
+
+    print(f"  {key} order reduction (full order {full.order}: cost "
+          f"{cost(key, judge(full)):.2f})")
+    n_unstable = int(np.sum(np.abs(full.poles()) >= 1 - 1e-9))   # kept by the truncation
+    for n in range(max(n_unstable, 1), full.order):
+        c = balanced_truncation(full, n, name=f"{full.name} (order {n})").controller
+        if any(np.abs(m.closed_loop_poles(c)).max() >= 1 for m in members):
+            print(f"    order {n:2d}: linearized loop unstable on some member")
+            continue
+        ev = judge(c)
+        print(f"    order {n:2d}: " + (f"{cost(key, ev):.2f}" if ev.met else
+                                       f"{len(ev.failures)} requirement(s) not met"))
+    red = balanced_truncation(full, ORDER[key], name=full.name)
+    print(f"  shipped: order {ORDER[key]}, H-infinity error bound {red.bound:.4g}\n")
+    return red.controller
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--search", action="store_true", help="re-run the weight search")
@@ -108,8 +143,10 @@ def main():
         claimed = np.sort_complex(res.claimed_poles)
         print(f"  claimed vs actual closed-loop poles on {MEMBER}: max difference "
               f"{np.abs(actual - claimed).max():.2e}\n")
-        res.save(HERE / "controllers" / f"sliding_{key}.json")
-        chosen[key], designs[key] = res.controller, res
+        designs[key] = res
+        members = family.nominal() if key == "C1" else family
+        chosen[key] = reduce(key, res.controller, evaluator, members, chosen.get("C1"))
+        chosen[key].save(HERE / "controllers" / f"sliding_{key}.json")
     for key, fam in (("C1", family.nominal()), ("C2", family)):
         print(f"worst-case margins of {key} over {len(fam)} members:")
         for q, (value, who) in margins(chosen[key], fam).worst().items():
@@ -125,9 +162,10 @@ def main():
     ev_bl = evaluator.evaluate(bl, quick=True)
     lin = ev.sets["nom"].metrics
     nl = ev_bl.sets["nom"].metrics
-    print(f"\nboundary-layer C1 ({bl.name}): V_nom {ev_bl.sets['nom'].V:.2f} "
-          f"(linear {ev.sets['nom'].V:.2f}), TNOISE {nl['TNOISE']:.3f} Nm (linear "
-          f"{lin['TNOISE']:.3f} Nm), TMAX {nl['TMAX']:.2f} Nm (linear {lin['TMAX']:.2f}); "
+    print(f"\nboundary-layer C1 ({bl.name}, on the order-10 design): V_nom "
+          f"{ev_bl.sets['nom'].V:.2f} (shipped linear C1 {ev.sets['nom'].V:.2f}), TNOISE "
+          f"{nl['TNOISE']:.3f} Nm (linear {lin['TNOISE']:.3f} Nm), TMAX {nl['TMAX']:.2f} Nm "
+          f"(linear {lin['TMAX']:.2f}); "
           f"requirements {'met' if ev_bl.met else 'NOT met: ' + '; '.join(ev_bl.failures)}")
     print(f"{time.perf_counter() - t0:.0f} s")
 

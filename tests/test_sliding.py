@@ -16,6 +16,7 @@ import pytest
 import scipy.linalg
 
 import robustdesign as rd
+from robustdesign.analysis.convert import balanced_truncation
 from robustdesign.analysis.family import PlantFamily
 from robustdesign.design.sliding import (BoundaryLayerController, SlidingSpec,
                                          augmented_model, sliding_mode, sliding_surface)
@@ -103,9 +104,11 @@ def test_committed_controllers_are_the_script_designs(bench):
     fam = PlantFamily.from_benchmark(bench, sets=("nom",))
     for key in ("C1", "C2"):
         fresh = sliding_mode(fam[script.MEMBER], script.spec_of(script.WEIGHTS[key]), bench)
+        reduced = balanced_truncation(fresh.controller, script.ORDER[key]).controller
         shipped = rd.load_controller(ROOT / "designs" / "controllers" / f"sliding_{key}.json")
+        assert shipped.order == script.ORDER[key]
         for k in "ABCD":
-            assert np.array_equal(getattr(fresh.controller, k), getattr(shipped, k)), (key, k)
+            assert np.array_equal(getattr(reduced, k), getattr(shipped, k)), (key, k)
 
 
 @pytest.mark.parametrize("kwargs,word", [({"reaching": 1.0}, "reaching"),

@@ -1,0 +1,114 @@
+"""Mixed-sensitivity H-infinity design of C1 (Mnom) and C2 (Mnom, M1, M2).
+
+Run from the repository root::
+
+    .venv/bin/python designs/hinf.py
+
+Each controller: the disturbance-to-tool problem of
+:mod:`robustdesign.design.hinf` on one design member (weights on the tool
+position and the torque, integral action by construction, the gear-stiffness
+uncertainty channel ``k1 = k1_member +- dk``, a prescribed degree of stability
+sigma), synthesized in the w-plane of the sampled plant, then reduced to the
+lowest order that still meets every requirement on the evaluator.  The
+numbers below were found by a Nelder-Mead search of V (C1: V_nom; C2:
+V1 + 0.3 V2, requirements as penalties, closed-loop spectral radii over the
+family as the penalty while unstable) over the weights on the evaluator; they
+are the design's spec, and this script re-derives the controllers from them.
+
+Writes ``designs/controllers/hinf_{C1,C2}.json`` and prints each design's
+table, the order reduction, worst-case margins and the evaluation.
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import robustdesign as rd
+from robustdesign.analysis.family import PlantFamily
+from robustdesign.analysis.margins import margins
+from robustdesign.design.hinf import MixedSensitivitySpec, hinf_mixsyn
+from control import series
+
+from robustdesign.design.weights import constant, high_pass
+from robustdesign.evaluate import Evaluator
+
+HERE = Path(__file__).resolve().parent
+
+
+def specs() -> dict:
+    """(design member, spec) per controller."""
+    return {
+        "C1": ("nom / k1=58.35",
+               MixedSensitivitySpec(Wp=constant(1.21), Wu=high_pass(0.163, 101.0, 10.44),
+                                    integral=9.42 + 0.941, shift=9.42,
+                                    stiffness_radius=41.65)),
+        # C2 adds a weight on the motor angle: with the noise input (Wn) it bounds
+        # T by gamma / |W_T| (robust stability against the family's spread of
+        # resonances, S&P 2005 eq. 7.33), W_T = high_pass(0.078, 101, 46.1)
+        "C2": ("nom / k1=79.17",
+               MixedSensitivitySpec(Wp=constant(1.184), Wu=high_pass(0.1347, 62.49, 7.318),
+                                    integral=2.557 + 1.0, shift=2.557, stiffness_radius=58.1,
+                                    Wn=3.85e-4,
+                                    Wt=series(constant(1 / 3.85e-4),
+                                              high_pass(0.07795, 101.2, 46.12)))),
+    }
+
+
+def design(key: str, family: PlantFamily, order: int | None = None):
+    member, spec = specs()[key]
+    return hinf_mixsyn(family[member], spec, order=order, name=f"hinf {key}")
+
+
+def evaluate(evaluator, key, ctrl, c1):
+    return evaluator.evaluate(ctrl, quick=True) if key == "C1" else evaluator.evaluate(c1, ctrl)
+
+
+def lowest_order(key, members, evaluator, full, c1=None):
+    """The lowest order whose balanced truncation still meets every requirement."""
+    n_unstable = int(sum(abs(full.controller.poles()) >= 1 - 1e-9))  # kept by the truncation
+    for n in range(max(n_unstable, 1), full.controller.order):
+        res = design(key, members.family, order=n)
+        if any(abs(m.closed_loop_poles(res.controller)).max() >= 1 for m in members):
+            continue
+        ev = evaluate(evaluator, key, res.controller, c1)
+        if ev.met:
+            return res
+    return full
+
+
+class _Members(list):
+    """The members a controller must stabilize, with the whole family at hand."""
+
+    def __init__(self, members, family):
+        super().__init__(members)
+        self.family = family
+
+
+def main():
+    t0 = time.perf_counter()
+    bench = rd.load_benchmark()
+    family = PlantFamily.from_benchmark(bench)
+    sets = {"C1": _Members(family.nominal(), family), "C2": _Members(family, family)}
+    evaluator = Evaluator(bench, keep_signals=False)
+    chosen = {}
+    for key in ("C1", "C2"):
+        full = design(key, family)
+        print(full, "\n")
+        res = lowest_order(key, sets[key], evaluator, full, chosen.get("C1"))
+        if res.reduction is not None:
+            print(res.reduction, "\n")
+        print(f"{key}: order {res.controller.order} (full {full.controller.order})\n")
+        chosen[key] = res.controller
+        res.save(HERE / "controllers" / f"hinf_{key}.json")
+        worst = margins(res.controller, PlantFamily(sets[key])).worst()
+        print(f"{key} worst-case margins over {len(sets[key])} members:")
+        for q, (value, where) in worst.items():
+            print(f"  {q:<11} {value:10.4g}   ({where})")
+        print()
+    evaluation = evaluator.evaluate(chosen["C1"], chosen["C2"])
+    print(evaluation)
+    print(f"\ndesign time {time.perf_counter() - t0:.1f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -310,8 +310,8 @@ def _shift(A, sigma):
 def hinfsyn(P, factor: float = 1.02, gtol: float = 1e-4):
     """Central H-infinity controller ``u = K y`` (last input, last output of P).
 
-    Bisection on gamma by SLICOT SB10AD (``job=1``) from a start found by
-    doubling, then the central controller for ``factor * gamma_opt``
+    Bisection on gamma by SLICOT SB10AD (``job=1``) from a feasible start (1,
+    4, 16, ... until SB10AD finds a controller), then the central controller for ``factor * gamma_opt``
     (``job=4``); a non-zero ``D22`` is removed before and put back after
     (``K = K0 (I + D22 K0)^-1``, the loop shift of S&P 2005, section 9.3.3).
 

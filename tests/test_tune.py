@@ -111,15 +111,17 @@ def test_objective_costs_are_the_evaluator_costs(bench, pid, pid_evaluation):
 
 
 def test_linear_screen_is_the_worst_linearized_radius(bench):
-    """The screen's radius equals the largest of checks.linearized_radii over every run."""
+    """The screen's radius equals the largest of checks.linearized_radii over every run
+    (and over C2 on Mnom, which the Evaluator checks)."""
     s = pid_structure(**FEASIBLE_PID, h=bench.h)
     obj = TuningObjective(s, "C2", bench)
     c = obj.controller(s.x0)
     req = bench.requirements
     want = max(r for name in bench.model_names("M1") + bench.model_names("M2")
                for _, r in linearized_radii(bench.model(name), c, bench.h))
-    want = max([want] + [r for _, r in linearized_radii(bench.model(), c, bench.h,
-                                                        gain=req.gain_factor)]
+    want = max([want] + [r for _, r in linearized_radii(bench.model(), c, bench.h)]
+               + [r for _, r in linearized_radii(bench.model(), c, bench.h,
+                                                 gain=req.gain_factor)]
                + [r for _, r in linearized_radii(bench.model(), c, bench.h,
                                                  delay=req.delay_test_samples)])
     assert obj.radius(c) == pytest.approx(want, rel=1e-12)

@@ -16,13 +16,14 @@ structure, with the requirements as a graded penalty (a "death penalty" with
 a slope, so that infeasible candidates still rank by how far they are off)::
 
     f(x) = J(x)                                    all requirements met
-         = J(x) + w * sum_i max(0, g_i(x))         settling / TNOISE violated
+         = J(x) + w * sum_i max(0, g_i(x))         settling / TNOISE violated, or
+                                                   a run rings (a limit cycle counts 1)
          = F_SIM + ...                             a run diverged
          = F_LIN + ...                             linearized loop unstable
 
-Each candidate is first screened on the linearized loops (all models x all
-gear slopes, the gain and delay tests) - cheap eigenvalues - and simulated
-only when that screen passes.  Candidates are scored in parallel by a
+Each candidate is first screened on the linearized loops (every model of its
+runs and Mnom, at every gear slope, and the gain and delay tests) - cheap
+eigenvalues - and simulated only when that screen passes.  Candidates are scored in parallel by a
 :mod:`robustdesign.parallel` backend and handed back to CMA-ES in index
 order, so a seed gives the same run on every backend and worker count.  The
 controller returned is re-judged by the independent
@@ -54,7 +55,7 @@ __all__ = ["Score", "TuningObjective", "Generation", "TuneResult", "tune", "prin
 
 #: Offset of candidates whose linearized loop is unstable somewhere.
 F_LINEAR = 1e6
-#: Offset of candidates with a diverged or limit-cycling simulation.
+#: Offset of candidates with a diverged simulation.
 F_SIMULATION = 1e4
 #: Penalty per unit of relative requirement violation (V points).
 W_VIOLATION = 200.0
@@ -146,6 +147,8 @@ class TuningObjective:
                                                  + self.bench.model_names("M2"))
         self.runs = [Run(n, None) for n in names] + [
             Run("nom", None, gain=req.gain_factor), Run("nom", None, delay=req.delay_test_samples)]
+        # the linear screen also covers C2 on Mnom, which the Evaluator checks without a run
+        self.screen = self.runs + ([Run("nom", None)] if target == "C2" else [])
 
     # -- worker-side state -----------------------------------------------------
     def _state(self):
@@ -166,11 +169,11 @@ class TuningObjective:
                                          f"{self.target}")
 
     def radius(self, c: DiscreteController) -> float:
-        """Largest closed-loop pole modulus over every run's linearized loops."""
+        """Largest closed-loop pole modulus over the screened linearized loops."""
         _, lin = self._state()
         d0 = self.bench.control.delay_samples
         r = 0.0
-        for run in self.runs:
+        for run in self.screen:
             delay = d0 if run.delay is None else run.delay
             for Ad, Bd, C in lin[run.model]:
                 r = max(r, spectral_radius(closed_loop_matrix(Ad, Bd, C, c, run.gain, delay)))

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from robustdesign.analysis.family import PlantFamily
-from robustdesign.design.loopshape import coprime_margin, loopshape, ncfsyn, w_plane
+from robustdesign.design.loopshape import coprime_margin, loopshape, ncfsyn, plant_w_plane
 from robustdesign.design.weights import WeightError, shaping
 
 #: S&P 2005 Example 9.3 (section 9.4.3): published gamma_min (2 decimals).
@@ -93,7 +93,7 @@ def test_discrete_loop_is_the_w_plane_loop(design, family):
     omega = np.array([1.0, 20.0, 80.0, 500.0, 3000.0])
     L_disc = design.full.freqresp(omega) * m.freqresp(omega)
     warped = 2 / h * np.tan(omega * h / 2)
-    G = w_plane(m)
+    G = plant_w_plane(m)
     L_w = np.array([complex(control.evalfr(design.continuous * G, 1j * w)) for w in warped])
     np.testing.assert_allclose(L_disc, L_w, rtol=1e-7)
 

@@ -78,7 +78,7 @@ from .result import DesignResult
 from .weights import WeightError, check_weight
 
 __all__ = ["HinfError", "MixedSensitivitySpec", "HinfResult", "hinf_mixsyn",
-           "generalized_plant", "hinfsyn", "w_plane"]
+           "generalized_plant", "hinfsyn", "closed_loop", "w_plane"]
 
 
 class HinfError(ValueError):

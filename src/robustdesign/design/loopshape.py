@@ -59,7 +59,8 @@ from ..controller import DiscreteController
 from .result import DesignResult
 from .weights import check_weight
 
-__all__ = ["NCFSynthesis", "ncfsyn", "coprime_margin", "LoopShapeResult", "loopshape"]
+__all__ = ["NCFSynthesis", "ncfsyn", "coprime_margin", "LoopShapeResult", "loopshape",
+           "plant_w_plane"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -216,7 +217,7 @@ def _shifted(sys, sigma: float):
     return control.ss(A + sigma * np.eye(A.shape[0]), B, C, D) if A.size else control.ss(sys)
 
 
-def w_plane(member: FamilyMember):
+def plant_w_plane(member: FamilyMember):
     """The exact w-plane image (Tustin d2c) of a member's ``u -> y`` channel.
 
     The sampled model with the measurement delay, mapped by
@@ -226,7 +227,7 @@ def w_plane(member: FamilyMember):
     --------
     >>> from robustdesign.analysis.family import PlantFamily
     >>> m = PlantFamily.from_benchmark(sets=("nom",))[0]
-    >>> g = w_plane(m)
+    >>> g = plant_w_plane(m)
     >>> g.nstates, bool(abs(_siso_response(g, np.array([10j]))[0]
     ...                      / m.freqresp([2 / m.h * np.arctan(10 * m.h / 2)])[0] - 1) < 1e-9)
     (9, True)
@@ -318,7 +319,7 @@ def loopshape(member: FamilyMember, W1, W2=1.0, factor: float = 1.1, shift: floa
         raise ValueError(f"shift must be >= 0 rad/s, got {shift!r}")
     W1 = check_weight(W1, "W1", allow_integrator=True)
     W2 = check_weight(W2, "W2", allow_integrator=True)
-    G = w_plane(member)
+    G = plant_w_plane(member)
     Gs = control.series(W1, G, W2)
     syn = ncfsyn(_shifted(Gs, shift), factor)
     Kinf = _shifted(syn.controller, -shift)

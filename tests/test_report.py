@@ -36,8 +36,19 @@ def _pid(kp: float, ki: float, kd: float, tf: float, name: str) -> rd.DiscreteCo
 
 @pytest.fixture(scope="module")
 def designs(tmp_path_factory) -> Path:
-    """Two designs: a full pair and a C1-only one (it then serves as C2 too)."""
-    d = tmp_path_factory.mktemp("designs")
+    """Two designs: a full pair and a C1-only one (it then serves as C2 too),
+    and a figure that a design script wrote for "stiff"."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    d = tmp_path_factory.mktemp("project") / "controllers"
+    d.mkdir()
+    (d.parent / "figures").mkdir()
+    fig = plt.figure(figsize=(2, 2))
+    fig.savefig(d.parent / "figures" / "stiff_demo.png")
+    plt.close(fig)
     _pid(120, 600, 1.6, 5e-4, "stiff").save(d / "stiff_C1.json")
     _pid(100, 500, 1.5, 5e-4, "ref").save(d / "stiff_C2.json")
     _pid(80, 300, 1.2, 5e-4, "soft").save(d / "soft_C1.json")
@@ -83,6 +94,8 @@ def test_report_files_written(report_dir):
             assert (report_dir / f"{stem}.{ext}").stat().st_size > 1000
     html = (report_dir / "index.html").read_text()
     assert html.count("<table") == 6
+    # the design script's figure is copied and shown
+    assert (report_dir / "stiff_demo.png").is_file() and 'src="stiff_demo.png"' in html
 
 
 def test_results_json_agrees_with_cli(report_dir, designs):
@@ -174,7 +187,7 @@ def test_report_renders_in_headless_chromium(report_dir):
         driver.get((report_dir / "index.html").as_uri())
         images = driver.execute_script(
             "return Array.from(document.images).map(i => [i.src, i.complete, i.naturalWidth])")
-        assert len(images) == 10
+        assert len(images) == 11
         for src, complete, width in images:
             assert complete and width > 0, f"image did not load: {src}"
         rows = driver.execute_script(

@@ -27,7 +27,7 @@ from ..analysis import MarginReport, PlantFamily, margins
 from ..evaluate import Evaluation, Evaluator, set_cost
 
 __all__ = ["DesignEntry", "ReportData", "discover_designs", "collect", "load_published",
-           "worst_margins"]
+           "worst_margins", "design_figures"]
 
 #: Quantities of the margin table: key of ``MarginReport.worst()`` -> (label, scale).
 MARGIN_COLUMNS = {"gm_lower": ("GM lower [dB]", "db"), "gm_upper": ("GM upper [dB]", "db"),
@@ -67,6 +67,7 @@ class ReportData:
     frequency_hz: np.ndarray
     c2_response: dict[str, np.ndarray]
     family: PlantFamily
+    design_figures: dict[str, list[Path]]
     seconds: float = 0.0
 
     def results(self) -> dict:
@@ -102,6 +103,17 @@ def discover_designs(folder: str | Path) -> list[tuple[str, dict[str, Path]]]:
             if m:
                 found.setdefault(m["name"], {})[m["which"]] = path
     return sorted(found.items())
+
+
+def design_figures(designs_dir: str | Path, names) -> dict[str, list[Path]]:
+    """PNG figures that design scripts wrote beside the controllers.
+
+    ``designs/figures/<name>_*.png`` for each design ``name`` (e.g. the QFT
+    script's templates and Nichols charts with their bounds).
+    """
+    folder = Path(designs_dir).parent / "figures"
+    return {n: sorted(folder.glob(f"{n}_*.png")) for n in names
+            if folder.is_dir() and any(folder.glob(f"{n}_*.png"))}
 
 
 def load_published() -> dict:
@@ -178,4 +190,5 @@ def collect(designs_dir: str | Path, bench: Benchmark | None = None,
     f = np.logspace(-1, np.log10(0.5 / bench.h), 600)
     response = {d.name: d.c2.freqresp(2 * np.pi * f) for d in entries}
     return ReportData(bench, entries, load_published(), f, response, family,
+                      design_figures(designs_dir, [d.name for d in entries]),
                       time.perf_counter() - t0)

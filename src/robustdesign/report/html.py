@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import html
 import json
+import shutil
 from pathlib import Path
 
 __all__ = ["requirement_matrix", "render_html", "write_report"]
@@ -174,6 +175,14 @@ def render_html(data, figures: dict[str, str]) -> str:
         "<h2>Figures</h2>",
     ]
     parts += [_figure(f"fig-{stem}", stem, cap) for stem, cap in figures.items()]
+    if data.design_figures:
+        parts.append("<h2>Figures of the design scripts</h2>")
+        for name, paths in data.design_figures.items():
+            for p in paths:
+                parts.append(
+                    f'<figure id="fig-{html.escape(p.stem)}"><img src="{html.escape(p.name)}" '
+                    f'alt="{html.escape(p.stem)}"><figcaption>{html.escape(p.stem)}: written by '
+                    f"designs/{html.escape(name)}.py</figcaption></figure>")
     parts.append("</body></html>")
     return "\n".join(parts)
 
@@ -193,6 +202,9 @@ def write_report(data, figures: dict[str, object], out: str | Path) -> Path:
         fig.savefig(out / f"{stem}.svg")
         plt.close(fig)
         captions[stem] = caption
+    for paths in data.design_figures.values():
+        for p in paths:
+            shutil.copyfile(p, out / p.name)
     (out / "results.json").write_text(json.dumps(data.results(), indent=1, allow_nan=False)
                                       + "\n")
     index = out / "index.html"

@@ -9,11 +9,14 @@ Each controller: the disturbance-to-tool problem of
 position and the torque, integral action by construction, the gear-stiffness
 uncertainty channel ``k1 = k1_member +- dk``, a prescribed degree of stability
 sigma), synthesized in the w-plane of the sampled plant, then reduced to the
-lowest order that still meets every requirement on the evaluator.  The
+lowest order that still meets every requirement on the evaluator and keeps
+the worst-case Ms within 10 % of the full-order controller's.  The
 numbers below were found by a Nelder-Mead search of V (C1: V_nom; C2:
-V1 + 0.3 V2, requirements as penalties, closed-loop spectral radii over the
-family as the penalty while unstable) over the weights on the evaluator; they
-are the design's spec, and this script re-derives the controllers from them.
+V1 + 0.3 V2; requirements as penalties, the closed-loop spectral radii over
+the family as the penalty while unstable, and a penalty on the worst Ms
+above 3 (C1) or 4 (C2))
+over the weights on the evaluator; they are the design's spec, and this
+script re-derives the controllers from them.
 
 Writes ``designs/controllers/hinf_{C1,C2}.json`` and prints each design's
 table, the order reduction, worst-case margins and the evaluation.
@@ -39,18 +42,21 @@ def specs() -> dict:
     """(design member, spec) per controller."""
     return {
         "C1": ("nom / k1=58.35",
-               MixedSensitivitySpec(Wp=constant(1.21), Wu=high_pass(0.163, 101.0, 10.44),
-                                    integral=9.42 + 0.941, shift=9.42,
-                                    stiffness_radius=41.65)),
-        # C2 adds a weight on the motor angle: with the noise input (Wn) it bounds
-        # T by gamma / |W_T| (robust stability against the family's spread of
-        # resonances, S&P 2005 eq. 7.33), W_T = high_pass(0.078, 101, 46.1)
+               MixedSensitivitySpec(Wp=constant(1.209), Wu=high_pass(0.1299, 38.02, 7.771),
+                                    integral=2.633 + 1.0, shift=2.633, stiffness_radius=34.01,
+                                    Wn=6.808e-4,
+                                    Wt=series(constant(1 / 6.808e-4),
+                                              high_pass(0.134, 661.3, 51.5)))),
+        # C2 as C1, on a stiffer design member with a wider k1 channel.  In both,
+        # the weight on the motor angle with the noise input (Wn) bounds T by
+        # gamma / |W_T| (robust stability against multiplicative uncertainty at
+        # the measurement, S&P 2005 eq. 7.33).
         "C2": ("nom / k1=79.17",
-               MixedSensitivitySpec(Wp=constant(1.184), Wu=high_pass(0.1347, 62.49, 7.318),
-                                    integral=2.557 + 1.0, shift=2.557, stiffness_radius=58.1,
-                                    Wn=3.85e-4,
-                                    Wt=series(constant(1 / 3.85e-4),
-                                              high_pass(0.07795, 101.2, 46.12)))),
+               MixedSensitivitySpec(Wp=constant(1.191), Wu=high_pass(0.1327, 63.21, 7.112),
+                                    integral=2.542 + 1.0, shift=2.542, stiffness_radius=58.26,
+                                    Wn=3.73e-4,
+                                    Wt=series(constant(1 / 3.73e-4),
+                                              high_pass(0.07444, 97.72, 44.82)))),
     }
 
 
@@ -63,15 +69,23 @@ def evaluate(evaluator, key, ctrl, c1):
     return evaluator.evaluate(ctrl, quick=True) if key == "C1" else evaluator.evaluate(c1, ctrl)
 
 
-def lowest_order(key, members, evaluator, full, c1=None):
-    """The lowest order whose balanced truncation still meets every requirement."""
+def worst_ms(ctrl, members) -> float:
+    """The largest sensitivity peak over the members (``analysis.margins``)."""
+    return margins(ctrl, PlantFamily(members), check=False).worst()["ms"][0]
+
+
+def lowest_order(key, members, evaluator, full, c1=None, ms_slack=1.1):
+    """The lowest order whose balanced truncation still meets every requirement
+    and keeps the worst Ms within ``ms_slack`` times the full order's."""
     n_unstable = int(sum(abs(full.controller.poles()) >= 1 - 1e-9))  # kept by the truncation
+    ms_full = worst_ms(full.controller, members)
     for n in range(max(n_unstable, 1), full.controller.order):
         res = design(key, members.family, order=n)
         if any(abs(m.closed_loop_poles(res.controller)).max() >= 1 for m in members):
             continue
-        ev = evaluate(evaluator, key, res.controller, c1)
-        if ev.met:
+        if worst_ms(res.controller, members) > ms_slack * ms_full:
+            continue
+        if evaluate(evaluator, key, res.controller, c1).met:
             return res
     return full
 

@@ -8,7 +8,8 @@ Each controller: shape the plant with ``W1 = kp (s + wi)/s (s/wd + 1)/(s/wl + 1)
 (a PI with a lead), robustly stabilize the shaped plant of one design member
 (:func:`robustdesign.design.loopshape.loopshape`, with a prescribed degree of
 stability sigma), then reduce the order to the lowest that still meets every
-requirement on the evaluator.  The shaping numbers below were found by a
+requirement on the evaluator and keeps the worst-case Ms within 10 % of the
+full-order controller's.  The shaping numbers below were found by a
 Nelder-Mead search of V (C1: V_nom; C2: V1 + 0.3 V2) over (kp, wi, wd,
 wl/wd, sigma) on the evaluator, started from kp = 60, wi = 5, wd = 20,
 wl = 200, sigma = 3 (C2: from C1's numbers, on the stiff, light corner model
@@ -52,17 +53,25 @@ def evaluate(evaluator, key, ctrl, other):
         evaluator.evaluate(other, ctrl)
 
 
-def lowest_order(key, family, evaluator, full, other=None):
-    """The lowest order whose balanced truncation still meets every requirement."""
+def worst_ms(ctrl, members) -> float:
+    """The largest sensitivity peak over the members (``analysis.margins``)."""
+    return margins(ctrl, PlantFamily(members), check=False).worst()["ms"][0]
+
+
+def lowest_order(key, family, evaluator, full, other=None, ms_slack=1.1):
+    """The lowest order whose balanced truncation still meets every requirement
+    and keeps the worst Ms within ``ms_slack`` times the full order's."""
     n_unstable = int(sum(abs(full.controller.poles()) >= 1 - 1e-9))  # kept by the truncation
-    for n in range(max(n_unstable, 1), full.controller.order + 1):
-        res = design(key, family, order=n) if n < full.controller.order else full
+    ms_full = worst_ms(full.controller, family)
+    for n in range(max(n_unstable, 1), full.controller.order):
+        res = design(key, family, order=n)
         if any(abs(m.closed_loop_poles(res.controller)).max() >= 1 for m in family):
             continue
-        ev = evaluate(evaluator, key, res.controller, other or res.controller)
-        if ev.met:
-            return res, ev
-    return full, evaluate(evaluator, key, full.controller, other or full.controller)
+        if worst_ms(res.controller, family) > ms_slack * ms_full:
+            continue
+        if evaluate(evaluator, key, res.controller, other or res.controller).met:
+            return res
+    return full
 
 
 def main():
@@ -75,7 +84,7 @@ def main():
     for key in ("C1", "C2"):
         full = design(key, family)
         print(full, "\n")
-        res, _ = lowest_order(key, sets[key], evaluator, full, chosen.get("C1"))
+        res = lowest_order(key, sets[key], evaluator, full, chosen.get("C1"))
         if res.reduction is not None:
             print(res.reduction, "\n")
         print(f"{key}: order {res.controller.order} (full {full.controller.order})\n")

@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.installed
 export OPENBLAS_NUM_THREADS ?= 1
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: setup test report bench clean
+.PHONY: setup test report bench designs clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,6 +26,11 @@ report: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench.py
+	$(BIN)/python benchmarks/bench_tune.py
+
+# run every design from scratch (rewrites designs/controllers/*.json; tens of minutes)
+designs: $(STAMP)
+	for s in hinf loopshape qft sliding lmi tuned; do $(BIN)/python designs/$$s.py || exit 1; done
 
 clean:
 	rm -rf $(VENV) build src/*.egg-info

@@ -111,14 +111,14 @@ def figures(results: dict, folder: Path) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from robustdesign.plotting.qft import plot_nichols, plot_templates
+    from robustdesign.plotting.qft import plot_qft_nichols, plot_templates
 
     folder.mkdir(parents=True, exist_ok=True)
     out = []
     for target, res in results.items():
         which = [int(np.argmin(abs(OMEGA - w))) for w in FIGURE_OMEGA]
         for kind, fig in (("templates", plot_templates(res.templates, which)),
-                          ("nichols", plot_nichols(res, which))):
+                          ("nichols", plot_qft_nichols(res, which))):
             fig.suptitle(f"QFT {target}: {kind}", fontsize=10)
             path = folder / f"qft_{target}_{kind}.png"
             fig.savefig(path, dpi=65)

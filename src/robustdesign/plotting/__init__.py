@@ -5,7 +5,13 @@ Every function takes result objects and an optional matplotlib ``Figure`` (or
 """
 from .analysis import plot_bode, plot_family_response, plot_margins, plot_nichols
 from .evaluation import plot_evaluation, plot_sequence
+from .hinf import plot_hinf, plot_loopshape
+from .lmi import plot_lmi_design
+from .qft import plot_bounds, plot_qft_nichols, plot_templates
+from .report import plot_controller_bode, plot_cost_terms, plot_time_responses
 from .tune import plot_convergence
 
 __all__ = ["plot_evaluation", "plot_sequence", "plot_family_response", "plot_bode",
-           "plot_nichols", "plot_margins", "plot_convergence"]
+           "plot_nichols", "plot_margins", "plot_hinf", "plot_loopshape", "plot_lmi_design",
+           "plot_templates", "plot_bounds", "plot_qft_nichols", "plot_time_responses",
+           "plot_controller_bode", "plot_cost_terms", "plot_convergence"]

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["plot_templates", "plot_bounds", "plot_nichols"]
+__all__ = ["plot_templates", "plot_bounds", "plot_qft_nichols"]
 
 
 def _axes(ax, figsize=(8, 6)):
@@ -108,7 +108,7 @@ def plot_bounds(bounds, which=None, ax=None, db_range=(-60.0, 80.0)):
     return fig
 
 
-def plot_nichols(result, which=None, fig=None, db_range=(-60.0, 80.0), grid=True):
+def plot_qft_nichols(result, which=None, fig=None, db_range=(-60.0, 80.0), grid=True):
     """The nominal loop on Nichols charts, one per design frequency, against its bound.
 
     Each panel shows the closed-loop M-circles (python-control's
@@ -134,7 +134,7 @@ def plot_nichols(result, which=None, fig=None, db_range=(-60.0, 80.0), grid=True
     >>> fam = PlantFamily.from_benchmark(sets=("nom",))
     >>> t = Templates.from_family(fam, [10.0, 100.0])
     >>> c = LoopController(300.0, 0.0005, zeros=((8.5, 0.86),), poles=((500.0,),))
-    >>> fig = plot_nichols(loop_shape(c, compute_bounds([RobustStability(1.5)], t), fam[0]))
+    >>> fig = plot_qft_nichols(loop_shape(c, compute_bounds([RobustStability(1.5)], t), fam[0]))
     >>> len(fig.axes), fig.axes[0].get_title()
     (2, '10 rad/s: met (2.58 dB)')
     """

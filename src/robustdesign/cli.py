@@ -68,9 +68,12 @@ def _report(args) -> int:
     def progress(name: str, done: int, total: int) -> None:
         print(f"[{done}/{total}] evaluated {name}", file=sys.stderr, flush=True)
 
+    import time
+
+    t0 = time.perf_counter()
     bench = load_benchmark(args.definition)
     index = build_report(args.out, args.designs, bench, progress)
-    print(f"report written to {index}")
+    print(f"report written to {index} in {time.perf_counter() - t0:.1f} s")
     return 0
 
 

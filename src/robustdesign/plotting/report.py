@@ -36,8 +36,9 @@ def plot_time_responses(entries, fig=None):
             res = d.evaluation.models[model].result
             t = np.arange(res.z.size) * res.h
             label = d.name if col == 0 else f"{d.name} ({model})"
-            axes[0, col].plot(t, 1e3 * res.z, lw=0.6, label=label)
-            axes[1, col].plot(t, res.u, lw=0.6, label=label)
+            # 94,000 samples a line: rasterized, so that the SVG stays small
+            axes[0, col].plot(t, 1e3 * res.z, lw=0.6, label=label, rasterized=True)
+            axes[1, col].plot(t, res.u, lw=0.6, label=label, rasterized=True)
         axes[0, col].set_title(title)
         axes[0, col].set_ylabel("tool position z [mm]")
         axes[1, col].set_ylabel("motor torque u [Nm]")
@@ -66,6 +67,12 @@ def plot_controller_bode(frequency_hz, responses: dict, fig=None):
     for name, r in responses.items():
         ax_m.semilogx(frequency_hz, 20 * np.log10(np.abs(r)), label=name)
         ax_p.semilogx(frequency_hz, np.degrees(np.unwrap(np.angle(r))), label=name)
+    # a Tustin zero at z = -1 sends the magnitude to -inf at Nyquist: frame the
+    # curves below 80 % of it
+    body = frequency_hz <= 0.8 * frequency_hz[-1]
+    if responses and body.any():
+        db = np.concatenate([20 * np.log10(np.abs(r[body])) for r in responses.values()])
+        ax_m.set_ylim(np.floor(db.min() / 10) * 10 - 10, np.ceil(db.max() / 10) * 10 + 10)
     ax_m.set_ylabel("magnitude [dB]")
     ax_p.set_ylabel("phase [deg]")
     ax_p.set_xlabel("frequency [Hz]")

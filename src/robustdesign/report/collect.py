@@ -8,7 +8,6 @@ once, so that the figures and the HTML only format it.
 from __future__ import annotations
 
 import re
-import time
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -68,7 +67,6 @@ class ReportData:
     c2_response: dict[str, np.ndarray]
     family: PlantFamily
     design_figures: dict[str, list[Path]]
-    seconds: float = 0.0
 
     def results(self) -> dict:
         """The ``results.json`` document: per design the ``evaluate --json`` shape."""
@@ -165,7 +163,6 @@ def collect(designs_dir: str | Path, bench: Benchmark | None = None,
     Each C2 gets its margins over the whole family (every model x every
     gear slope) and over Mnom's extreme gear slopes (for the Nichols charts).
     """
-    t0 = time.perf_counter()
     bench = bench if bench is not None else load_benchmark()
     pid = reference_pid(bench)
     pairs: list[tuple[str, DiscreteController, DiscreteController, dict]] = [
@@ -190,5 +187,4 @@ def collect(designs_dir: str | Path, bench: Benchmark | None = None,
     f = np.logspace(-1, np.log10(0.5 / bench.h), 600)
     response = {d.name: d.c2.freqresp(2 * np.pi * f) for d in entries}
     return ReportData(bench, entries, load_published(), f, response, family,
-                      design_figures(designs_dir, [d.name for d in entries]),
-                      time.perf_counter() - t0)
+                      design_figures(designs_dir, [d.name for d in entries]))

@@ -160,8 +160,7 @@ def render_html(data, figures: dict[str, str]) -> str:
         f"<p class='note'>Definition <code>{html.escape(data.bench.definition)}</code>; "
         f"{len(data.designs)} design{'s' if len(data.designs) != 1 else ''} evaluated on Mnom (C1) and the 20 models of M1 and M2 "
         "(C2), with the gain and delay tests. V = 0.6 V<sub>nom</sub> + V<sub>1</sub> + "
-        "0.3 V<sub>2</sub>; the reference PID scores V<sub>nom</sub> = 100 by construction. "
-        f"Built in {data.seconds:.1f} s.</p>",
+        "0.3 V<sub>2</sub>; the reference PID scores V<sub>nom</sub> = 100 by construction.</p>",
         "<h2>Costs</h2><div class='side'>", _summary_table(data), _published_table3(pub),
         "</div>",
         "<p class='note'>The paper's values (" + html.escape(pub['source']['paper'])
@@ -192,16 +191,18 @@ def write_report(data, figures: dict[str, object], out: str | Path) -> Path:
 
     ``figures`` maps file stem -> (matplotlib figure, caption).
     """
+    import matplotlib
     import matplotlib.pyplot as plt
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     captions = {}
-    for stem, (fig, caption) in figures.items():
-        fig.savefig(out / f"{stem}.png", dpi=110)
-        fig.savefig(out / f"{stem}.svg")
-        plt.close(fig)
-        captions[stem] = caption
+    with matplotlib.rc_context({"svg.hashsalt": "robustdesign"}):  # same ids, same files
+        for stem, (fig, caption) in figures.items():
+            fig.savefig(out / f"{stem}.png", dpi=110)
+            fig.savefig(out / f"{stem}.svg", metadata={"Date": None})
+            plt.close(fig)
+            captions[stem] = caption
     for paths in data.design_figures.values():
         for p in paths:
             shutil.copyfile(p, out / p.name)

@@ -29,9 +29,10 @@ from pathlib import Path
 import robustdesign as rd
 from robustdesign.analysis.family import PlantFamily
 from robustdesign.analysis.margins import margins
-from robustdesign.design.hinf import MixedSensitivitySpec, hinf_mixsyn
 from control import series
 
+from robustdesign.design.hinf import MixedSensitivitySpec, hinf_mixsyn
+from robustdesign.design.reduction import lowest_order, requirements_met
 from robustdesign.design.weights import constant, high_pass
 from robustdesign.evaluate import Evaluator
 
@@ -65,56 +66,24 @@ def design(key: str, family: PlantFamily, order: int | None = None):
     return hinf_mixsyn(family[member], spec, order=order, name=f"hinf {key}")
 
 
-def evaluate(evaluator, key, ctrl, c1):
-    return evaluator.evaluate(ctrl, quick=True) if key == "C1" else evaluator.evaluate(c1, ctrl)
-
-
-def worst_ms(ctrl, members) -> float:
-    """The largest sensitivity peak over the members (``analysis.margins``)."""
-    return margins(ctrl, PlantFamily(members), check=False).worst()["ms"][0]
-
-
-def lowest_order(key, members, evaluator, full, c1=None, ms_slack=1.1):
-    """The lowest order whose balanced truncation still meets every requirement
-    and keeps the worst Ms within ``ms_slack`` times the full order's."""
-    n_unstable = int(sum(abs(full.controller.poles()) >= 1 - 1e-9))  # kept by the truncation
-    ms_full = worst_ms(full.controller, members)
-    for n in range(max(n_unstable, 1), full.controller.order):
-        res = design(key, members.family, order=n)
-        if any(abs(m.closed_loop_poles(res.controller)).max() >= 1 for m in members):
-            continue
-        if worst_ms(res.controller, members) > ms_slack * ms_full:
-            continue
-        if evaluate(evaluator, key, res.controller, c1).met:
-            return res
-    return full
-
-
-class _Members(list):
-    """The members a controller must stabilize, with the whole family at hand."""
-
-    def __init__(self, members, family):
-        super().__init__(members)
-        self.family = family
-
-
 def main():
     t0 = time.perf_counter()
     bench = rd.load_benchmark()
     family = PlantFamily.from_benchmark(bench)
-    sets = {"C1": _Members(family.nominal(), family), "C2": _Members(family, family)}
+    sets = {"C1": family.nominal(), "C2": family}
     evaluator = Evaluator(bench, keep_signals=False)
     chosen = {}
     for key in ("C1", "C2"):
         full = design(key, family)
         print(full, "\n")
-        res = lowest_order(key, sets[key], evaluator, full, chosen.get("C1"))
+        res = lowest_order(lambda n: design(key, family, order=n), full, sets[key],
+                           accept=lambda c: requirements_met(evaluator, key, c, chosen))
         if res.reduction is not None:
             print(res.reduction, "\n")
         print(f"{key}: order {res.controller.order} (full {full.controller.order})\n")
         chosen[key] = res.controller
         res.save(HERE / "controllers" / f"hinf_{key}.json")
-        worst = margins(res.controller, PlantFamily(sets[key])).worst()
+        worst = margins(res.controller, sets[key]).worst()
         print(f"{key} worst-case margins over {len(sets[key])} members:")
         for q, (value, where) in worst.items():
             print(f"  {q:<11} {value:10.4g}   ({where})")

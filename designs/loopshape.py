@@ -30,6 +30,7 @@ import robustdesign as rd
 from robustdesign.analysis.family import PlantFamily
 from robustdesign.analysis.margins import margins
 from robustdesign.design.loopshape import loopshape
+from robustdesign.design.reduction import lowest_order, requirements_met
 from robustdesign.design.weights import shaping
 from robustdesign.evaluate import Evaluator
 
@@ -48,32 +49,6 @@ def design(key: str, family: PlantFamily, order: int | None = None):
                      name=f"loopshape {key}")
 
 
-def evaluate(evaluator, key, ctrl, other):
-    return evaluator.evaluate(ctrl, quick=True) if key == "C1" else \
-        evaluator.evaluate(other, ctrl)
-
-
-def worst_ms(ctrl, members) -> float:
-    """The largest sensitivity peak over the members (``analysis.margins``)."""
-    return margins(ctrl, PlantFamily(members), check=False).worst()["ms"][0]
-
-
-def lowest_order(key, family, evaluator, full, other=None, ms_slack=1.1):
-    """The lowest order whose balanced truncation still meets every requirement
-    and keeps the worst Ms within ``ms_slack`` times the full order's."""
-    n_unstable = int(sum(abs(full.controller.poles()) >= 1 - 1e-9))  # kept by the truncation
-    ms_full = worst_ms(full.controller, family)
-    for n in range(max(n_unstable, 1), full.controller.order):
-        res = design(key, family, order=n)
-        if any(abs(m.closed_loop_poles(res.controller)).max() >= 1 for m in family):
-            continue
-        if worst_ms(res.controller, family) > ms_slack * ms_full:
-            continue
-        if evaluate(evaluator, key, res.controller, other or res.controller).met:
-            return res
-    return full
-
-
 def main():
     t0 = time.perf_counter()
     bench = rd.load_benchmark()
@@ -84,7 +59,8 @@ def main():
     for key in ("C1", "C2"):
         full = design(key, family)
         print(full, "\n")
-        res = lowest_order(key, sets[key], evaluator, full, chosen.get("C1"))
+        res = lowest_order(lambda n: design(key, family, order=n), full, sets[key],
+                           accept=lambda c: requirements_met(evaluator, key, c, chosen))
         if res.reduction is not None:
             print(res.reduction, "\n")
         print(f"{key}: order {res.controller.order} (full {full.controller.order})\n")

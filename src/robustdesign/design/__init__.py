@@ -19,6 +19,7 @@ from .loopshape import LoopShapeResult, NCFSynthesis, coprime_margin, loopshape,
 from .qft import (Bound, BoundSet, ControlEffort, InputDisturbance, LoopController, LoopShape,
                   QFTResult, RobustStability, Sensitivity, Spec, Templates, ToolDisturbance,
                   compute_bounds, gear_grid_family, loop_shape, shape_loop)
+from .reduction import lowest_order, requirements_met, worst_ms
 from .result import DesignResult
 from .sliding import (BoundaryLayerController, SlidingResult, SlidingSpec, sliding_mode,
                       sliding_surface)
@@ -29,7 +30,7 @@ from .tune import TuneResult, tune
 from .weights import WeightError, check_weight, constant, high_pass, low_pass, second_order, shaping
 
 __all__ = [
-    "DesignResult",
+    "DesignResult", "lowest_order", "requirements_met", "worst_ms",
     "HinfError", "HinfResult", "MixedSensitivitySpec", "closed_loop", "generalized_plant",
     "hinf_mixsyn", "hinfsyn",
     "WeightError", "check_weight", "constant", "high_pass", "low_pass", "second_order", "shaping",

@@ -1,0 +1,95 @@
+"""Choosing a design's order: the lowest one that keeps every promise.
+
+A design of full order ``N`` is reduced by balanced truncation to orders
+``n < N`` (each method's ``order=`` argument); the chosen order is the lowest
+whose controller still stabilizes every member of the family, keeps the
+worst sensitivity peak within a slack of the full order's, and passes a
+caller's test (typically the benchmark evaluator's verdict).
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+from ..analysis.family import PlantFamily
+from ..analysis.margins import margins
+from ..controller import DiscreteController
+from .result import DesignResult
+
+__all__ = ["worst_ms", "lowest_order", "requirements_met"]
+
+
+def worst_ms(ctrl: DiscreteController, members: PlantFamily) -> float:
+    """The largest peak of ``|S|`` over the members (``analysis.margins``).
+
+    Examples
+    --------
+    >>> from robustdesign import reference_pid
+    >>> fam = PlantFamily.from_benchmark(sets=("nom",)).k1_extremes()
+    >>> round(worst_ms(reference_pid(), fam), 2)
+    3.94
+    """
+    return margins(ctrl, PlantFamily(members), check=False).worst()["ms"][0]
+
+
+def lowest_order(make: Callable[[int], DesignResult], full: DesignResult,
+                 members: PlantFamily, accept: Callable[[DiscreteController], bool],
+                 ms_slack: float = 1.1) -> DesignResult:
+    """The lowest-order reduction of ``full`` that keeps every promise.
+
+    Parameters
+    ----------
+    make : callable
+        ``make(n)`` designs again and truncates to order ``n``.
+    full : DesignResult
+        The full-order design.
+    members : PlantFamily
+        The loops the controller must stabilize.
+    accept : callable
+        ``accept(controller)``: the final test (e.g. every benchmark
+        requirement met on the evaluator).
+    ms_slack : float
+        The reduced controller's worst ``Ms`` may exceed the full order's by
+        this factor at most.
+
+    Returns
+    -------
+    DesignResult
+        The first accepted order from ``max(1, unstable poles)`` up, or ``full``.
+
+    Examples
+    --------
+    A design that cannot be reduced returns itself:
+
+    >>> from robustdesign import reference_pid
+    >>> full = DesignResult("pid", reference_pid())
+    >>> fam = PlantFamily.from_benchmark(sets=("nom",)).k1_extremes()
+    >>> lowest_order(lambda n: full, full, fam, accept=lambda c: False) is full
+    True
+    """
+    # the truncation keeps poles on or outside the unit circle as they are
+    n_unstable = int(sum(abs(full.controller.poles()) >= 1 - 1e-9))
+    ms_full = worst_ms(full.controller, members)
+    for n in range(max(n_unstable, 1), full.controller.order):
+        res = make(n)
+        if any(abs(m.closed_loop_poles(res.controller)).max() >= 1 for m in members):
+            continue
+        if worst_ms(res.controller, members) > ms_slack * ms_full:
+            continue
+        if accept(res.controller):
+            return res
+    return full
+
+
+def requirements_met(evaluator, target: str, ctrl: DiscreteController,
+                     chosen: dict[str, DiscreteController]) -> bool:
+    """Every requirement met: C1 alone (``quick``), or C2 with the chosen C1.
+
+    Examples
+    --------
+    >>> from robustdesign import Evaluator, reference_pid
+    >>> requirements_met(Evaluator(keep_signals=False), "C1", reference_pid(), {})
+    False
+    """
+    if target == "C1":
+        return evaluator.evaluate(ctrl, quick=True).met
+    return evaluator.evaluate(chosen["C1"], ctrl).met

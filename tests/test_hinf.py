@@ -1,7 +1,9 @@
 """H-infinity mixed-sensitivity design: what hinfsyn and hinf_mixsyn promise.
 
 * the synthesis on a textbook case with a published answer: Skogestad &
-  Postlethwaite 2005, Example 2.11 (section 2.8.3), S/KS design 1 of the
+  Postlethwaite, Multivariable Feedback Control, the S/KS mixed-sensitivity
+  example of section 2.8 (Example 2.11 of the 1st edition, 1996; Example 2.17
+  of the 2nd, 2005, whose MATLAB file is Expl2_17.m), design 1 of the
   "disturbance process" G = 200/((10s+1)(0.05s+1)^2), wP = (s/M + wb)/(s + wb A)
   with M = 1.5, wb = 10, A = 1e-4, wu = 1: gamma_min = 1.37; cross-checked
   against python-control's ``mixsyn`` (a different path: SLICOT's gamma scan
@@ -24,7 +26,9 @@ from robustdesign.design.hinf import (HinfError, MixedSensitivitySpec, closed_lo
                                       generalized_plant, hinf_mixsyn, hinfsyn)
 from robustdesign.design.weights import WeightError, constant, high_pass
 
-#: S&P 2005 Example 2.11, design 1: published gamma_min (2 decimals).
+#: S&P Example 2.11 (1st ed.) / 2.17 (2nd ed.), design 1: gamma_min as the book
+#: prints it (2 decimals).  The book's figure was not re-read for this test; the
+#: same value is confirmed independently by python-control's mixsyn below.
 SP_EXAMPLE_2_11_GAMMA = 1.37
 
 

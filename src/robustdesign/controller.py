@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
@@ -90,7 +90,6 @@ class DiscreteController:
     D: np.ndarray
     dt: float
     name: str = "controller"
-    meta: dict = field(default_factory=dict, compare=False)
 
     def __post_init__(self):
         where = f"controller {self.name!r}"
@@ -141,7 +140,7 @@ class DiscreteController:
                                   f"{num.size - 1} > denominator degree {den.size - 1}); "
                                   "a causal controller needs deg num <= deg den")
         A, B, C, D = _tf_to_ss(num / den[0], den / den[0])
-        return cls(A, B, C, D, dt, name, {"num": num.tolist(), "den": den.tolist()})
+        return cls(A, B, C, D, dt, name)
 
     @classmethod
     def from_ss(cls, A, B, C, D, dt: float, name: str = "controller") -> "DiscreteController":
@@ -214,7 +213,7 @@ class DiscreteController:
 
     def with_name(self, name: str) -> "DiscreteController":
         """The same controller under another name."""
-        return DiscreteController(self.A, self.B, self.C, self.D, self.dt, name, dict(self.meta))
+        return DiscreteController(self.A, self.B, self.C, self.D, self.dt, name)
 
     def __repr__(self) -> str:
         return f"DiscreteController({self.name!r}, order={self.order}, dt={self.dt:g})"

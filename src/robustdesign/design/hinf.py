@@ -319,6 +319,15 @@ def hinfsyn(P, factor: float = 1.02, gtol: float = 1e-4):
     -------
     (K, gamma_opt, gamma) : control.StateSpace, float, float
 
+    Notes
+    -----
+    ``gamma_opt`` is SB10AD's figure.  On a generalized plant with poles on
+    the imaginary axis (the arm's rigid-body mode at s = 0, unshifted) SB10AD
+    can report a gamma far below the norm its controller reaches (13x on
+    ``design.lmi.hinf_plant`` of the nominal model); :func:`hinf_mixsyn`
+    avoids this by its shift, and checks the achieved weighted norm on a grid.
+    Check ``||F_l(P, K)||_inf`` (:func:`closed_loop`) on other plants.
+
     Examples
     --------
     A static problem: ``z = [w + u; u]``, ``y = w``; ``K = -1/2`` gives the

@@ -325,7 +325,8 @@ def hinfsyn(P, factor: float = 1.02, gtol: float = 1e-4):
     the imaginary axis (the arm's rigid-body mode at s = 0, unshifted) SB10AD
     can report a gamma far below the norm its controller reaches (13x on
     ``design.lmi.hinf_plant`` of the nominal model); :func:`hinf_mixsyn`
-    avoids this by its shift, and checks the achieved weighted norm on a grid.
+    avoids this by its shift and reports the achieved weighted closed loop on a
+    grid (``HinfResult.weighted``).
     Check ``||F_l(P, K)||_inf`` (:func:`closed_loop`) on other plants.
 
     Examples

@@ -23,18 +23,11 @@ design's table, the order reduction, worst-case margins and the evaluation.
 """
 from __future__ import annotations
 
-import time
-from pathlib import Path
+from _reduced_pair import run  # designs/_reduced_pair.py, beside this script
 
-import robustdesign as rd
 from robustdesign.analysis.family import PlantFamily
-from robustdesign.analysis.margins import margins
 from robustdesign.design.loopshape import loopshape
-from robustdesign.design.reduction import lowest_order, requirements_met
 from robustdesign.design.weights import shaping
-from robustdesign.evaluate import Evaluator
-
-HERE = Path(__file__).resolve().parent
 
 #: (design member, kp, wi, wd, wl, sigma) per controller.
 SPECS = {
@@ -50,30 +43,7 @@ def design(key: str, family: PlantFamily, order: int | None = None):
 
 
 def main():
-    t0 = time.perf_counter()
-    bench = rd.load_benchmark()
-    family = PlantFamily.from_benchmark(bench)
-    sets = {"C1": family.nominal(), "C2": family}
-    evaluator = Evaluator(bench, keep_signals=False)
-    chosen = {}
-    for key in ("C1", "C2"):
-        full = design(key, family)
-        print(full, "\n")
-        res = lowest_order(lambda n: design(key, family, order=n), full, sets[key],
-                           accept=lambda c: requirements_met(evaluator, key, c, chosen))
-        if res.reduction is not None:
-            print(res.reduction, "\n")
-        print(f"{key}: order {res.controller.order} (full {full.controller.order})\n")
-        chosen[key] = res.controller
-        res.save(HERE / "controllers" / f"loopshape_{key}.json")
-        worst = margins(res.controller, sets[key]).worst()
-        print(f"{key} worst-case margins over {len(sets[key])} members:")
-        for q, (value, where) in worst.items():
-            print(f"  {q:<11} {value:10.4g}   ({where})")
-        print()
-    evaluation = evaluator.evaluate(chosen["C1"], chosen["C2"])
-    print(evaluation)
-    print(f"\ndesign time {time.perf_counter() - t0:.1f} s")
+    run("loopshape", design)
 
 
 if __name__ == "__main__":

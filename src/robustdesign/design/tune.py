@@ -37,6 +37,7 @@ import logging
 import math
 import pickle
 import sys
+import dataclasses
 import threading
 import time
 from dataclasses import dataclass, field, replace
@@ -58,7 +59,7 @@ from .method import Method, target_members
 from .result import Check, DesignBound, DesignResult, Verification, stability_checks
 from .structures import PID, Biquad, Structure, pid_structure
 
-__all__ = ["Score", "TuningObjective", "Generation", "TuneResult", "tune", "print_progress",
+__all__ = ["Score", "Scenario", "Round", "RobustTuneResult", "tune_robust", "restart", "TuningObjective", "Generation", "TuneResult", "tune", "print_progress",
            "Progress", "TunedDesign", "design_tuned", "METHOD"]
 
 #: Logger of the tuner: one INFO record per generation, one at the end.
@@ -109,6 +110,58 @@ class Score:
         return self.stage == "simulated" and self.violation == 0.0
 
 
+@dataclass(frozen=True)
+class Scenario:
+    """A model of an uncertainty box the tuned controller must meet its set's rules on.
+
+    Scenarios add constraints, not cost: the benchmark's cost stays on the
+    listed models (paper, eq. 18-20), a scenario's run must be stable at every
+    gear slope (linearized loop with a spectral radius below the objective's
+    ``radius_limit``; finite run, no limit cycle), settle within its set's
+    band and time and keep TNOISE below the limit.
+
+    Attributes
+    ----------
+    name : str
+        The model's name in the simulator (unique among the scenarios).
+    set : {"M1", "M2"}
+        Whose band and settling rule apply.
+    factors : tuple of (str, float)
+        All twelve factors on the nominal (``model_sets.csv`` names).
+
+    Examples
+    --------
+    >>> s = Scenario.from_factors("M2 box 1", "M2", {"k1": 1.3, "d1": 0.5})
+    >>> s.plant().gear.k1_high / Scenario.from_factors("n", "M1", {}).plant().gear.k1_high
+    1.3
+    """
+
+    name: str
+    set: str
+    factors: tuple
+
+    @classmethod
+    def from_factors(cls, name: str, set: str, factors: dict) -> "Scenario":
+        """A scenario from the factors that differ from 1 (the others are 1)."""
+        from ..benchmark.definition import FACTOR_FIELDS
+
+        unknown = sorted(k for k in factors if k not in FACTOR_FIELDS)
+        if unknown:
+            raise ValueError(f"unknown factor(s) {', '.join(unknown)}; factors are "
+                             f"{', '.join(FACTOR_FIELDS)}")
+        if set not in ("M1", "M2"):
+            raise ValueError(f"a scenario is judged by the rule of 'M1' or 'M2', got {set!r}")
+        full = {k: float(factors.get(k, 1.0)) for k in FACTOR_FIELDS}
+        return cls(name, set, tuple(full.items()))
+
+    def plant(self, bench: Benchmark | None = None):
+        """The nonlinear model (:meth:`robustdesign.plant.Plant.from_factors`)."""
+        from ..plant import Plant
+
+        bench = bench if bench is not None else load_benchmark()
+        return Plant.from_factors(bench, self.name, dict(self.factors))
+
+
 _CACHE: dict[tuple, Any] = {}
 _LOCK = threading.Lock()
 
@@ -135,6 +188,13 @@ class TuningObjective:
         Extra relative margin on the settling and TNOISE limits (0: the limits).
     integrator : {"exact", "rk4"}
         The simulator's plant integrator (``"rk4"``: the reference, for comparisons).
+    scenarios : sequence of Scenario
+        Extra models (points of an uncertainty box) that must meet their set's
+        requirements; C2 only.  They add runs and constraints, not cost.
+    radius_limit : float
+        A scenario whose linearized loop has a spectral radius in
+        ``[radius_limit, 1)`` at some gear slope counts as a violation of
+        ``(r - radius_limit) / (1 - radius_limit)``; 1.0: none.
 
     Examples
     --------
@@ -147,29 +207,41 @@ class TuningObjective:
 
     def __init__(self, structure: Structure, target: str = "C1",
                  bench: Benchmark | None = None, margin: float = 0.0,
-                 integrator: str = "exact"):
+                 integrator: str = "exact", scenarios=(), radius_limit: float = 1.0):
         if target not in ("C1", "C2"):
             raise ValueError(f"target must be 'C1' or 'C2', got {target!r}")
+        scenarios = tuple(scenarios)
+        if scenarios and target != "C2":
+            raise ValueError("box scenarios constrain C2 only (C1 is designed for Mnom)")
+        if len({sc.name for sc in scenarios}) != len(scenarios):
+            raise ValueError("scenario names must be unique")
+        if not 0.0 < radius_limit <= 1.0:
+            raise ValueError(f"radius_limit must lie in (0, 1], got {radius_limit!r}")
         self.bench = bench if bench is not None else load_benchmark()
         if abs(structure.h - self.bench.h) > 1e-12 * self.bench.h:
             raise ValueError(f"the structure samples at {structure.h:g} s, the benchmark "
                              f"at {self.bench.h:g} s")
         self.structure, self.target, self.margin = structure, target, float(margin)
         self.integrator = integrator
-        self.key = (_key(self.bench), integrator)
+        self.scenarios, self.radius_limit = scenarios, float(radius_limit)
+        self.key = (_key(self.bench), integrator, scenarios)
         names = [n for s in target_sets(target) for n in self.bench.model_names(s)]
         self.runs = [Run(n, None) for n in names] + [
             Run("nom", None, gain=g, delay=d) for g, d in stability_tests(self.bench).values()]
         # the linear screen also covers C2 on Mnom, which the Evaluator checks without a run
         self.screen = self.runs + ([Run("nom", None)] if target == "C2" else [])
+        self.rule = {sc.name: sc.set for sc in scenarios}
+        self.runs += [Run(sc.name, None) for sc in scenarios]
 
     # -- worker-side state -----------------------------------------------------
     def _state(self):
         with _LOCK:
             if self.key not in _CACHE:
                 sim = Simulator(self.bench, workers=1, integrator=self.integrator)
+                for sc in self.scenarios:
+                    sim.register(sc.plant(self.bench))
                 lin = {}
-                for name in self.bench.model_names("all"):
+                for name in self.bench.model_names("all") + [sc.name for sc in self.scenarios]:
                     fam = sim.plant(name).linear_family()
                     lin[name] = [zoh(p.A, p.B[:, :1], self.bench.h) + (p.C,) for p in fam]
                 _CACHE[self.key] = (sim, lin)
@@ -183,14 +255,21 @@ class TuningObjective:
 
     def radius(self, c: DiscreteController) -> float:
         """Largest closed-loop pole modulus over the screened linearized loops."""
+        return max(self._radii(c, self.screen), default=0.0)
+
+    def scenario_radii(self, c: DiscreteController) -> list[float]:
+        """Largest closed-loop pole modulus of each scenario over its gear slopes."""
+        return self._radii(c, [Run(sc.name, None) for sc in self.scenarios])
+
+    def _radii(self, c: DiscreteController, runs) -> list[float]:
         _, lin = self._state()
         d0 = self.bench.control.delay_samples
-        r = 0.0
-        for run in self.screen:
+        out = []
+        for run in runs:
             delay = d0 if run.delay is None else run.delay
-            for Ad, Bd, C in lin[run.model]:
-                r = max(r, spectral_radius(closed_loop_matrix(Ad, Bd, C, c, run.gain, delay)))
-        return r
+            out.append(max(spectral_radius(closed_loop_matrix(Ad, Bd, C, c, run.gain, delay))
+                           for Ad, Bd, C in lin[run.model]))
+        return out
 
     def __call__(self, x) -> Score:
         return self.batch([x])[0]
@@ -212,21 +291,28 @@ class TuningObjective:
                 except (ControllerError, ValueError, FloatingPointError):
                     scores[j] = Score(math.inf, None, {}, math.inf, math.inf, "linear", 0)
                     continue
-                r = self.radius(c)
+                rs = self.scenario_radii(c)
+                r = max([self.radius(c)] + rs)
                 if not r < 1.0:
                     scores[j] = Score(F_LINEAR * (1.0 + min(r - 1.0, 1e3)), None, {}, math.inf,
                                       r, "linear", 0)
                 else:
-                    todo.append((j, c, r))
+                    todo.append((j, c, r, self._radius_violation(rs)))
             if todo:
                 sim, _ = self._state()
-                runs = [Run(run.model, c, run.gain, run.delay) for _, c, _ in todo
+                runs = [Run(run.model, c, run.gain, run.delay) for _, c, _, _ in todo
                         for run in self.runs]
                 summaries = sim.map_runs(runs, self._summary)
                 n = len(self.runs)
-                for g, (j, _, r) in enumerate(todo):
-                    scores[j] = self._judge(summaries[g * n:(g + 1) * n], r)
+                for g, (j, _, r, rv) in enumerate(todo):
+                    scores[j] = self._judge(summaries[g * n:(g + 1) * n], r, rv)
         return scores  # type: ignore[return-value]
+
+    def _radius_violation(self, radii) -> float:
+        """Relative violation of ``radius_limit`` summed over the scenarios."""
+        if self.radius_limit >= 1.0:
+            return 0.0
+        return sum(max(0.0, r - self.radius_limit) / (1.0 - self.radius_limit) for r in radii)
 
     def _summary(self, res) -> tuple[bool, bool, dict | None]:
         """What the score needs of one run: diverged, rings, its metrics (gain 1, delay 1)."""
@@ -238,12 +324,12 @@ class TuningObjective:
                                 m.limit_cycle_max, m.limit_cycle_decay)
         metrics = None
         if run.gain == 1.0 and run.delay is None:
-            band = settle_band(self.bench, run.model)
+            band = settle_band(self.bench, self.rule.get(run.model, run.model))
             metrics = compute_metrics(res.z, res.u, self._state()[0].sequence.holding,
                                       self.bench, band)
         return False, bool(rings), metrics
 
-    def _judge(self, summaries, r: float) -> Score:
+    def _judge(self, summaries, r: float, radius_violation: float = 0.0) -> Score:
         """The score of one candidate from its runs' summaries (in the order of ``runs``)."""
         metrics, rings = {}, 0
         for i, (diverged, ring, m) in enumerate(summaries):
@@ -253,11 +339,15 @@ class TuningObjective:
             rings += ring
             if m is not None:
                 metrics[self.runs[i].model] = m
-        return self._score(metrics, r, rings)
+        return self._score(metrics, r, rings + radius_violation)
 
-    def _score(self, metrics: dict[str, dict], r: float, rings: int) -> Score:
+    def _score(self, metrics: dict[str, dict], r: float, rings: float) -> Score:
         b = self.bench
-        viol = violation(b, metrics, self.margin, start=float(rings))
+        listed = {k: m for k, m in metrics.items() if k not in self.rule}
+        viol = violation(b, listed, self.margin, start=float(rings))
+        for name, m in metrics.items():
+            if name in self.rule:       # a scenario: judged by its set's rule, no cost
+                viol = violation(b, {self.rule[name]: m}, self.margin, start=viol)
         if self.target == "C1":
             sets = {"nom": set_cost(metrics["nom"], b)}
         else:
@@ -473,7 +563,7 @@ def tune(structure: Structure, target: str = "C1", bench: Benchmark | None = Non
          address: Any = None, partner: DiscreteController | None = None,
          callback: Callable[[Generation], None] | None | str = "auto",
          margin: float = 0.0, tolx: float = 1e-3, verify: int = 10,
-         integrator: str = "exact") -> TuneResult:
+         integrator: str = "exact", scenarios=(), radius_limit: float = 1.0) -> TuneResult:
     """Tune ``structure`` on the benchmark cost by CMA-ES (module docstring).
 
     Parameters
@@ -515,6 +605,10 @@ def tune(structure: Structure, target: str = "C1", bench: Benchmark | None = Non
     integrator : {"exact", "rk4"}
         The plant integrator of the candidates' simulations
         (:class:`TuningObjective`); the confirming Evaluator uses its default.
+    scenarios, radius_limit
+        Box models the candidates must also meet their set's requirements on,
+        and the spectral-radius margin asked of them (:class:`TuningObjective`;
+        :func:`tune_robust` finds them).
 
     Examples
     --------
@@ -531,7 +625,8 @@ def tune(structure: Structure, target: str = "C1", bench: Benchmark | None = Non
         callback = Progress()
     if isinstance(callback, Progress):
         callback.budget = budget
-    objective = TuningObjective(structure, target, bench, margin, integrator)
+    objective = TuningObjective(structure, target, bench, margin, integrator, scenarios,
+                                radius_limit)
     lo, hi = structure.bounds
     opts = {"seed": seed, "bounds": [lo.tolist(), hi.tolist()], "verbose": -9,
             "maxfevals": budget, "tolx": tolx}
@@ -619,6 +714,222 @@ class _Search:
         return x, s, c, _judge(c, self.objective.target, partner, evaluator)
 
 
+# -- robust tuning: the box as scenarios ----------------------------------------------------
+@dataclass(frozen=True)
+class Round:
+    """One round of :func:`tune_robust`.
+
+    Attributes
+    ----------
+    index : int
+        0 for the first tuning (on the scenarios given, usually none).
+    scenarios : int
+        Scenarios the round was tuned with.
+    added : tuple of Scenario
+        The points this round's box check found and the next round adds.
+    cost : float or None
+        ``beta_1 V_1 + beta_2 V_2`` of the round's controller on the listed models.
+    met : bool
+        The Evaluator's verdict on the listed models.
+    checks : tuple of BoxResult
+        The box check of the round's controller, one per box.
+    evaluations : int
+    seconds : float
+    """
+
+    index: int
+    scenarios: int
+    added: tuple
+    cost: float | None
+    met: bool
+    checks: tuple
+    evaluations: int
+    seconds: float
+
+    @property
+    def holds(self) -> bool:
+        """The box check found nothing beyond its margins on any box."""
+        return all(c.within for c in self.checks)
+
+    def line(self) -> str:
+        """One line: round, scenarios, cost, the worst radius and ratio per box."""
+        cost = "-" if self.cost is None else f"{self.cost:8.3f}"
+        boxes = "  ".join(f"{c.box}: r {c.worst_radius:.6f} q {c.worst_ratio:.3f}"
+                          for c in self.checks)
+        return (f"{self.index:5d} {self.scenarios:9d}   {cost}  "
+                f"{'met' if self.met else 'NOT met':7s}  {boxes}  "
+                f"{'holds' if self.holds else f'+{len(self.added)} scenarios'}")
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class RobustTuneResult(TuneResult):
+    """Outcome of :func:`tune_robust`: the last round's :class:`TuneResult`, with the rounds.
+
+    ``rounds`` records every round (scenarios, cost, box checks), ``scenarios``
+    the final scenario set, ``settings`` the box check's budget and margins.
+    """
+
+    rounds: tuple = ()
+    scenarios: tuple = ()
+    settings: Any = None
+
+    @property
+    def box_checks(self) -> tuple:
+        """The final box checks (one :class:`~robustdesign.evaluation.boxcheck.BoxResult`
+        per box); every one holds within the margins."""
+        return self.rounds[-1].checks
+
+    def table(self) -> str:
+        """The tuning summary, then one line per round."""
+        head = (f"robust tuning, {len(self.rounds)} round(s), {len(self.scenarios)} box "
+                f"scenarios; radius limit {self.settings.radius_limit:g}, requirement ratio "
+                f"limit {self.settings.ratio_limit:g}")
+        lines = [super().table(), head, "round scenarios       cost  listed   box checks"]
+        return "\n".join(lines + [r.line() for r in self.rounds])
+
+    def verify(self, family) -> Verification:
+        """The tuning checks, and the linearized loop of every scenario at every gear slope
+        stable (closed-loop poles of the sampled loop, :mod:`robustdesign.analysis.family`)."""
+        from ..analysis.family import FamilyMember
+
+        base = super().verify(family)
+        bench = self.bench if self.bench is not None else load_benchmark()
+        checks = list(base.checks)
+        h, d = bench.h, bench.control.delay_samples
+        for sc in self.scenarios:
+            plant = sc.plant(bench)
+            slopes = plant.gear.slopes
+            r = max(float(np.abs(FamilyMember.from_plant(sc.name, plant.linear(k), i, h, d,
+                                                         len(slopes))
+                                 .closed_loop_poles(self.controller)).max())
+                    for i, k in enumerate(slopes))
+            checks.append(Check(f"scenario {sc.name}: closed-loop spectral radius", r, 1.0,
+                                r < 1.0))
+        return Verification(self.method, tuple(checks))
+
+
+def restart(structure: Structure, x) -> Structure:
+    """``structure`` with its parts' start values moved to the coordinates ``x``.
+
+    Examples
+    --------
+    >>> from robustdesign.design.structures import pid_structure
+    >>> s = pid_structure()
+    >>> restart(s, s.x0 + 0.1).describe(restart(s, s.x0 + 0.1).x0)["PID.Kp"] > 100
+    True
+    """
+    parts = tuple(type(p)(*v) for p, v in zip(structure.parts, structure.values(x)))
+    return Structure(parts, structure.h, structure.name)
+
+
+def _scenarios_of(offenders, start: int) -> tuple:
+    return tuple(Scenario.from_factors(f"{o.box} box {start + i + 1}", o.box, o.factors)
+                 for i, o in enumerate(offenders))
+
+
+def tune_robust(structure: Structure, bench: Benchmark | None = None, *, rounds: int = 4,
+                settings=None, add: int = 4, boxes=None, scenarios=(),
+                seed: int = 1, progress: Callable[[str], None] | None = None,
+                **options) -> RobustTuneResult:
+    """Tune C2 on the benchmark cost subject to the requirements over the uncertainty boxes.
+
+    Scenario tuning with adversarial augmentation: tune (:func:`tune`, the
+    cost on the listed models, the requirements on them and on the scenarios);
+    search every box for the result's worst cases
+    (:func:`robustdesign.evaluation.boxcheck.check_box`); add up to ``add``
+    points per box that break the margins (``settings.radius_limit``,
+    ``settings.ratio_limit``) as scenarios; repeat from the last result until
+    the search finds none.  A round ``k`` tunes with seed ``seed + k`` and
+    starts where round ``k - 1`` ended, so the rounds are deterministic for a
+    seed.
+
+    Parameters
+    ----------
+    structure : Structure
+        The parameterization and the start of the first round.
+    bench : Benchmark, optional
+    rounds : int
+        Maximum number of tunings.
+    settings : BoxSettings, optional
+        Budget and margins of the box check (default: 1024 samples, 16 runs,
+        seed 0, no certificate, radius limit 0.9998, ratio limit 0.95).
+    add : int
+        Points added per box and round.
+    boxes : sequence of str or UncertaintyBox, optional
+        The boxes searched: set names of the definition's boxes (default: all
+        of them) or boxes of your own, named "M1" or "M2" after the rule that
+        judges them.
+    scenarios : sequence of Scenario
+        Scenarios of the first round.
+    seed : int
+        Seed of the first round's CMA-ES.
+    progress : callable, optional
+        Called with one line of text per round.
+    **options
+        Passed to :func:`tune` (budget, sigma0, backend, partner, integrator, ...).
+
+    Returns
+    -------
+    RobustTuneResult
+        Its last round holds on every box.
+
+    Raises
+    ------
+    DesignError
+        When the last round still finds points breaking the margins (the
+        rounds are in the error's ``rounds`` attribute).
+
+    Examples
+    --------
+    >>> from robustdesign.design.structures import pid_structure
+    >>> from robustdesign.evaluation.boxcheck import BoxSettings
+    >>> ref = load_benchmark().reference_controller
+    >>> s = pid_structure(ref.Kp, ref.Ki, ref.Kd, ref.Tf)
+    >>> tune_robust(s, rounds=1, budget=6, popsize=6, backend="serial", callback=None,
+    ...             settings=BoxSettings(samples=4, runs=1, certify=False, margins=False))
+    Traceback (most recent call last):
+    ...
+    robustdesign.design.result.DesignError: robust tuning: after 1 round(s) the box search still finds 8 point(s) breaking the margins, e.g. M1: settling: Ts1 = 3.921 s >= 3 s (band 0.1 mm)
+    """
+    from ..analysis.uncertainty import UncertaintyBox
+    from ..evaluation.boxcheck import BoxSettings, check_box
+    from .result import DesignError
+
+    bench = bench if bench is not None else load_benchmark()
+    settings = settings if settings is not None else BoxSettings(
+        samples=1024, runs=16, certify=False, margins=False, radius_limit=0.9998,
+        ratio_limit=0.95)
+    boxes = tuple(boxes) if boxes is not None else tuple(bench.uncertainty)
+    box_of = {b.name: b for b in (UncertaintyBox.from_benchmark(bench, b)
+                                  if isinstance(b, str) else b for b in boxes)}
+    names = tuple(box_of)
+    scen, history, start = tuple(scenarios), [], structure
+    say = progress or (lambda text: None)
+    for k in range(rounds):
+        t0 = time.perf_counter()
+        res = tune(start, "C2", bench, seed=seed + k, scenarios=scen, **options)
+        checks = tuple(check_box(res.controller, box_of[n], n, settings, offenders=add)
+                       for n in names)
+        found = [o for c in checks if not c.within for o in c.offending(add)]
+        added = _scenarios_of(found, len(scen))
+        history.append(Round(k, len(scen), added, res.score.cost, res.met, checks,
+                             res.evaluations, time.perf_counter() - t0))
+        say(history[-1].line())
+        if history[-1].holds:
+            return RobustTuneResult(**{f.name: getattr(res, f.name) for f in
+                                       dataclasses.fields(TuneResult)},
+                                    rounds=tuple(history), scenarios=scen, settings=settings)
+        scen += added
+        start = restart(structure, res.x)
+    last = history[-1]
+    example = next(o for c in last.checks for o in c.offending(add))
+    err = DesignError(f"robust tuning: after {rounds} round(s) the box search still finds "
+                      f"{len(last.added)} point(s) breaking the margins, e.g. "
+                      f"{example.box}: {example.why}")
+    err.rounds = tuple(history)
+    raise err
+
+
 # -- the registered method --------------------------------------------------------------
 @dataclass(frozen=True)
 class TunedDesign:
@@ -631,9 +942,14 @@ class TunedDesign:
     V_nom.  C2: (3) the same structure started at the C1 partner's values, on
     beta_1 V_1 + beta_2 V_2.  ``budget`` and ``sigma`` are those of the last
     stage; ``seed`` makes a run reproducible on any number of workers.
-    ``integrator`` is the candidates' plant integrator: the shipped pair was
+    ``integrator`` is the candidates' plant integrator: the shipped C1 was
     tuned on the RK4 reference, so that is the default that reproduces it
     (the exact maps are about 3x faster, but CMA-ES then takes another path).
+
+    ``box`` makes stage 3 robust (:func:`tune_robust`): up to ``rounds``
+    tunings, each adding the box points its check finds breaking the margins
+    of ``box`` (a :class:`~robustdesign.evaluation.boxcheck.BoxSettings`) as
+    scenarios, ``add`` per box and round; None tunes on the listed models only.
     """
 
     target: str
@@ -649,6 +965,9 @@ class TunedDesign:
     popsize: int | None = None
     report_every: int = 10
     integrator: str = "rk4"
+    box: Any = None
+    rounds: int = 5
+    add: int = 4
 
 
 def _every(n: int, progress):
@@ -698,9 +1017,17 @@ def design_tuned(family, spec: TunedDesign, *, partner=None, bench=None,
             values = partner.structure.values(partner.x)
             start = Structure((PID(*values[0]),) + tuple(Biquad(*v) for v in values[1:]),
                               bench.h, "PID + biquads")
-            res = tune(start, "C2", budget=spec.budget, sigma0=spec.sigma,
-                       partner=partner.controller, callback=_every(spec.report_every // 2 or 1,
-                                                                   progress), **common)
+            options = dict(budget=spec.budget, sigma0=spec.sigma, partner=partner.controller,
+                           callback=_every(spec.report_every // 2 or 1, progress), **common)
+            if spec.box is None:
+                res = tune(start, "C2", **options)
+            else:
+                say(f"robust over the boxes: up to {spec.rounds} rounds, +{spec.add} "
+                    "scenarios per box and round")
+                seed = options.pop("seed")
+                res = tune_robust(start, options.pop("bench"), rounds=spec.rounds,
+                                  settings=spec.box, add=spec.add, seed=seed,
+                                  progress=say, **options)
     say(str(res))
     members = tuple(m.name for m in target_members(family, spec.target))
     return replace(res, method="tuned",

@@ -12,48 +12,15 @@ listed models; this section says whether a design also holds between them.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
+from ..evaluation.boxcheck import BoxResult, BoxSettings, check_box
 from .html import Cell, Section, Table
 
 __all__ = ["BoxSettings", "BoxResult", "box_robustness", "robustness_section",
            "robustness_figure"]
-
-
-@dataclass(frozen=True)
-class BoxSettings:
-    """Budget of the searches (the defaults of ``make report``).
-
-    ``samples`` space-filling points of the linear search (on top of the
-    nominal and the corners), ``runs`` Sobol' points of the nonlinear search
-    (on top of the linear worst points), ``seed`` for both: same settings,
-    same table, bit for bit.
-    """
-
-    samples: int = 256
-    runs: int = 8
-    seed: int = 0
-    max_corners: int = 4096
-    certify: bool = True
-
-
-@dataclass(frozen=True, eq=False)
-class BoxResult:
-    """One design's C2 over one box: the linear and the nonlinear worst cases."""
-
-    design: str
-    box: str
-    linear: object = None
-    nonlinear: object = None
-    error: str | None = None
-
-    @property
-    def holds(self) -> bool:
-        """No unstable point and no requirement violation found (False if not analysed)."""
-        return self.error is None and bool(self.linear.stable and self.nonlinear.met)
 
 
 def box_robustness(data, settings: BoxSettings = BoxSettings(),
@@ -70,9 +37,7 @@ def box_robustness(data, settings: BoxSettings = BoxSettings(),
     >>> [(r.design, r.box) for r in res]
     [('reference PID', 'M1'), ('reference PID', 'M2')]
     """
-    from ..analysis.robust import robust_stability
     from ..analysis.uncertainty import UncertaintyBox
-    from ..evaluation.worstcase import worst_case_performance
 
     bench = data.bench
     jobs = [(d, s) for d in data.designs for s in bench.uncertainty]
@@ -80,17 +45,11 @@ def box_robustness(data, settings: BoxSettings = BoxSettings(),
     for i, (d, s) in enumerate(jobs):
         box = UncertaintyBox.from_benchmark(bench, s)
         try:
-            lin = robust_stability(d.c2, box, samples=settings.samples, seed=settings.seed,
-                                   max_corners=settings.max_corners, certify=settings.certify)
-            nl = worst_case_performance(d.c2, box, set=s, samples=settings.runs,
-                                        seed=settings.seed,
-                                        points=[w.point for w in lin.worst.values()])
+            out.append(check_box(d.c2, box, s, settings, name=d.name))
         except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
             # one design the analysis cannot handle (e.g. a loop with a pole on the
             # frequency grid) is reported as such; the others are still analysed
             out.append(BoxResult(d.name, s, error=" ".join(str(exc).split())))
-        else:
-            out.append(BoxResult(d.name, s, lin, nl))
         if progress:
             progress(f"{d.name} over box {s}", i + 1, len(jobs))
     return out

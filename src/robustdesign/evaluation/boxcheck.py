@@ -1,0 +1,220 @@
+"""Does a C2 hold on a whole uncertainty box?  The linear and the nonlinear search, together.
+
+A C2 holds on a box (BENCHMARK.md, "Uncertainty boxes") when every model in
+it meets its set's requirements.  :func:`check_box` runs the two searches
+of the analysis layer on one controller and one box:
+
+1. the linearized loop at every gear slope over the nominal, the corners and
+   ``samples`` Sobol' points, refined locally from the worst
+   (:func:`robustdesign.analysis.robust.robust_stability`);
+2. the nonlinear evaluator (settling in the set's band and time, torque
+   noise, limit cycles) on ``runs`` Sobol' points plus the linear worst
+   points, refined by compass search
+   (:func:`robustdesign.evaluation.worstcase.worst_case_performance`).
+
+A found violation is certain; "holds" means the searches found none.  With
+``radius_limit < 1`` and ``ratio_limit < 1`` the check asks for a margin (no
+pole modulus above ``radius_limit``, no requirement used beyond
+``ratio_limit`` of its limit); the points that break it are
+:meth:`BoxResult.offending`, which is what the robust tuner
+(:func:`robustdesign.design.tune.tune_robust`) adds as scenarios.  The
+report's section "Robustness over the boxes" is this check on every design.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["BoxSettings", "BoxResult", "Offender", "check_box"]
+
+
+@dataclass(frozen=True)
+class BoxSettings:
+    """Budget and thresholds of a box check (the defaults are those of ``make report``).
+
+    ``samples`` space-filling points of the linear search (on top of the
+    nominal and the corners when there are at most ``max_corners``), ``runs``
+    Sobol' points of the nonlinear search (on top of the linear worst points),
+    ``seed`` for both: same settings, same result, bit for bit.  ``certify``
+    computes the guaranteed lower bound on the margin, ``margins`` the worst
+    disk, gain and delay margins.  ``radius_limit`` and ``ratio_limit`` are
+    the margins :attr:`BoxResult.within` asks for (1.0: the requirements).
+    """
+
+    samples: int = 256
+    runs: int = 8
+    seed: int = 0
+    max_corners: int = 4096
+    certify: bool = True
+    margins: bool = True
+    radius_limit: float = 1.0
+    ratio_limit: float = 1.0
+
+    def __post_init__(self):
+        if not 0.0 < self.radius_limit <= 1.0:
+            raise ValueError(f"radius_limit must lie in (0, 1], got {self.radius_limit!r}")
+        if not 0.0 < self.ratio_limit <= 1.0:
+            raise ValueError(f"ratio_limit must lie in (0, 1], got {self.ratio_limit!r}")
+
+
+@dataclass(frozen=True)
+class Offender:
+    """A point of a box where a check's margin is broken.
+
+    ``point`` in the box's normalized coordinates, ``factors`` all twelve
+    factors, ``why`` "radius 1.00021 at k1 = 130 Nm/rad" or "Ts3 / limit =
+    0.97", ``value`` the radius or the requirement ratio.
+    """
+
+    box: str
+    point: np.ndarray
+    factors: dict
+    why: str
+    value: float
+
+
+@dataclass(frozen=True, eq=False)
+class BoxResult:
+    """One controller over one box: the linear and the nonlinear worst cases.
+
+    ``linear`` is a :class:`~robustdesign.analysis.robust.RobustStability`,
+    ``nonlinear`` a :class:`~robustdesign.evaluation.worstcase.WorstPerformance`;
+    ``error`` says why the analysis could not be made (both None then).
+    """
+
+    design: str
+    box: str
+    linear: object = None
+    nonlinear: object = None
+    error: str | None = None
+    settings: BoxSettings | None = None
+    linear_offenders: tuple = ()
+
+    @property
+    def holds(self) -> bool:
+        """No unstable point and no requirement violation found (False if not analysed)."""
+        return self.error is None and bool(self.linear.stable and self.nonlinear.met)
+
+    @property
+    def worst_radius(self) -> float:
+        """Largest closed-loop pole modulus found (inf if not analysed)."""
+        return np.inf if self.error else float(self.linear.worst["radius"].value)
+
+    @property
+    def worst_ratio(self) -> float:
+        """Largest requirement ratio found: settling / limit, TNOISE / limit (inf: unstable)."""
+        if self.error:
+            return np.inf
+        return float(self.nonlinear.worst_ratio.ratio(self.linear.loop.box.bench))
+
+    @property
+    def within(self) -> bool:
+        """Holds with the settings' margins: radius below ``radius_limit``, ratio below
+        ``ratio_limit``."""
+        s = self.settings or BoxSettings()
+        return (self.holds and self.worst_radius < s.radius_limit
+                and self.worst_ratio < s.ratio_limit)
+
+    def offending(self, limit: int = 4) -> list[Offender]:
+        """Up to ``limit`` distinct points breaking the margins, the worst first.
+
+        The worst-radius point found by local optimization, then sampled
+        points with a radius at or above ``radius_limit`` (distinct, worst
+        first), then the nonlinear verdicts at or above ``ratio_limit``.
+        """
+        if self.error:
+            return []
+        s = self.settings or BoxSettings()
+        bench = self.linear.loop.box.bench
+        out: list[Offender] = []
+        w = self.linear.worst["radius"]
+        if w.value >= s.radius_limit:
+            out.append(Offender(self.box, np.asarray(w.point, float), w.factors,
+                                f"radius {w.value:.6f} at k1 = {w.k1:.4g} Nm/rad", w.value))
+        out += list(self.linear_offenders)
+        nl = sorted(self.nonlinear.failures + [self.nonlinear.worst_ratio],
+                    key=lambda v: -v.ratio(bench))
+        for v in nl:
+            r = v.ratio(bench)
+            if r >= s.ratio_limit and v.point is not None:
+                why = v.failures[0] if v.failures else f"requirement ratio {r:.3f}"
+                out.append(Offender(self.box, np.asarray(v.point, float), v.factors, why, r))
+        distinct: list[Offender] = []
+        for o in out:
+            if all(np.max(np.abs(o.point - d.point)) > 1e-6 for d in distinct):
+                distinct.append(o)
+        return distinct[:limit]
+
+    def summary(self) -> str:
+        """One line: verdict, worst radius, worst requirement ratio."""
+        if self.error:
+            return f"{self.design} over {self.box}: not analysed ({self.error})"
+        verdict = "holds" if self.holds else "FAILS"
+        return (f"{self.design} over {self.box}: {verdict}; worst radius "
+                f"{self.worst_radius:.6f}, worst requirement ratio {self.worst_ratio:.3f} "
+                f"({self.nonlinear.runs} nonlinear runs)")
+
+    __str__ = summary
+
+
+def _sampled_offenders(lin, box, settings: BoxSettings, limit: int) -> tuple:
+    """Distinct sampled points with a radius at or above the limit, worst first."""
+    from ..analysis.robust import _candidates, _distinct_starts
+
+    pts = _candidates(box, settings.samples, settings.seed, "sobol", settings.max_corners)
+    r, _ = lin.loop.radii(pts)
+    out = []
+    for i, seg in _distinct_starts(r, pts, limit, True):
+        if r[i, seg] < settings.radius_limit:
+            break
+        m = box.members(pts[i])[seg]
+        out.append(Offender(box.name, pts[i], box.factors(pts[i]),
+                            f"radius {r[i, seg]:.6f} at k1 = {m.k1:.4g} Nm/rad",
+                            float(r[i, seg])))
+    return tuple(out)
+
+
+def check_box(ctrl, box, set: str | None = None, settings: BoxSettings = BoxSettings(),
+              name: str | None = None, offenders: int = 0) -> BoxResult:
+    """Search ``box`` for a point where ``ctrl`` breaks its set's requirements.
+
+    Parameters
+    ----------
+    ctrl : DiscreteController
+    box : UncertaintyBox
+    set : str, optional
+        Whose band and settling rule apply (default: the box's name).
+    settings : BoxSettings
+    name : str, optional
+        The design's name in the result (default: the controller's).
+    offenders : int
+        Also collect up to this many sampled points breaking ``radius_limit``
+        (for :meth:`BoxResult.offending`).
+
+    Returns
+    -------
+    BoxResult
+
+    Examples
+    --------
+    >>> from robustdesign import reference_pid
+    >>> from robustdesign.analysis.uncertainty import UncertaintyBox
+    >>> box = UncertaintyBox.from_ranges({"k1": 0.1}, name="M1")
+    >>> res = check_box(reference_pid(), box, settings=BoxSettings(samples=4, runs=1,
+    ...                 certify=False, margins=False))
+    >>> res.box, res.holds, res.worst_radius < 1
+    ('M1', False, True)
+    """
+    from ..analysis.robust import robust_stability
+    from .worstcase import worst_case_performance
+
+    set = set if set is not None else box.name
+    lin = robust_stability(ctrl, box, samples=settings.samples, seed=settings.seed,
+                           max_corners=settings.max_corners, margins=settings.margins,
+                           certify=settings.certify)
+    nl = worst_case_performance(ctrl, box, set=set, samples=settings.runs, seed=settings.seed,
+                                points=[w.point for w in lin.worst.values()])
+    extra = _sampled_offenders(lin, box, settings, offenders) if offenders else ()
+    return BoxResult(name or ctrl.name, box.name, lin, nl, settings=settings,
+                     linear_offenders=extra)

@@ -61,7 +61,7 @@ def test_sampled_lft_closes_to_the_exact_sampled_loop_at_corners(bench):
     from robustdesign.controller import load_controller
 
     root = Path(__file__).resolve().parents[1]
-    c = load_controller(root / "designs" / "controllers" / "tuned_C2.json")
+    c = load_controller(root / "tests" / "data" / "overfit_tuned_C2.json")
     rng = np.random.default_rng(11)
     for k1 in (bench.gear.slopes[0], bench.gear.slopes[-1]):
         lft = FourMassLFT.build(bench, box_factors(bench, "M2"), k1)
@@ -78,7 +78,7 @@ def test_mixed_bound_of_a_benchmark_loop_two_solvers(bench):
     from robustdesign.design.mu.analysis import frequency_response
 
     root = Path(__file__).resolve().parents[1]
-    c = load_controller(root / "designs" / "controllers" / "tuned_C2.json")
+    c = load_controller(root / "tests" / "data" / "overfit_tuned_C2.json")
     lft = FourMassLFT.build(bench, box_factors(bench, "M2"), bench.gear.slopes[-1])
     G = frequency_response(robust_stability_loop(lft, c, bench.h), [95.2])[0]
     s = lft.structure

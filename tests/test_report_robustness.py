@@ -25,12 +25,15 @@ SMALL = BoxSettings(samples=64, runs=1, max_corners=0, certify=False)
 
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
-    """tuned (unstable inside M2, stable on its listed models), qft, and a zero C2."""
+    """overfit (the tuned C2 shipped before issue 12: unstable inside M2, stable on its
+    listed models), qft, and a zero C2."""
     d = tmp_path_factory.mktemp("robust") / "controllers"
     d.mkdir()
-    for name in ("tuned", "qft"):
-        for c in ("C1", "C2"):
-            shutil.copy(SHIPPED / f"{name}_{c}.json", d / f"{name}_{c}.json")
+    for c in ("C1", "C2"):
+        shutil.copy(SHIPPED / f"qft_{c}.json", d / f"qft_{c}.json")
+    shutil.copy(SHIPPED / "tuned_C1.json", d / "overfit_C1.json")
+    shutil.copy(SHIPPED.parents[1] / "tests" / "data" / "overfit_tuned_C2.json",
+                d / "overfit_C2.json")
     pid = rd.reference_pid()
     pid.save(d / "zero_C1.json")
     rd.DiscreteController.from_tf([0.0], [1.0], pid.dt, "zero").save(d / "zero_C2.json")
@@ -54,13 +57,13 @@ def test_every_design_and_box_has_a_row(results):
 def test_found_instability_is_confirmed_by_closed_loop_poles(results):
     data, res = results
     bench = data.bench
-    tuned = next(r for r in res if r.design == "tuned" and r.box == "M2")
+    tuned = next(r for r in res if r.design == "overfit" and r.box == "M2")
     w = tuned.linear.worst["radius"]
     assert not tuned.holds and w.value >= 1.0
     # the same point, rebuilt from its factors, through the evaluator's own check
     assert _radius(bench, tuned.linear.loop.ctrl, w.factors, w.k1) == pytest.approx(w.value,
                                                                                    abs=1e-9)
-    tuned_ev = next(d for d in data.designs if d.name == "tuned").evaluation
+    tuned_ev = next(d for d in data.designs if d.name == "overfit").evaluation
     assert all(m.stable for k, m in tuned_ev.models.items() if k.startswith("M2"))
 
 
@@ -82,8 +85,14 @@ def test_an_unanalysable_design_is_a_row_not_a_crash(results, tmp_path):
     data, res = results
     zero = [r for r in res if r.design == "zero"]
     section = robustness_section(res, SMALL, [robustness_figure(res)])
-    index = write_report(data, {}, tmp_path, [section])
+    index = write_report(data, {}, tmp_path, [section], box=res)
     page = index.read_text()
+    # Table 3 says per design whether its C2 holds on each box, as the section found
+    assert "holds on the M1 box" in page and "holds on the M2 box" in page
+    import json
+    box = json.loads((tmp_path / "results.json").read_text())["box"]
+    assert box["overfit"]["M2"]["holds"] is False and box["overfit"]["M2"]["worst_radius"] > 1
+    assert box["qft"]["M2"]["holds"] is True and box["zero"]["M2"]["holds"] is False
     assert "Robustness over the boxes" in page and (tmp_path / "robustness_map.png").is_file()
     for r in res:
         assert r.design in page

@@ -116,8 +116,9 @@ def test_unstable_center_is_reported_not_certified(bench, pid_x4):
 
 
 def test_tuned_c2_is_found_unstable_inside_the_m2_box(bench):
-    """The known finding: stable on the ten listed M2 models, unstable inside the box."""
-    ctrl = load_controller("designs/controllers/tuned_C2.json")
+    """The finding of issue 11 on the tuned C2 shipped then (tests/data): stable on the ten
+    listed M2 models, unstable inside the box."""
+    ctrl = load_controller("tests/data/overfit_tuned_C2.json")
     box = UncertaintyBox.from_benchmark(bench, "M2")
     for name in bench.model_names("M2"):
         assert _reference_radius(bench, box, box.coordinates(bench.factors(name)), ctrl) < 1

@@ -139,3 +139,26 @@ def test_restart_moves_the_start():
     x = s.x0 + np.array([0.1, -0.2, 0.05, 0.0])
     assert np.allclose(restart(s, x).x0, x)
     assert restart(s, x).controller(x).name == s.controller(x).name
+
+
+def test_diverged_runs_are_graded_by_how_long_they_lasted():
+    """'graded': a run that diverged earlier scores worse, several worse than one;
+    'order' (the rule the shipped C1 was tuned with): by the first diverged run's place."""
+    from robustdesign.design.tune import F_SIMULATION
+
+    s = pid_structure()
+    graded, order = TuningObjective(s, "C2"), TuningObjective(s, "C2", divergence="order")
+    n = len(graded.runs)
+    ok = (None, False, None)
+    early = [ok] * (n - 1) + [(0.25, False, None)]
+    late = [ok] * (n - 1) + [(0.75, False, None)]
+    two = [(0.75, False, None)] + [ok] * (n - 2) + [(0.75, False, None)]
+    f = {k: graded._judge(v, 0.9).f for k, v in [("early", early), ("late", late), ("two", two)]}
+    assert f["early"] == pytest.approx(F_SIMULATION * 1.75)
+    assert f["late"] == pytest.approx(F_SIMULATION * 1.25) and f["two"] == pytest.approx(
+        F_SIMULATION * 1.5)
+    assert order._judge(early, 0.9).f == order._judge(late, 0.9).f == F_SIMULATION * 2
+    assert order._judge(two, 0.9).f == F_SIMULATION * (1 + n)
+    assert graded._judge(early, 0.9).stage == "unstable"
+    with pytest.raises(ValueError, match="divergence"):
+        TuningObjective(s, "C2", divergence="first")

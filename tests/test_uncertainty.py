@@ -138,7 +138,7 @@ def test_definition_without_uncertainty_loads_with_no_boxes(definition_copy):
 
 def test_batched_loops_equal_the_evaluator_radii(bench):
     """The batched ZOH (modal form) and closed loop against ``linearized_radii`` (expm)."""
-    ctrl = load_controller("designs/controllers/tuned_C2.json")
+    ctrl = load_controller("tests/data/overfit_tuned_C2.json")
     box = UncertaintyBox.from_benchmark(bench, "M2")
     pts = np.concatenate([box.corners()[::257], box.sample(16, seed=5)])
     r, crit = BoxLoop(ctrl, box).radii(pts)

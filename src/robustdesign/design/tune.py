@@ -195,6 +195,11 @@ class TuningObjective:
         A scenario whose linearized loop has a spectral radius in
         ``[radius_limit, 1)`` at some gear slope counts as a violation of
         ``(r - radius_limit) / (1 - radius_limit)``; 1.0: none.
+    scenario_margin : float
+        Relative margin on the settling and TNOISE limits of the scenarios
+        (``margin`` is that of the listed models).
+    divergence : {"graded", "order"}
+        How diverged runs are penalized (:meth:`_judge`).
 
     Examples
     --------
@@ -207,7 +212,11 @@ class TuningObjective:
 
     def __init__(self, structure: Structure, target: str = "C1",
                  bench: Benchmark | None = None, margin: float = 0.0,
-                 integrator: str = "exact", scenarios=(), radius_limit: float = 1.0):
+                 integrator: str = "exact", scenarios=(), radius_limit: float = 1.0,
+                 scenario_margin: float = 0.0, divergence: str = "graded"):
+        if divergence not in ("graded", "order"):
+            raise ValueError(f"divergence must be 'graded' or 'order', got {divergence!r}")
+        self.divergence = divergence
         if target not in ("C1", "C2"):
             raise ValueError(f"target must be 'C1' or 'C2', got {target!r}")
         scenarios = tuple(scenarios)
@@ -224,6 +233,7 @@ class TuningObjective:
         self.structure, self.target, self.margin = structure, target, float(margin)
         self.integrator = integrator
         self.scenarios, self.radius_limit = scenarios, float(radius_limit)
+        self.scenario_margin = float(scenario_margin)
         self.key = (_key(self.bench), integrator, scenarios)
         names = [n for s in target_sets(target) for n in self.bench.model_names(s)]
         self.runs = [Run(n, None) for n in names] + [
@@ -314,10 +324,11 @@ class TuningObjective:
             return 0.0
         return sum(max(0.0, r - self.radius_limit) / (1.0 - self.radius_limit) for r in radii)
 
-    def _summary(self, res) -> tuple[bool, bool, dict | None]:
-        """What the score needs of one run: diverged, rings, its metrics (gain 1, delay 1)."""
+    def _summary(self, res) -> tuple[float | None, bool, dict | None]:
+        """What the score needs of one run: the share of the sequence it lasted if it
+        diverged (else None), rings, its metrics (gain 1, benchmark delay)."""
         if res.diverged:
-            return True, False, None
+            return res.diverged_at / len(res.z), False, None
         m, run = self.bench.metrics, res.run
         # the linearized loops passed the screen; the nonlinear run may still ring
         rings = has_limit_cycle(res.z, m.limit_cycle_window, m.limit_cycle_ref_window,
@@ -327,18 +338,31 @@ class TuningObjective:
             band = settle_band(self.bench, self.rule.get(run.model, run.model))
             metrics = compute_metrics(res.z, res.u, self._state()[0].sequence.holding,
                                       self.bench, band)
-        return False, bool(rings), metrics
+        return None, bool(rings), metrics
 
     def _judge(self, summaries, r: float, radius_violation: float = 0.0) -> Score:
-        """The score of one candidate from its runs' summaries (in the order of ``runs``)."""
-        metrics, rings = {}, 0
-        for i, (diverged, ring, m) in enumerate(summaries):
-            if diverged:
-                return Score(F_SIMULATION * (1.0 + len(self.runs) - i), None, {}, math.inf, r,
-                             "unstable", len(summaries))
+        """The score of one candidate from its runs' summaries (in the order of ``runs``).
+
+        Diverged runs score ``F_SIMULATION (1 + sum of the shares of the sequence
+        they did not last)`` (``divergence="graded"``: CMA-ES still sees which
+        candidates are closer to stable), or ``F_SIMULATION (1 + n - i)`` for the
+        first diverged run ``i`` of ``n`` (``"order"``, the rule the shipped C1 was
+        tuned with).
+        """
+        metrics, rings, lost = {}, 0, []
+        for i, (lasted, ring, m) in enumerate(summaries):
+            if lasted is not None:
+                if self.divergence == "order":
+                    return Score(F_SIMULATION * (1.0 + len(self.runs) - i), None, {}, math.inf,
+                                 r, "unstable", len(summaries))
+                lost.append(1.0 - lasted)
+                continue
             rings += ring
             if m is not None:
                 metrics[self.runs[i].model] = m
+        if lost:
+            return Score(F_SIMULATION * (1.0 + sum(lost)), None, {}, math.inf, r, "unstable",
+                         len(summaries))
         return self._score(metrics, r, rings + radius_violation)
 
     def _score(self, metrics: dict[str, dict], r: float, rings: float) -> Score:
@@ -347,7 +371,7 @@ class TuningObjective:
         viol = violation(b, listed, self.margin, start=float(rings))
         for name, m in metrics.items():
             if name in self.rule:       # a scenario: judged by its set's rule, no cost
-                viol = violation(b, {self.rule[name]: m}, self.margin, start=viol)
+                viol = violation(b, {self.rule[name]: m}, self.scenario_margin, start=viol)
         if self.target == "C1":
             sets = {"nom": set_cost(metrics["nom"], b)}
         else:
@@ -563,7 +587,8 @@ def tune(structure: Structure, target: str = "C1", bench: Benchmark | None = Non
          address: Any = None, partner: DiscreteController | None = None,
          callback: Callable[[Generation], None] | None | str = "auto",
          margin: float = 0.0, tolx: float = 1e-3, verify: int = 10,
-         integrator: str = "exact", scenarios=(), radius_limit: float = 1.0) -> TuneResult:
+         integrator: str = "exact", scenarios=(), radius_limit: float = 1.0,
+         scenario_margin: float = 0.0, divergence: str = "graded") -> TuneResult:
     """Tune ``structure`` on the benchmark cost by CMA-ES (module docstring).
 
     Parameters
@@ -605,10 +630,12 @@ def tune(structure: Structure, target: str = "C1", bench: Benchmark | None = Non
     integrator : {"exact", "rk4"}
         The plant integrator of the candidates' simulations
         (:class:`TuningObjective`); the confirming Evaluator uses its default.
-    scenarios, radius_limit
+    scenarios, radius_limit, scenario_margin
         Box models the candidates must also meet their set's requirements on,
-        and the spectral-radius margin asked of them (:class:`TuningObjective`;
-        :func:`tune_robust` finds them).
+        and the spectral-radius and requirement margins asked of them
+        (:class:`TuningObjective`; :func:`tune_robust` finds them).
+    divergence : {"graded", "order"}
+        The penalty of diverged runs (:meth:`TuningObjective._judge`).
 
     Examples
     --------
@@ -626,7 +653,7 @@ def tune(structure: Structure, target: str = "C1", bench: Benchmark | None = Non
     if isinstance(callback, Progress):
         callback.budget = budget
     objective = TuningObjective(structure, target, bench, margin, integrator, scenarios,
-                                radius_limit)
+                                radius_limit, scenario_margin, divergence)
     lo, hi = structure.bounds
     opts = {"seed": seed, "bounds": [lo.tolist(), hi.tolist()], "verbose": -9,
             "maxfevals": budget, "tolx": tolx}
@@ -828,8 +855,9 @@ def _scenarios_of(offenders, start: int) -> tuple:
 
 
 def tune_robust(structure: Structure, bench: Benchmark | None = None, *, rounds: int = 4,
-                settings=None, add: int = 4, boxes=None, scenarios=(),
-                seed: int = 1, progress: Callable[[str], None] | None = None,
+                settings=None, add: int = 4, boxes=None, scenarios=(), prime: bool = False,
+                round_budget: int | None = None, seed: int = 1,
+                progress: Callable[[str], None] | None = None,
                 **options) -> RobustTuneResult:
     """Tune C2 on the benchmark cost subject to the requirements over the uncertainty boxes.
 
@@ -861,6 +889,12 @@ def tune_robust(structure: Structure, bench: Benchmark | None = None, *, rounds:
         judges them.
     scenarios : sequence of Scenario
         Scenarios of the first round.
+    prime : bool
+        Check the boxes at the start controller first and add what that finds
+        to the first round's scenarios (one box check that usually saves a round).
+    round_budget : int, optional
+        Evaluations of the rounds after the first, which start from a
+        controller near the optimum (default: ``options["budget"]``).
     seed : int
         Seed of the first round's CMA-ES.
     progress : callable, optional
@@ -905,9 +939,19 @@ def tune_robust(structure: Structure, bench: Benchmark | None = None, *, rounds:
     names = tuple(box_of)
     scen, history, start = tuple(scenarios), [], structure
     say = progress or (lambda text: None)
+    if prime:
+        c0 = structure.controller(structure.x0)
+        found = [o for n in names for o in
+                 check_box(c0, box_of[n], n, settings, offenders=add).offending(add)]
+        scen += _scenarios_of(found, len(scen))
+        say(f"prime: the start's box check adds {len(found)} scenarios")
     for k in range(rounds):
         t0 = time.perf_counter()
-        res = tune(start, "C2", bench, seed=seed + k, scenarios=scen, **options)
+        if k and round_budget is not None:
+            options = {**options, "budget": round_budget}
+        res = tune(start, "C2", bench, seed=seed + k, scenarios=scen,
+                   radius_limit=settings.radius_limit,
+                   scenario_margin=1.0 - settings.ratio_limit, **options)
         checks = tuple(check_box(res.controller, box_of[n], n, settings, offenders=add)
                        for n in names)
         found = [o for c in checks if not c.within for o in c.offending(add)]
@@ -942,14 +986,19 @@ class TunedDesign:
     V_nom.  C2: (3) the same structure started at the C1 partner's values, on
     beta_1 V_1 + beta_2 V_2.  ``budget`` and ``sigma`` are those of the last
     stage; ``seed`` makes a run reproducible on any number of workers.
-    ``integrator`` is the candidates' plant integrator: the shipped C1 was
+    ``divergence`` is the objective's penalty of diverged runs (the shipped C1
+    was tuned with ``"order"``).  ``integrator`` is the candidates' plant
+    integrator: the shipped C1 was
     tuned on the RK4 reference, so that is the default that reproduces it
     (the exact maps are about 3x faster, but CMA-ES then takes another path).
 
     ``box`` makes stage 3 robust (:func:`tune_robust`): up to ``rounds``
     tunings, each adding the box points its check finds breaking the margins
     of ``box`` (a :class:`~robustdesign.evaluation.boxcheck.BoxSettings`) as
-    scenarios, ``add`` per box and round; None tunes on the listed models only.
+    scenarios, ``add`` per box and round (the first round starts with what the
+    check finds at C1, the later ones with ``round_budget`` evaluations each);
+    None tunes on the listed models only.  ``extra_freqs`` (Hz) appends
+    biquads to C2 that start as the identity, more freedom for the box.
     """
 
     target: str
@@ -968,6 +1017,9 @@ class TunedDesign:
     box: Any = None
     rounds: int = 5
     add: int = 4
+    round_budget: int | None = None
+    divergence: str = "graded"
+    extra_freqs: tuple[float, ...] = ()
 
 
 def _every(n: int, progress):
@@ -995,7 +1047,7 @@ def design_tuned(family, spec: TunedDesign, *, partner=None, bench=None,
     say = progress or (lambda text: None)
     with get_backend(spec.backend, spec.workers) as pool:
         common = dict(bench=bench, backend=pool, seed=spec.seed, popsize=spec.popsize,
-                      integrator=spec.integrator)
+                      integrator=spec.integrator, divergence=spec.divergence)
         if spec.target == "C1":
             ref = bench.reference_controller
             say(f"stage 1: PID gains from the reference PID, {spec.pid_budget} evaluations")
@@ -1015,8 +1067,9 @@ def design_tuned(family, spec: TunedDesign, *, partner=None, bench=None,
                 raise ValueError("tuned C2 starts from the tuned C1: pass it as partner")
             say(f"stage 3: C2 from C1 on M1 and M2, {spec.budget} evaluations")
             values = partner.structure.values(partner.x)
-            start = Structure((PID(*values[0]),) + tuple(Biquad(*v) for v in values[1:]),
-                              bench.h, "PID + biquads")
+            start = Structure((PID(*values[0]),) + tuple(Biquad(*v) for v in values[1:])
+                              + tuple(Biquad(f, spec.start_zeta, f, spec.start_zeta)
+                                      for f in spec.extra_freqs), bench.h, "PID + biquads")
             options = dict(budget=spec.budget, sigma0=spec.sigma, partner=partner.controller,
                            callback=_every(spec.report_every // 2 or 1, progress), **common)
             if spec.box is None:
@@ -1026,8 +1079,8 @@ def design_tuned(family, spec: TunedDesign, *, partner=None, bench=None,
                     "scenarios per box and round")
                 seed = options.pop("seed")
                 res = tune_robust(start, options.pop("bench"), rounds=spec.rounds,
-                                  settings=spec.box, add=spec.add, seed=seed,
-                                  progress=say, **options)
+                                  settings=spec.box, add=spec.add, seed=seed, prime=True,
+                                  round_budget=spec.round_budget, progress=say, **options)
     say(str(res))
     members = tuple(m.name for m in target_members(family, spec.target))
     return replace(res, method="tuned",
@@ -1036,8 +1089,17 @@ def design_tuned(family, spec: TunedDesign, *, partner=None, bench=None,
 
 
 def _defaults() -> dict:
-    return {"C1": TunedDesign("C1", budget=3000, sigma=0.15),
-            "C2": TunedDesign("C2", budget=2000, sigma=0.05)}
+    from ..evaluation.boxcheck import BoxSettings
+
+    # C2 must hold on the M1 and M2 boxes (issue 12), with margins: no closed-loop
+    # pole modulus above 0.9998 (a decay of 0.4 1/s at h = 0.5 ms), no settling time
+    # or TNOISE above 95 % of its limit, as far as 1024 Sobol' points + the corners
+    # (linear) and 16 + the linear worst points (nonlinear) can tell
+    box = BoxSettings(samples=1024, runs=16, certify=False, margins=False,
+                      radius_limit=0.9998, ratio_limit=0.95)
+    return {"C1": TunedDesign("C1", budget=3000, sigma=0.15, divergence="order"),
+            "C2": TunedDesign("C2", budget=2000, sigma=0.05, integrator="exact", box=box,
+                              rounds=6, round_budget=800)}
 
 
 METHOD = Method("tuned", "direct tuning of a PID + biquads on the benchmark cost (CMA-ES)",

@@ -80,9 +80,9 @@ def build_report(out: str | Path = "reports", designs_dir: str | Path = "designs
 
     matplotlib.use("Agg")
     data = collect(designs_dir, bench, progress)
-    sections = []
+    sections, results = [], []
     if robust is not None:
         results = box_robustness(data, robust, progress)
         fig = robustness_figure(results)
         sections.append(robustness_section(results, robust, [fig] if fig else []))
-    return write_report(data, report_figures(data), out, sections)
+    return write_report(data, report_figures(data), out, sections, box=results)

@@ -15,6 +15,7 @@ import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 from markupsafe import Markup
 
 __all__ = ["Cell", "Table", "Section", "requirement_columns", "requirement_matrix",
@@ -109,17 +110,34 @@ def requirement_matrix(entry) -> list[tuple[bool, str]]:
     return cells
 
 
-def _costs(data) -> Table:
+def _box_cell(r) -> Cell:
+    """'holds' / 'fails' with the worst radius found (see :mod:`.robustness`)."""
+    if r is None:
+        return Cell("\u2013")
+    if r.error is not None:
+        return Cell("not analysed", "fail", r.error)
+    w = r.linear.worst["radius"]
+    note = f"worst radius {w.value:.6f}, requirement ratio {r.worst_ratio:.2f}"
+    return Cell("holds" if r.holds else "fails", "pass" if r.holds else "fail", note)
+
+
+def _costs(data, box=()) -> Table:
+    """Table 3; with box results a column per box: does the C2 hold on it."""
+    boxes = list(dict.fromkeys(r.box for r in box))
+    by = {(r.design, r.box): r for r in box}
     rows = []
     for d in data.designs:
         ev = d.evaluation
         rows.append(_cells([d.name, f"{d.orders['C1']} / {d.orders['C2']}",
                             _cost(ev.sets["nom"].V), _cost(ev.sets["M1"].V),
                             _cost(ev.sets["M2"].V), _cost(ev.V),
-                            "yes" if ev.met else f"no ({len(ev.failures)})"]))
-    return Table("table3", "Table 3 (this definition): costs per design",
+                            "yes" if ev.met else f"no ({len(ev.failures)})"]
+                           + [_box_cell(by.get((d.name, b))) for b in boxes]))
+    return Table("table3", "Table 3 (this definition): costs per design"
+                 + (" and whether each C2 holds on the uncertainty boxes (section "
+                    "'Robustness over the boxes')" if boxes else ""),
                  ["design", "order C1 / C2", _V["nom"], _V["M1"], _V["M2"], "V",
-                  "requirements met"], rows)
+                  "requirements met"] + [f"holds on the {b} box" for b in boxes], rows)
 
 
 def _published_costs(pub) -> Table:
@@ -191,13 +209,13 @@ def _skipped(data) -> Table | None:
                  "built without them)", ["design", "files", "problem"], rows)
 
 
-def report_tables(data) -> dict[str, Table]:
-    """Every table of the page by its template name."""
+def report_tables(data, box=()) -> dict[str, Table]:
+    """Every table of the page by its template name (``box``: BoxResult list, optional)."""
     from ..evaluation.evaluator import unit
 
     order = data.bench.metrics.order
     return {
-        "table3": _costs(data), "paper_table3": _published_costs(data.published),
+        "table3": _costs(data, box), "paper_table3": _published_costs(data.published),
         "metrics_nom": _metrics(data, unit, "nom", "metrics-nom",
                                 "Metrics on Mnom, C1 (the terms of V_nom)"),
         "table2": _metrics(data, unit, "M1", "table2",
@@ -240,11 +258,13 @@ def _environment():
 
 
 def render_html(data, figures: dict[str, str], sections: list[Section] = (),
-                template: str = "report.html.j2") -> str:
+                template: str = "report.html.j2", box=()) -> str:
     """The report page; ``figures`` maps file stem -> caption, in display order.
 
     ``sections`` are added after the margins (block ``extra_sections``);
-    ``template`` may name a template extending ``report.html.j2``.
+    ``template`` may name a template extending ``report.html.j2``; ``box``
+    (:class:`~robustdesign.evaluation.boxcheck.BoxResult` list) adds the
+    "holds on the box" columns to Table 3.
     """
     from ..evaluation.metrics import cost_formula
 
@@ -268,7 +288,7 @@ def render_html(data, figures: dict[str, str], sections: list[Section] = (),
                                        svg.name if svg.is_file() else p.name, p.name,
                                        svg.name if svg.is_file() else None))
     return _environment().get_template(template).render(
-        intro=intro, tables=report_tables(data), skipped=_skipped(data),
+        intro=intro, tables=report_tables(data, box), skipped=_skipped(data),
         paper=data.published["source"]["paper"], sections=list(sections), figures=figs,
         design_figures=design_figs)
 
@@ -296,13 +316,31 @@ def _with_saved_figures(section: Section, out: Path) -> Section:
     return Section(section.id, section.title, section.note, section.tables, figs)
 
 
+def _box_results(box) -> dict:
+    """``{design: {box: {holds, worst_radius, worst_ratio, margin_lower, margin_upper}}}``."""
+    out: dict = {}
+    for r in box:
+        entry = {"holds": r.holds, "error": r.error}
+        if r.error is None:
+            lin = r.linear
+            entry.update(worst_radius=r.worst_radius,
+                         worst_ratio=r.worst_ratio if np.isfinite(r.worst_ratio) else None,
+                         margin_lower=lin.margin_lower, margin_upper=lin.margin_upper,
+                         worst_parameters={k: round(v, 6) for k, v in
+                                           lin.worst["radius"].factors.items()})
+        out.setdefault(r.design, {})[r.box] = entry
+    return out
+
+
 def write_report(data, figures: dict[str, object], out: str | Path,
-                 sections: list[Section] = ()) -> Path:
+                 sections: list[Section] = (), box=()) -> Path:
     """Write ``index.html``, ``results.json`` and every figure as PNG and SVG.
 
     ``figures`` maps file stem -> (matplotlib figure, caption).  A section's
     ``figures`` may hold ``(stem, matplotlib figure, caption)`` entries: they
-    are written beside the others and shown in their section.
+    are written beside the others and shown in their section.  ``box`` (the
+    box checks of the C2s) adds Table 3's "holds on the box" columns and the
+    ``"box"`` entry of ``results.json``.
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -316,8 +354,10 @@ def write_report(data, figures: dict[str, object], out: str | Path,
             shutil.copyfile(p, out / p.name)
             if p.with_suffix(".svg").is_file():
                 shutil.copyfile(p.with_suffix(".svg"), out / p.with_suffix(".svg").name)
-    (out / "results.json").write_text(json.dumps(data.results(), indent=1, allow_nan=False)
-                                      + "\n")
+    results = data.results()
+    if box:
+        results["box"] = _box_results(box)
+    (out / "results.json").write_text(json.dumps(results, indent=1, allow_nan=False) + "\n")
     index = out / "index.html"
-    index.write_text(render_html(data, captions, sections))
+    index.write_text(render_html(data, captions, sections, box=box))
     return index

@@ -13,7 +13,13 @@ default specs):
 2. C1 = that PID followed by two biquads that start as the identity, on V_nom
    (order 6): the biquads learn to damp the arm's resonances;
 3. C2 = the same structure started at C1, on beta_1 V_1 + beta_2 V_2 over the
-   twenty models of M1 and M2 (order 6).
+   twenty models of M1 and M2 (order 6), robust over the M1 and M2 boxes
+   (:func:`robustdesign.design.tune.tune_robust`): the points of the boxes
+   where the box check finds C1 (then each round's C2) unstable, too slow or
+   too noisy are added as scenarios the next round must meet, until the check
+   finds none (pole modulus <= 0.9998, settling and TNOISE <= 95 % of their
+   limits over 1024 Sobol' points + the corners and 16 + the linear worst
+   nonlinear runs per box).
 
 Writes ``designs/controllers/tuned_{C1,C2}.json`` and prints each stage's
 table, each design's verification and the evaluation of the pair.

@@ -762,6 +762,8 @@ class Round:
         The box check of the round's controller, one per box.
     evaluations : int
     seconds : float
+    polish : bool
+        A polishing round (:func:`tune_robust`'s ``polish``).
     """
 
     index: int
@@ -772,6 +774,7 @@ class Round:
     checks: tuple
     evaluations: int
     seconds: float
+    polish: bool = False
 
     @property
     def holds(self) -> bool:
@@ -783,36 +786,40 @@ class Round:
         cost = "-" if self.cost is None else f"{self.cost:8.3f}"
         boxes = "  ".join(f"{c.box}: r {c.worst_radius:.6f} q {c.worst_ratio:.3f}"
                           for c in self.checks)
-        return (f"{self.index:5d} {self.scenarios:9d}   {cost}  "
+        return (f"{self.index:5d}{'p' if self.polish else ' '}{self.scenarios:9d}   {cost}  "
                 f"{'met' if self.met else 'NOT met':7s}  {boxes}  "
                 f"{'holds' if self.holds else f'+{len(self.added)} scenarios'}")
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)
 class RobustTuneResult(TuneResult):
-    """Outcome of :func:`tune_robust`: the last round's :class:`TuneResult`, with the rounds.
+    """Outcome of :func:`tune_robust`: a holding round's :class:`TuneResult`, with the rounds.
 
-    ``rounds`` records every round (scenarios, cost, box checks), ``scenarios``
-    the final scenario set, ``settings`` the box check's budget and margins.
+    ``rounds`` records every round (scenarios, cost, box checks), ``chosen`` the
+    index of the round returned (the last one that held), ``scenarios`` the
+    scenarios it was tuned with, ``settings`` the box check's budget and margins.
     """
 
     rounds: tuple = ()
     scenarios: tuple = ()
     settings: Any = None
+    chosen: int = -1
 
     @property
     def box_checks(self) -> tuple:
-        """The final box checks (one :class:`~robustdesign.evaluation.boxcheck.BoxResult`
-        per box); every one holds within the margins."""
-        return self.rounds[-1].checks
+        """The box checks of the returned round (one
+        :class:`~robustdesign.evaluation.boxcheck.BoxResult` per box); every one holds
+        within the margins."""
+        return self.rounds[self.chosen].checks
 
     def table(self) -> str:
         """The tuning summary, then one line per round."""
         head = (f"robust tuning, {len(self.rounds)} round(s), {len(self.scenarios)} box "
                 f"scenarios; radius limit {self.settings.radius_limit:g}, requirement ratio "
                 f"limit {self.settings.ratio_limit:g}")
-        lines = [super().table(), head, "round scenarios       cost  listed   box checks"]
-        return "\n".join(lines + [r.line() for r in self.rounds])
+        lines = [super().table(), head, "round  scenarios      cost  listed   box checks"]
+        return "\n".join(lines + [r.line() for r in self.rounds]
+                         + [f"returned: round {self.rounds[self.chosen].index}"])
 
     def verify(self, family) -> Verification:
         """The tuning checks, and the linearized loop of every scenario at every gear slope
@@ -856,7 +863,7 @@ def _scenarios_of(offenders, start: int) -> tuple:
 
 def tune_robust(structure: Structure, bench: Benchmark | None = None, *, rounds: int = 4,
                 settings=None, add: int = 4, boxes=None, scenarios=(), prime: bool = False,
-                round_budget: int | None = None, seed: int = 1,
+                round_budget: int | None = None, polish: tuple | None = None, seed: int = 1,
                 progress: Callable[[str], None] | None = None,
                 **options) -> RobustTuneResult:
     """Tune C2 on the benchmark cost subject to the requirements over the uncertainty boxes.
@@ -895,6 +902,12 @@ def tune_robust(structure: Structure, bench: Benchmark | None = None, *, rounds:
     round_budget : int, optional
         Evaluations of the rounds after the first, which start from a
         controller near the optimum (default: ``options["budget"]``).
+    polish : (int, float), optional
+        ``(budget, sigma0)`` of one more search from the first result that
+        holds, on its scenarios (the rounds before it start infeasible and
+        need wide steps).  Its result is returned if its check holds; if not,
+        its offending points are added and the polishing goes on while rounds
+        are left; the last result that held is returned.
     seed : int
         Seed of the first round's CMA-ES.
     progress : callable, optional
@@ -905,13 +918,13 @@ def tune_robust(structure: Structure, bench: Benchmark | None = None, *, rounds:
     Returns
     -------
     RobustTuneResult
-        Its last round holds on every box.
+        The last round that held on every box (its own check found no point
+        breaking the margins).
 
     Raises
     ------
     DesignError
-        When the last round still finds points breaking the margins (the
-        rounds are in the error's ``rounds`` attribute).
+        When no round held (the rounds are in the error's ``rounds`` attribute).
 
     Examples
     --------
@@ -945,9 +958,12 @@ def tune_robust(structure: Structure, bench: Benchmark | None = None, *, rounds:
                  check_box(c0, box_of[n], n, settings, offenders=add).offending(add)]
         scen += _scenarios_of(found, len(scen))
         say(f"prime: the start's box check adds {len(found)} scenarios")
+    polishing, holding = False, None
     for k in range(rounds):
         t0 = time.perf_counter()
-        if k and round_budget is not None:
+        if polishing:
+            options = {**options, "budget": polish[0], "sigma0": polish[1]}
+        elif k and round_budget is not None:
             options = {**options, "budget": round_budget}
         res = tune(start, "C2", bench, seed=seed + k, scenarios=scen,
                    radius_limit=settings.radius_limit,
@@ -957,14 +973,22 @@ def tune_robust(structure: Structure, bench: Benchmark | None = None, *, rounds:
         found = [o for c in checks if not c.within for o in c.offending(add)]
         added = _scenarios_of(found, len(scen))
         history.append(Round(k, len(scen), added, res.score.cost, res.met, checks,
-                             res.evaluations, time.perf_counter() - t0))
+                             res.evaluations, time.perf_counter() - t0, polishing))
         say(history[-1].line())
         if history[-1].holds:
-            return RobustTuneResult(**{f.name: getattr(res, f.name) for f in
-                                       dataclasses.fields(TuneResult)},
-                                    rounds=tuple(history), scenarios=scen, settings=settings)
-        scen += added
+            holding = (res, scen, k)
+            if polish is None or polishing:
+                break
+            polishing = True            # once: from the holding result, a finer search
+        else:
+            scen += added
         start = restart(structure, res.x)
+    if holding is not None:
+        res, scen, k = holding
+        return RobustTuneResult(**{f.name: getattr(res, f.name) for f in
+                                   dataclasses.fields(TuneResult)},
+                                rounds=tuple(history), scenarios=scen, settings=settings,
+                                chosen=k)
     last = history[-1]
     example = next(o for c in last.checks for o in c.offending(add))
     err = DesignError(f"robust tuning: after {rounds} round(s) the box search still finds "
@@ -996,7 +1020,8 @@ class TunedDesign:
     tunings, each adding the box points its check finds breaking the margins
     of ``box`` (a :class:`~robustdesign.evaluation.boxcheck.BoxSettings`) as
     scenarios, ``add`` per box and round (the first round starts with what the
-    check finds at C1, the later ones with ``round_budget`` evaluations each);
+    check finds at C1, the later ones with ``round_budget`` evaluations each,
+    then ``polish = (budget, sigma)`` from the first that holds);
     None tunes on the listed models only.  ``extra_freqs`` (Hz) appends
     biquads to C2 that start as the identity, more freedom for the box.
     """
@@ -1018,6 +1043,7 @@ class TunedDesign:
     rounds: int = 5
     add: int = 4
     round_budget: int | None = None
+    polish: tuple | None = None
     divergence: str = "graded"
     extra_freqs: tuple[float, ...] = ()
 
@@ -1080,7 +1106,8 @@ def design_tuned(family, spec: TunedDesign, *, partner=None, bench=None,
                 seed = options.pop("seed")
                 res = tune_robust(start, options.pop("bench"), rounds=spec.rounds,
                                   settings=spec.box, add=spec.add, seed=seed, prime=True,
-                                  round_budget=spec.round_budget, progress=say, **options)
+                                  round_budget=spec.round_budget, polish=spec.polish,
+                                  progress=say, **options)
     say(str(res))
     members = tuple(m.name for m in target_members(family, spec.target))
     return replace(res, method="tuned",
@@ -1098,8 +1125,8 @@ def _defaults() -> dict:
     box = BoxSettings(samples=1024, runs=16, certify=False, margins=False,
                       radius_limit=0.9998, ratio_limit=0.95)
     return {"C1": TunedDesign("C1", budget=3000, sigma=0.15, divergence="order"),
-            "C2": TunedDesign("C2", budget=2000, sigma=0.05, integrator="exact", box=box,
-                              rounds=6, round_budget=800)}
+            "C2": TunedDesign("C2", budget=2000, sigma=0.2, integrator="exact", box=box,
+                              rounds=6, round_budget=800, polish=(2500, 0.07))}
 
 
 METHOD = Method("tuned", "direct tuning of a PID + biquads on the benchmark cost (CMA-ES)",

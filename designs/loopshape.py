@@ -13,8 +13,11 @@ full-order controller's.  The shaping numbers are the registered method's
 default specs (``robustdesign.design.loopshape._defaults``: a Nelder-Mead
 search of V over (kp, wi, wd, wl/wd, sigma) on the evaluator; C2 on the
 stiff, light corner model M1:2, the design member from which every model of
-the family stays stable).  (A longer search finds V1 = 69.6 for C2, but with
-the disk margin on M2:1 down from 0.23 to 0.13; the more robust point is kept.)
+the family stays stable).  C2 is designed for the M2 box (issue 12): its
+weights come from the search continued with a penalty on the box's worst
+radius, and its order is the lowest that also keeps the closed-loop spectral
+radius over the whole M2 box (corners, Sobol' samples, local search) at most
+``box_radius`` (M1's box lies inside M2's).
 
 Writes ``designs/controllers/loopshape_{C1,C2}.json`` and prints each
 design's spec, table, verification, worst-case margins and the evaluation.

@@ -45,6 +45,21 @@ Moore, *Optimal Control: Linear Quadratic Methods*, 1990, section 3.5), the
 zeros cannot be cancelled, and the design holds over the family.  The margin
 ``epsilon`` is the coprime margin of the shifted loop; the unshifted loop's
 margin is reported beside it.
+
+Designing for an uncertainty box.  The synthesis is single-model: the family
+enters through the design member, the shaping weights and the choice of the
+order.  With ``LoopShapeDesign.box`` set (C2: "M2", which contains M1), the
+order is chosen as the lowest whose controller, besides meeting every
+requirement on the evaluator, keeps the closed-loop spectral radius over the
+box (every gear slope; the nominal point, the 2^12 corners, seeded Sobol'
+samples and a local search: :func:`robustdesign.analysis.robust.robust_stability`)
+at most ``box_radius``.  The worst point found is kept with the result and
+re-checked by :meth:`LoopShapeResult.verify` on its members' closed-loop poles
+(an independent path: ``Plant.linear`` and ``FamilyMember``).  The box's
+critical models are the stiff-gear corners with soft dampers: a heavy arm
+(the branch between the arm's first resonance and the antiresonance above
+it, near 72 rad/s) and a light arm (near 49 rad/s); the shipped weights
+(:func:`_defaults`) balance the two.
 """
 from __future__ import annotations
 
@@ -54,7 +69,7 @@ import numpy as np
 import scipy.linalg
 
 from ..analysis.convert import balanced_truncation, c2d, d2c
-from ..analysis.family import FamilyMember
+from ..analysis.family import FamilyMember, PlantFamily
 from ..controller import DiscreteController
 from .method import Method, target_members
 from .result import (Check, DesignBound, DesignResult, Verification, reduction_check,
@@ -250,7 +265,10 @@ class LoopShapeResult(DesignResult):
     (``convert.Reduction`` or None), ``design_member`` (its name), and on
     the grid ``omega`` (rad/s, true frequencies) the responses of the shaped
     plant ``Gs`` and of the loop ``C G`` of the design member (sampled, with
-    the reduced controller), complex arrays.
+    the reduced controller), complex arrays.  A design for a box (``box``,
+    its name) keeps ``box_worst`` (the ``WorstCase`` of the radius the search
+    found), ``box_members`` (that point's models at every gear slope) and
+    ``box_radius`` (the bound).
     """
 
     full: DiscreteController = None
@@ -263,6 +281,10 @@ class LoopShapeResult(DesignResult):
     omega: np.ndarray = field(default=None, repr=False)
     shaped_response: np.ndarray = field(default=None, repr=False)
     loop_response: np.ndarray = field(default=None, repr=False)
+    box: str = ""
+    box_worst: object = None
+    box_members: tuple = ()
+    box_radius: float | None = None
 
     @property
     def bound(self) -> DesignBound:
@@ -294,6 +316,12 @@ class LoopShapeResult(DesignResult):
         checks += stability_checks(self.controller, family, self.designed_for)
         if self.reduction is not None:
             checks.append(reduction_check(self.reduction))
+        if self.box_worst is not None:
+            r = max(float(np.abs(m.closed_loop_poles(self.controller)).max())
+                    for m in self.box_members)
+            checks.append(Check(f"closed-loop spectral radius at the worst point found in box "
+                                f"{self.box} (every gear slope) <= bound",
+                                r, self.box_radius, r <= self.box_radius))
         return Verification(self.method, tuple(checks))
 
     def plot(self, fig=None):
@@ -396,6 +424,14 @@ class LoopShapeDesign:
     reduce : bool
         Reduce to the lowest order that meets every requirement on the
         evaluator and keeps the worst Ms within 10 %.
+    box : str or None
+        An uncertainty box of the definition ("M1", "M2"): the chosen order
+        must also keep the closed-loop spectral radius over it at most
+        ``box_radius`` (module docstring); None: the listed models only.
+    box_radius : float
+        The bound on the box's worst radius found (< 1: a margin).
+    box_samples : int
+        Sobol' samples (seed 0) of the box search, on top of its corners.
     """
 
     target: str
@@ -405,6 +441,9 @@ class LoopShapeDesign:
     factor: float = 1.1
     shift: float = 0.0
     reduce: bool = True
+    box: str | None = None
+    box_radius: float = 0.9999
+    box_samples: int = 64
 
 
 def design_loopshape(family, spec: LoopShapeDesign, *, partner=None, bench=None,
@@ -413,7 +452,8 @@ def design_loopshape(family, spec: LoopShapeDesign, *, partner=None, bench=None,
 
     The registered entry point (:mod:`robustdesign.design.method`); the loop
     is promised stable on the design member, and with ``reduce`` on every
-    member of the target's set.
+    member of the target's set; with ``box``, the radius over the box is
+    promised at most ``box_radius`` at the worst point the search finds.
     """
     from .reduction import reduce_to_requirements
 
@@ -423,12 +463,67 @@ def design_loopshape(family, spec: LoopShapeDesign, *, partner=None, bench=None,
         return glover_mcfarlane(member, spec.W1, spec.W2, spec.factor, spec.shift, order=order,
                          name=f"loopshape {spec.target}")
 
-    if spec.reduce:
+    if spec.box is not None and not spec.reduce:
+        raise ValueError("loopshape: a box needs reduce=True (the order is chosen on the box)")
+    if spec.box is not None:
+        res = _reduce_on_box(make, family, spec, partner, bench, progress)
+        members = tuple(m.name for m in target_members(family, spec.target))
+    elif spec.reduce:
         res = reduce_to_requirements(make, family, spec.target, partner, bench, progress)
         members = tuple(m.name for m in target_members(family, spec.target))
     else:
         res, members = make(), (member.name,)
     return replace(res, designed_for=members)
+
+
+def box_worst_radius(ctrl: DiscreteController, box, samples: int = 64):
+    """The worst closed-loop spectral radius found over ``box`` (a ``WorstCase``).
+
+    :func:`robustdesign.analysis.robust.robust_stability` without the
+    margins and the certificate: the nominal point, the corners, ``samples``
+    Sobol' points (seed 0) and a local search, at every gear slope.
+
+    Examples
+    --------
+    >>> from robustdesign import reference_pid
+    >>> from robustdesign.analysis.uncertainty import UncertaintyBox
+    >>> w = box_worst_radius(reference_pid(), UncertaintyBox.from_ranges({"k1": 0.3}), 8)
+    >>> w.quantity, bool(w.value < 1), w.confirmed
+    ('radius', True, True)
+    """
+    from ..analysis.robust import robust_stability
+
+    return robust_stability(ctrl, box, samples=samples, seed=0, margins=False,
+                            certify=False).worst["radius"]
+
+
+def _reduce_on_box(make, family, spec: LoopShapeDesign, partner, bench, progress):
+    """The lowest order meeting every requirement and the radius bound over the box."""
+    from ..analysis.uncertainty import UncertaintyBox
+    from ..evaluation import Evaluator
+    from .reduction import lowest_order, requirements_met
+
+    box = UncertaintyBox.from_benchmark(bench, spec.box)
+    evaluator = Evaluator(bench, keep_signals=False)
+    chosen = {} if partner is None else {"C1": partner.controller}
+
+    def accept(ctrl):
+        return (requirements_met(evaluator, spec.target, ctrl, chosen)
+                and box_worst_radius(ctrl, box, spec.box_samples).value <= spec.box_radius)
+
+    full = make(None)
+    if progress:
+        progress(str(full))
+    res = lowest_order(make, full, target_members(family, spec.target), accept)
+    worst = box_worst_radius(res.controller, box, spec.box_samples)
+    if progress:
+        progress(f"{spec.target}: order {res.controller.order} (full {full.controller.order}), "
+                 f"worst radius over box {spec.box} {worst.value:.6f} "
+                 f"(bound {spec.box_radius:g}) at k1 = {worst.k1:.4g} Nm/rad")
+    info = dict(res.info, **{f"box {spec.box} worst radius": worst.value,
+                             f"box {spec.box} radius bound": spec.box_radius})
+    return replace(res, info=info, box=spec.box, box_worst=worst, box_members=tuple(box.members(worst.point)),
+                   box_radius=float(spec.box_radius))
 
 
 def _defaults() -> dict:
@@ -438,13 +533,20 @@ def _defaults() -> dict:
     wi, wd, wl/wd, sigma) on the evaluator, from kp = 60, wi = 5, wd = 20,
     wl = 200, sigma = 3 (C2: from C1's numbers, on the stiff, light corner model
     M1:2, the design member from which every model of the family stays stable).
+    C2's search was then continued with a penalty on the largest closed-loop
+    spectral radius over the M2 box's corners above 0.9994 (issue 12; the
+    earlier point, kp = 279.2, wi = 2.795, wd = 75.86, wl/wd = 6.17,
+    sigma = 2.678, is unstable at the heavy corner, radius 1.00028): more
+    lead lower down (wd 76 -> 58), a little less integral action.  C2 is
+    designed for the M2 box (which contains M1), its order chosen on it.
     """
     from .weights import shaping
 
     return {"C1": LoopShapeDesign("C1", "nom / k1=58.35",
                                   shaping(208.52, 2.778, 65.772, 65.772 * 6.698), shift=2.781),
             "C2": LoopShapeDesign("C2", "M1:2 / k1=110",
-                                  shaping(279.211, 2.795, 75.862, 75.862 * 6.173), shift=2.678)}
+                                  shaping(315.782, 2.727, 57.932, 57.932 * 6.630), shift=2.701,
+                                  box="M2")}
 
 
 METHOD = Method("loopshape", "Glover-McFarlane loop shaping (normalized coprime factors), "

@@ -8,7 +8,9 @@ The specs, design frequencies and decay rates are the registered method's
 defaults (:mod:`robustdesign.design.qft.design`): robust stability, output
 sensitivity, disturbance rejection at the tool weighted from the reference
 PID, a noise bound and the benchmark's gain and delay checks as stability
-bounds; automatic shaping coarse to fine; C2 starts from C1's loop.
+bounds; automatic shaping coarse to fine; C2 starts from C1's loop and is
+designed for the M2 box (templates of box points in its robust stability
+bound, their closed loops watched by the shaper: issue 12).
 
 Writes ``designs/controllers/qft_{C1,C2}.json`` and the figures
 ``designs/figures/qft_{C1,C2}_{templates,nichols}.{png,svg}``, prints each

@@ -13,8 +13,6 @@
 """
 from __future__ import annotations
 
-from pathlib import Path
-
 import control
 import numpy as np
 import pytest
@@ -139,41 +137,3 @@ def test_unstable_loop_has_zero_margin():
     assert coprime_margin(control.tf([1.0], [1.0, 0.0]), 1.0) == 0.0   # positive feedback
     assert coprime_margin(control.tf([1.0], [1.0, 0.0]), -1.0) == pytest.approx(2 ** -0.5)
 
-
-# -- the shipped C2 over the M2 box (issue 12) -------------------------------------------
-SHIPPED_C2 = Path(__file__).resolve().parent.parent / "designs" / "controllers" / "loopshape_C2.json"
-
-
-def _face_points(box, fixed: dict[str, float]) -> np.ndarray:
-    """Every corner of the box with the ``fixed`` coordinates held (the face's corners)."""
-    free = [i for i, n in enumerate(box.names) if n not in fixed]
-    pts = np.zeros((2 ** len(free), box.dim))
-    for j, n in enumerate(box.names):
-        if n in fixed:
-            pts[:, j] = fixed[n]
-    for k, i in enumerate(free):
-        pts[:, i] = np.where((np.arange(len(pts)) >> k) & 1, 1.0, -1.0)
-    return pts
-
-
-def test_shipped_c2_holds_on_the_m2_box_face_of_the_stiff_gear_and_soft_dampers(bench):
-    """The face where the box search finds the loop closest to instability: k1 at its
-    upper end, the five damping factors at their lower ends; its 64 corners (inertias,
-    k2 and k3 free) and 64 seeded interior points of the face, at every gear slope.
-    Closed-loop poles by ``FamilyMember.closed_loop_poles`` (``Plant.linear``, not the
-    box search's batched path); the design's own promise is radius <= box_radius."""
-    from robustdesign import load_controller
-    from robustdesign.analysis.uncertainty import UncertaintyBox
-    from robustdesign.design.loopshape import _defaults
-
-    ctrl = load_controller(SHIPPED_C2)
-    box = UncertaintyBox.from_benchmark(bench, "M2")
-    fixed = {"k1": 1.0, **{n: -1.0 for n in ("d1", "d2", "d3", "fm", "fa")}}
-    corners = _face_points(box, fixed)
-    inner = np.random.default_rng(12).uniform(-1, 1, (64, box.dim))
-    for n, v in fixed.items():
-        inner[:, box.names.index(n)] = v
-    radii = [np.abs(m.closed_loop_poles(ctrl)).max()
-             for p in np.vstack([corners, inner]) for m in box.members(p)]
-    assert len(radii) == 128 * 5
-    assert max(radii) <= _defaults()["C2"].box_radius

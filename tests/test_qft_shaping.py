@@ -17,6 +17,7 @@ import pytest
 import robustdesign as rd
 from robustdesign.analysis.convert import c2d
 from robustdesign.analysis.family import PlantFamily
+from robustdesign.analysis.uncertainty import UncertaintyBox
 from robustdesign.design.qft import (LoopController, RobustStability, Sensitivity, Templates,
                                      compute_bounds, loop_against_bounds, automatic_loop_shaping)
 from robustdesign.design.qft.shaping import _Loops
@@ -158,9 +159,15 @@ def test_shipped_specs_hold_on_a_dense_grid_for_every_member(shipped, script):
     t = Templates.from_family(fam, dense, nominal=script.NOMINAL)
     tn = Templates.from_family(fam.nominal(), dense, nominal=script.NOMINAL)
     C = ctrl.freqresp(dense)
+    spec = script.METHOD.defaults()[target]
+    if spec.box is not None:           # the box's templates (with the nominal), by their bound
+        box = script.box_family(UncertaintyBox.from_benchmark(set=spec.box), spec.box_samples)
+        tb = Templates.from_family(PlantFamily(list(fam.nominal()) + list(box)), dense,
+                                   nominal=script.NOMINAL)
     for b in bounds:
         name = b.spec.name
-        tt = tn.scaled(2.5) if "gain" in name else tn.delayed(3) if "delay" in name else t
+        tt = (tn.scaled(2.5) if "gain" in name else tn.delayed(3) if "delay" in name
+              else tb if "box" in name else t)
         margin = b.spec.margin(tt, C * tt.p0).min(axis=0)
         assert margin.min() >= -DENSE_TOL_DB, \
             f"{target} {name}: {margin.min():.3f} dB at {dense[margin.argmin()]:.4g} rad/s"

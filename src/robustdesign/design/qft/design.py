@@ -22,6 +22,17 @@ C2's specs are looser than C1's: the same levels are infeasible over M2 for
 a controller of order <= 7 with the decay rates asked; the decay rates keep
 settling inside the requirements.  C2 starts from C1 with a neutral lead/lag
 added (zero and pole near 200 rad/s).
+
+Templates over an uncertainty box (``QFTDesign.box``, issue 12).  The listed
+models are a sample of their box (BENCHMARK.md, "Uncertainty boxes"); C2 must
+hold on the whole of it.  With ``box = "M2"`` (which contains M1) the
+templates of the robust stability bound ``|T| <= box_mu`` are those of box
+points (:func:`box_points`): the corners of the box's least damped faces
+(every damping factor at its lower end, the gear at either end of its range;
+Jm, the arm inertias together, k2 and k3 at their corners) and seeded Sobol'
+points, each at every gear slope; their closed loops are watched by the
+shaper as well, with the decay rate ``decay_rate["<box> box"]``.  The
+performance bounds stay on the listed models, which the cost is computed on.
 """
 from __future__ import annotations
 
@@ -30,6 +41,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ...analysis.family import PlantFamily
+from ...analysis.uncertainty import UncertaintyBox
 from ...controller import reference_pid
 from ..method import Method, target_members
 from .bounds import (ControlEffort, InputDisturbance, RobustStability, Sensitivity,
@@ -39,7 +51,8 @@ from .shaping import QFTResult, automatic_loop_shaping
 from .templates import Templates
 
 __all__ = ["OMEGA_COARSE", "OMEGA", "NOMINAL", "QFTDesign", "design_qft", "initial_loop",
-           "reference_weight", "closed_loop_specs", "qft_problem", "METHOD"]
+           "reference_weight", "closed_loop_specs", "qft_problem", "box_points", "box_family",
+           "METHOD"]
 
 #: Coarse design frequencies (rad/s) of the first shaping stage.
 OMEGA_COARSE = np.array([0.5, 1, 2, 4, 7, 10, 13, 16, 18, 20, 22, 25, 28, 31, 34, 38, 45,
@@ -76,6 +89,13 @@ class QFTDesign:
         added (``LoopController.add_lead``); None starts from :func:`initial_loop`.
     omega_coarse, omega : tuple of float
         The two stages' design frequencies (rad/s).
+    box : str or None
+        C2: an uncertainty box of the definition whose points' templates
+        join the robust stability bound (module docstring); None: none.
+    box_mu : float
+        The ``|T|`` bound at the box's template points.
+    box_samples : int
+        Sobol' points (seed 0) of the box on top of its face corners.
     """
 
     target: str
@@ -91,6 +111,9 @@ class QFTDesign:
     start_lead: tuple | None = None
     omega_coarse: tuple = field(default=tuple(OMEGA_COARSE))
     omega: tuple = field(default=tuple(OMEGA))
+    box: str | None = None
+    box_mu: float = 3.0
+    box_samples: int = 16
 
     @property
     def sets(self) -> tuple[str, ...]:
@@ -137,14 +160,65 @@ def closed_loop_specs(family: PlantFamily, nominal: Templates, bench, spec: QFTD
             (RobustStability(8.0, name="|T| <= 8, delay +3"), nominal.delayed(3))]
 
 
+def box_points(box: UncertaintyBox, samples: int = 16) -> np.ndarray:
+    """Normalized points of a box's templates (module docstring).
+
+    The corners with every damping factor (``d1 d2 d3 fm fa``) at its lower
+    end, ``k1`` at either end, ``Jm``, the arm inertias ``Ja1 = Ja2 = Ja3``,
+    ``k2`` and ``k3`` at their corners (factors not in the box are skipped),
+    then ``samples`` Sobol' points of the whole box (seed 0).
+
+    Examples
+    --------
+    >>> box = UncertaintyBox.from_benchmark(set="M2")
+    >>> pts = box_points(box, 16)
+    >>> pts.shape, np.unique(pts[:32, box.names.index("d2")]).tolist()
+    ((48, 12), [-1.0])
+    """
+    names = list(box.names)
+    groups = [[n for n in g if n in names]
+              for g in (["k1"], ["Jm"], ["Ja1", "Ja2", "Ja3"], ["k2"], ["k3"])]
+    groups = [g for g in groups if g]
+    corners = np.zeros((2 ** len(groups), box.dim))
+    for n in ("d1", "d2", "d3", "fm", "fa"):
+        if n in names:
+            corners[:, names.index(n)] = -1.0
+    for k, g in enumerate(groups):
+        sign = np.where((np.arange(len(corners)) >> k) & 1, 1.0, -1.0)
+        for n in g:
+            corners[:, names.index(n)] = sign
+    return np.vstack([corners, box.sample(samples, 0)]) if samples else corners
+
+
+def box_family(box: UncertaintyBox, samples: int = 16) -> PlantFamily:
+    """The members (every gear slope) of :func:`box_points`, models named
+    ``"<box> box:<i>"`` (their set: ``"<box> box"``).
+
+    Examples
+    --------
+    >>> fam = box_family(UncertaintyBox.from_benchmark(set="M1"), 0)
+    >>> len(fam), fam[0].set
+    (160, 'M1 box')
+    """
+    return PlantFamily([m for i, p in enumerate(box_points(box, samples))
+                        for m in box.members(p, name=f"{box.name} box:{i + 1}")])
+
+
 def qft_problem(family: PlantFamily, spec: QFTDesign, bench, omega, phases=None):
     """``(family, bounds)``: the spec's members of ``family`` and the intersected
-    bounds at ``omega`` (on the phase grid ``phases``, default 2 deg steps)."""
+    bounds at ``omega`` (on the phase grid ``phases``, default 2 deg steps); with
+    ``spec.box``, the box's templates (:func:`box_family`) in a robust stability bound."""
     fam = family.select(set=spec.sets)
     t = Templates.from_family(fam, omega, nominal=NOMINAL)
     tnom = t if spec.target == "C1" else Templates.from_family(fam.nominal(), omega,
                                                                nominal=NOMINAL)
-    return fam, compute_bounds(closed_loop_specs(fam, tnom, bench, spec), t, phases)
+    specs = closed_loop_specs(fam, tnom, bench, spec)
+    if spec.box is not None:
+        extra = box_family(UncertaintyBox.from_benchmark(bench, spec.box), spec.box_samples)
+        tbox = Templates.from_family(PlantFamily(list(fam.nominal()) + list(extra)), omega,
+                                     nominal=NOMINAL)
+        specs.append((RobustStability(spec.box_mu, name=f"|T| <= mu, box {spec.box}"), tbox))
+    return fam, compute_bounds(specs, t, phases)
 
 
 def design_qft(family: PlantFamily, spec: QFTDesign, *, partner=None, bench=None,
@@ -152,7 +226,8 @@ def design_qft(family: PlantFamily, spec: QFTDesign, *, partner=None, bench=None
     """QFT design of ``spec.target``: bounds and automatic shaping, coarse to fine.
 
     The registered entry point (:mod:`robustdesign.design.method`).  C2 with
-    ``start_lead`` starts from ``partner.loop`` (the C1 design's).
+    ``start_lead`` starts from ``partner.loop`` (the C1 design's).  With
+    ``spec.box`` the shaper also watches the loops of :func:`box_family`.
     """
     import time
 
@@ -166,13 +241,16 @@ def design_qft(family: PlantFamily, spec: QFTDesign, *, partner=None, bench=None
         loop = partner.loop.add_lead(*spec.start_lead)
     else:
         loop = initial_loop(bench.h)
+    box = None if spec.box is None else box_family(
+        UncertaintyBox.from_benchmark(bench, spec.box), spec.box_samples)
     t_bounds = t_shape = 0.0
     for omega, evals in ((np.array(spec.omega_coarse), spec.max_evals),
                          (np.array(spec.omega), spec.max_evals // 2)):
         t0 = time.perf_counter()
         fam, bounds = qft_problem(family, spec, bench, omega)
         t_bounds += time.perf_counter() - t0
-        res = automatic_loop_shaping(loop, bounds, fam,
+        watched = fam if box is None else PlantFamily(list(fam) + list(box))
+        res = automatic_loop_shaping(loop, bounds, watched,
                          checks=[(req.gain_factor, bench.control.delay_samples),
                                  (1.0, req.delay_test_samples)],
                          decay_rate=spec.decay_rate, max_evals=evals,
@@ -189,10 +267,15 @@ def design_qft(family: PlantFamily, spec: QFTDesign, *, partner=None, bench=None
 
 
 def _defaults() -> dict:
-    return {"C1": QFTDesign("C1", decay_rate=1.5),
-            "C2": QFTDesign("C2", mu=2.2, stiff=2.5, stiff_v=1.2, cap_w=1.5e-3, cap_v=8e-3,
-                            decay_rate={"nom": 1.0, "M1": 1.0, "M2": 0.3},
-                            start_lead=(200.0, 1.01))}
+    """The shipped specs.  C2 is designed for the M2 box (templates of its least
+    damped faces and 16 Sobol' points in the robust stability bound, their loops
+    watched with the M2 decay rate).  ``mu`` (C1 2.4, C2 2.6; were 1.6 and 2.2)
+    trades the margin at the listed models for torque noise: each higher value
+    lowered V (143.8 -> 142.9 in all), the box bound keeping the margin over M2."""
+    return {"C1": QFTDesign("C1", mu=2.4, decay_rate=1.5),
+            "C2": QFTDesign("C2", mu=2.6, stiff=2.5, stiff_v=1.2, cap_w=1.5e-3, cap_v=8e-3,
+                            decay_rate={"nom": 1.0, "M1": 1.0, "M2": 0.3, "M2 box": 0.3},
+                            start_lead=(200.0, 1.01), box="M2")}
 
 
 def _quick() -> QFTDesign:

@@ -1,0 +1,83 @@
+"""Shipped C2s designed for the M2 box (issue 12), checked on the box by other means.
+
+The box search of :mod:`robustdesign.analysis.robust` (batched ZOH models)
+found the loops closest to instability on the face of the M2 box where the
+gear is at its stiffest and every damping factor at its lower end
+(``d1 d2 d3 fm fa``).  Here each design's shipped C2 is closed around the
+models of that face, built one by one through ``Plant.linear`` and
+``FamilyMember.closed_loop_poles`` (eigenvalues of the sampled loop with its
+delay line): the face's 64 corners (Jm, Ja1..Ja3, k2, k3 free) and 64 seeded
+interior points of it, at every gear slope, and the corners of the opposite
+face of the gear (at its softest).  Every closed-loop pole must lie inside the
+circle the design promises.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from robustdesign import load_controller
+from robustdesign.analysis.uncertainty import UncertaintyBox
+
+SHIPPED = Path(__file__).resolve().parent.parent / "designs" / "controllers"
+DAMPERS = ("d1", "d2", "d3", "fm", "fa")
+
+
+def face_points(box, fixed: dict[str, float], n_inner: int, seed: int) -> np.ndarray:
+    """Every corner of the face with the ``fixed`` coordinates held, then ``n_inner``
+    seeded uniform points of it."""
+    free = [i for i, n in enumerate(box.names) if n not in fixed]
+    corners = np.zeros((2 ** len(free), box.dim))
+    for k, i in enumerate(free):
+        corners[:, i] = np.where((np.arange(len(corners)) >> k) & 1, 1.0, -1.0)
+    inner = np.random.default_rng(seed).uniform(-1, 1, (n_inner, box.dim))
+    pts = np.vstack([corners, inner])
+    for n, v in fixed.items():
+        pts[:, box.names.index(n)] = v
+    return pts
+
+
+def loopshape_bound():
+    from robustdesign.design.loopshape import _defaults
+
+    return _defaults()["C2"].box_radius
+
+
+@pytest.mark.parametrize("name, bound", [("loopshape", loopshape_bound)])
+@pytest.mark.parametrize("k1", [1.0, -1.0])
+def test_shipped_c2_holds_on_the_least_damped_faces_of_the_m2_box(bench, name, bound, k1):
+    ctrl = load_controller(SHIPPED / f"{name}_C2.json")
+    box = UncertaintyBox.from_benchmark(bench, "M2")
+    pts = face_points(box, {"k1": k1, **{n: -1.0 for n in DAMPERS}}, 64 if k1 > 0 else 0,
+                      seed=12)
+    radii = [np.abs(m.closed_loop_poles(ctrl)).max() for p in pts for m in box.members(p)]
+    assert len(radii) == len(pts) * 5
+    assert max(radii) <= bound()
+
+
+def test_face_points_are_the_face():
+    box = UncertaintyBox.from_benchmark(set="M2")
+    pts = face_points(box, {"k1": 1.0, "d1": -1.0}, 8, seed=0)
+    assert pts.shape == (2 ** 10 + 8, 12)
+    assert np.all(pts[:, box.names.index("k1")] == 1.0)
+    assert np.all(pts[:, box.names.index("d1")] == -1.0)
+    assert len({tuple(p) for p in pts[:1024]}) == 1024
+    assert np.all(np.abs(pts) <= 1)
+
+
+def test_shipped_qft_c2_keeps_its_decay_rate_at_the_box_template_points(bench):
+    """The QFT C2's promise over the box: every loop of its box templates
+    (:func:`box_family`) decays at ``decay_rate["M2 box"]`` at least, i.e. its
+    closed-loop poles lie in ``|z| <= exp(-rate h)``; recomputed here by
+    ``FamilyMember.closed_loop_poles`` (the shaper uses batched matrices)."""
+    from robustdesign.design.qft.design import _defaults, box_family
+
+    spec = _defaults()["C2"]
+    ctrl = load_controller(SHIPPED / "qft_C2.json")
+    fam = box_family(UncertaintyBox.from_benchmark(bench, spec.box), spec.box_samples)
+    rate = spec.decay_rate[f"{spec.box} box"]
+    worst = max(np.abs(m.closed_loop_poles(ctrl)).max() for m in fam)
+    assert len(fam) == 48 * 5
+    assert worst <= np.exp(-rate * bench.h)

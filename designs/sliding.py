@@ -19,10 +19,21 @@ the evaluator plus 50 per unmet requirement, after a screen of the
 linearized loops (every member, and the benchmark's gain and delay tests on
 Mnom); ``--search`` repeats that search (a few minutes) and uses its result.
 
+C2 must hold on the whole M1 and M2 boxes (BENCHMARK.md, "Uncertainty
+boxes"), so its search also screens the loop on every corner of both boxes
+(2^12 extreme members each, at every gear slope): a candidate whose spectral
+radius there reaches ``BOX_SCREEN`` scores 1000 plus 1e6 times the excess,
+so the search first walks into the robust region and then lowers the cost
+inside it.  It runs in the stages of ``C2_STAGES``: from the weights of the
+pre-box design (``PRE_BOX_C2``, the unscreened search's) on the order-10
+controller, then from the first stage's best at the shipped order.  The spec then promises (and ``verify`` checks) a
+spectral radius below 0.9997 on every corner.
+
 The order-10 controllers are then reduced by balanced truncation to the
 registered spec's order: the lowest order that meets every requirement with
-a cost within 1 % of the full order's; the script re-checks every order and
-prints the table.
+a cost within 1 % of the full order's (for C2 also a spectral radius below
+0.9997 on every box corner); the script re-checks every order and prints the
+table.
 
 Writes ``designs/controllers/sliding_{C1,C2}.json`` and prints each design's
 spec, table, verification, worst-case margins and the evaluation.  Last, the
@@ -42,7 +53,9 @@ import robustdesign as rd
 from robustdesign.analysis.convert import balanced_truncation
 from robustdesign.analysis.family import PlantFamily
 from robustdesign.design import registry
-from robustdesign.design.sliding import BoundaryLayerController, sliding_mode, spec_from_log10
+from robustdesign.analysis.uncertainty import UncertaintyBox
+from robustdesign.design.sliding import (BoundaryLayerController, box_corner_worst,
+                                         sliding_mode, spec_from_log10)
 from robustdesign.evaluation import Evaluator
 from robustdesign.evaluation.requirements import stability_tests, target_cost, target_sets
 
@@ -56,9 +69,25 @@ def cost(key, ev, bench):
     return target_cost(bench, key, {s: ev.sets[s].V for s in target_sets(key)})
 
 
-def objective(key, x, member, family, evaluator):
-    """Search objective: the target's cost plus 50 per unmet requirement of ``key``."""
+#: The search's screen on the box corners (C2): a little below the promised 0.9997.
+BOX_SCREEN = 0.99962
+#: The C2 weights before the box screen (the first stage's start).
+PRE_BOX_C2 = [-3.867, -1.141, -4.894, 0.0, -1.965, 0.653]
+#: C2's search stages: (start, sigma, evaluations, truncation order or None, box screen).
+C2_STAGES = [("pre-box", 0.4, 120, None, 0.9996), ("previous", 0.2, 88, 7, BOX_SCREEN)]
+
+
+def box_radius(c, boxes):
+    """The largest closed-loop spectral radius over the corners of ``boxes``."""
+    return max(box_corner_worst(c, b)[0] for b in boxes)
+
+
+def objective(key, x, member, family, evaluator, order=None, boxes=(), screen=BOX_SCREEN):
+    """Search objective: the target's cost plus 50 per unmet requirement of ``key``
+    (after the linear screens; with ``boxes``, the box corners' screen first)."""
     c = sliding_mode(member, spec_from_log10(x), evaluator.bench).controller
+    if order is not None:
+        c = balanced_truncation(c, order).controller
     nom = family.nominal()
     screen = family if key == "C2" else nom
     tests = [(g, d) for g, d in stability_tests(evaluator.bench).values()]
@@ -67,6 +96,9 @@ def objective(key, x, member, family, evaluator):
                for g, d in tests])
     if r >= 0.9999:
         return 1e4 + 1e6 * (r - 0.9999)
+    rb = box_radius(c, boxes) if boxes else 0.0
+    if rb >= screen:
+        return 1e3 + 1e6 * (rb - screen)
     ev = evaluator.evaluate(c, c, quick=(key == "C1"))
     mine = [f for f in ev.failures
             if (f.model == "Mnom" or f.requirement.endswith("C1")) == (key == "C1")]
@@ -74,16 +106,28 @@ def objective(key, x, member, family, evaluator):
     return target_cost(evaluator.bench, key, V) + 50 * len(mine)
 
 
-def search(key, member, family, evaluator, evals=160):
+def search(key, member, family, evaluator, x0=(-2, 0, -6, 0.5, 0, 0), sigma=0.7, evals=160,
+           **screen):
     import cma
 
-    es = cma.CMAEvolutionStrategy([-2, 0, -6, 0.5, 0, 0], 0.7,
+    es = cma.CMAEvolutionStrategy(list(x0), sigma,
                                   {"seed": 1, "maxfevals": evals, "verbose": -9, "popsize": 8})
     while not es.stop():
         X = es.ask()
-        es.tell(X, [objective(key, x, member, family, evaluator) for x in X])
+        es.tell(X, [objective(key, x, member, family, evaluator, **screen) for x in X])
         print(f"  {key} search: {es.countevals} evaluations, best {es.result.fbest:.2f}")
-    return list(es.result.xbest)
+    return [round(float(v), 3) for v in es.result.xbest]
+
+
+def search_c2(member, family, evaluator):
+    """C2's box-screened search, stage by stage (``C2_STAGES``)."""
+    boxes = [UncertaintyBox.from_benchmark(evaluator.bench, s) for s in ("M1", "M2")]
+    x = PRE_BOX_C2
+    for start, sigma, evals, order, screen in C2_STAGES:
+        x = search("C2", member, family, evaluator, PRE_BOX_C2 if start == "pre-box" else x,
+                   sigma, evals, order=order, boxes=boxes, screen=screen)
+        print(f"  C2 stage ({start}, order {order}): {x}")
+    return x
 
 
 def order_table(key, res, evaluator, members, c1=None):
@@ -101,8 +145,9 @@ def order_table(key, res, evaluator, members, c1=None):
             print(f"    order {n:2d}: linearized loop unstable on some member")
             continue
         ev = judge(c)
+        box = f", box corners |z| <= {box_radius(c, res.boxes):.6f}" if res.boxes else ""
         print(f"    order {n:2d}: " + (f"{cost(key, ev, evaluator.bench):.2f}" if ev.met else
-                                       f"{len(ev.failures)} requirement(s) not met"))
+                                       f"{len(ev.failures)} requirement(s) not met") + box)
     print(f"  shipped: order {res.controller.order}, H-infinity error bound "
           f"{res.reduction.bound:.4g}\n")
 
@@ -116,8 +161,10 @@ def main():
     evaluator = Evaluator(bench, keep_signals=False)
     specs = registry.get("sliding").defaults()
     if args.search:
-        specs = {k: dataclasses.replace(s, weights=spec_from_log10(
-            search(k, family[s.member], family, evaluator))) for k, s in specs.items()}
+        found = {"C1": search("C1", family[specs["C1"].member], family, evaluator),
+                 "C2": search_c2(family[specs["C2"].member], family, evaluator)}
+        specs = {k: dataclasses.replace(s, weights=spec_from_log10(found[k]))
+                 for k, s in specs.items()}
     results = run("sliding", specs)
     for key, res in results.items():
         members = family.nominal() if key == "C1" else family

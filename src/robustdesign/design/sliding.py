@@ -58,6 +58,7 @@ import scipy.linalg
 from ..analysis.convert import balanced_truncation
 from ..analysis.discrete import zoh
 from ..analysis.family import FamilyMember, PlantFamily
+from ..analysis.uncertainty import UncertaintyBox
 from ..benchmark import Benchmark, load_benchmark
 from ..controller import DiscreteController
 from .method import Method, target_members
@@ -66,7 +67,7 @@ from .result import (Check, DesignBound, DesignResult, Verification, reduction_c
 
 __all__ = ["SlidingSpec", "SlidingResult", "sliding_surface", "sliding_mode",
            "augmented_model", "BoundaryLayerController", "SlidingDesign", "design_sliding",
-           "spec_from_log10", "METHOD"]
+           "spec_from_log10", "box_corner_worst", "METHOD"]
 
 
 @dataclass(frozen=True)
@@ -136,6 +137,14 @@ class SlidingResult(DesignResult):
         The order-10 controller when ``controller`` is its balanced
         truncation (:func:`design_sliding`), else None.
     reduction : convert.Reduction or None
+    box_worst : dict
+        Per uncertainty box of the spec (:class:`SlidingDesign`): its name -> the
+        worst corner ``(spectral radius, point, gear segment)`` of the shipped
+        controller's loop.
+    boxes : tuple
+        Those boxes (:class:`~robustdesign.analysis.uncertainty.UncertaintyBox`).
+    box_radius : float
+        The spectral radius promised on every corner of every box.
     """
 
     member: str = ""
@@ -147,6 +156,9 @@ class SlidingResult(DesignResult):
     reaching: float = 0.0
     full: DiscreteController | None = None
     reduction: object = None
+    box_worst: dict = field(default_factory=dict)
+    boxes: tuple = field(default=(), repr=False)
+    box_radius: float = 1.0
 
     @property
     def claimed_poles(self) -> np.ndarray:
@@ -163,7 +175,10 @@ class SlidingResult(DesignResult):
         """The full-order loop's poles on the design member, computed afresh from the
         controller and the member's sampled model, against the claimed ones (sorted,
         within 1e-6); the shipped controller's stability on ``designed_for``; the
-        truncation's error bound on a grid.
+        truncation's error bound on a grid; for each box of the spec, the spectral
+        radius at its worst corner, the member rebuilt by ``UncertaintyBox.members``
+        and its poles by ``FamilyMember.closed_loop_poles`` (not the batched screen),
+        below the promised ``box_radius``.
         """
         full = self.full if self.full is not None else self.controller
         actual = np.sort_complex(family[self.member].closed_loop_poles(full))
@@ -173,6 +188,11 @@ class SlidingResult(DesignResult):
         checks += stability_checks(self.controller, family, self.designed_for)
         if self.reduction is not None:
             checks.append(reduction_check(self.reduction))
+        for box in self.boxes:
+            _, point, seg = self.box_worst[box.name]
+            r = float(np.abs(box.members(point)[seg].closed_loop_poles(self.controller)).max())
+            checks.append(Check(f"spectral radius at the worst corner of box {box.name}", r,
+                                self.box_radius, r < self.box_radius))
         return Verification(self.method, tuple(checks))
 
     def plot(self, fig=None):
@@ -445,12 +465,21 @@ class SlidingDesign:
         The design member (one model: the method is single-model).
     order : int or None
         Balanced truncation of the order-10 controller to this order.
+    boxes : tuple of str
+        Uncertainty boxes of the definition (``"M1"``, ``"M2"``; BENCHMARK.md,
+        "Uncertainty boxes") on whose corners (the ``2^12`` extreme members, at
+        every gear slope) the loop is promised a spectral radius below
+        ``box_radius``: screened at design time, checked by ``verify``.  The
+        weights of C2 were searched with this screen (``designs/sliding.py``).
+    box_radius : float
     """
 
     target: str
     weights: SlidingSpec
     member: str = "nom / k1=58.35"
     order: int | None = None
+    boxes: tuple[str, ...] = ()
+    box_radius: float = 0.9997
 
 
 def design_sliding(family: PlantFamily, spec: SlidingDesign, *, partner=None, bench=None,
@@ -473,21 +502,50 @@ def design_sliding(family: PlantFamily, spec: SlidingDesign, *, partner=None, be
         reduction = balanced_truncation(ctrl, spec.order, name=ctrl.name)
         ctrl = reduction.controller
     members = tuple(m.name for m in target_members(family, spec.target))
-    return replace(res, controller=ctrl, full=res.controller, reduction=reduction,
-                   designed_for=members)
+    boxes = tuple(UncertaintyBox.from_benchmark(bench, s) for s in spec.boxes)
+    worst = {b.name: box_corner_worst(ctrl, b) for b in boxes}
+    info = {**res.info, **{f"box {k} worst corner |z|": v[0] for k, v in worst.items()}}
+    return replace(res, controller=ctrl, info=info, full=res.controller, reduction=reduction,
+                   designed_for=members, box_worst=worst, boxes=boxes,
+                   box_radius=spec.box_radius)
+
+
+def box_corner_worst(ctrl: DiscreteController, box) -> tuple[float, np.ndarray, int]:
+    """The corner of ``box`` (every gear slope) where the loop's spectral radius is
+    largest: ``(radius, point, gear segment)``; batched eigenvalues
+    (:class:`~robustdesign.analysis.robust.BoxLoop`).
+
+    Examples
+    --------
+    >>> from robustdesign import reference_pid
+    >>> from robustdesign.analysis.uncertainty import UncertaintyBox
+    >>> r, point, seg = box_corner_worst(reference_pid(), UncertaintyBox.from_ranges({"k1": 0.3}))
+    >>> bool(r < 1), point.shape, 0 <= seg < 5
+    (True, (1,), True)
+    """
+    from ..analysis.robust import BoxLoop
+
+    corners = box.corners()
+    r = BoxLoop(ctrl, box).radii(corners)[0]
+    i, seg = np.unravel_index(int(np.argmax(r)), r.shape)
+    return float(r[i, seg]), corners[i], int(seg)
 
 
 #: Search results (``designs/sliding.py --search``): CMA-ES (seed 1, population 8)
 #: on the vector of :func:`spec_from_log10`, minimizing the target's cost plus 50 per
-#: unmet requirement; orders: the lowest meeting every requirement within 1 % of
-#: the full order's cost.
+#: unmet requirement; C2's search also screens the corners of the M1 and M2 boxes
+#: (spectral radius below 0.99962 there).  Orders: the lowest meeting every
+#: requirement within 1 % of the full order's cost (and, for C2, the box promise).
 DEFAULT_WEIGHTS = {"C1": [-4.283, 0.106, -6.078, 0.649, -1.619, -0.320],
-                   "C2": [-3.867, -1.141, -4.894, 0.0, -1.965, 0.653]}
-DEFAULT_ORDER = {"C1": 5, "C2": 7}
+                   "C2": [-3.231, -1.618, -5.432, 0.469, -1.432, 0.049]}
+DEFAULT_ORDER = {"C1": 5, "C2": 5}
+#: The boxes whose corners each controller is promised to hold on (C2: both).
+DEFAULT_BOXES = {"C1": (), "C2": ("M1", "M2")}
 
 
 def _defaults() -> dict:
-    return {k: SlidingDesign(k, spec_from_log10(DEFAULT_WEIGHTS[k]), order=DEFAULT_ORDER[k])
+    return {k: SlidingDesign(k, spec_from_log10(DEFAULT_WEIGHTS[k]), order=DEFAULT_ORDER[k],
+                             boxes=DEFAULT_BOXES[k])
             for k in ("C1", "C2")}
 
 

@@ -1,0 +1,60 @@
+"""The box promise of the sliding-mode and LMI C2s, checked by an independent path.
+
+Both designs screen the corners of the M1 and M2 uncertainty boxes
+(BENCHMARK.md, "Uncertainty boxes") with the batched eigenvalues of
+``analysis.robust.BoxLoop``.  Here the members are built one at a time
+(``UncertaintyBox.members``: ``Plant.linear`` then ``FamilyMember``, its own
+ZOH and delay line) and their closed-loop poles computed by
+``FamilyMember.closed_loop_poles``, at every gear slope, on a grid of the face
+of the M2 box where every M2 failure of the pre-box designs lay: ``k1``, ``k2``,
+``k3`` at the top of their range (130 Nm/rad, the stiffest gear slope), the
+dampers and the arm friction at the bottom, the motor friction at the top,
+``Jm`` at both ends and the three arm inertias on three levels (corners and
+the midpoints between them, which the designs never saw).  The shipped C2s
+must keep every pole inside the radius their design promises.
+"""
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import robustdesign as rd
+from robustdesign.analysis.uncertainty import UncertaintyBox
+from robustdesign.design.registry import get
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def face_points(box: UncertaintyBox) -> list[np.ndarray]:
+    """The grid of the stiff, weakly damped face of ``box`` (module docstring)."""
+    idx = {n: i for i, n in enumerate(box.names)}
+    out = []
+    for jm, arms in itertools.product((-1.0, 1.0), itertools.product((-1.0, 0.0, 1.0), repeat=3)):
+        t = np.zeros(box.dim)
+        t[[idx["k1"], idx["k2"], idx["k3"], idx["fm"]]] = 1.0
+        t[[idx["d1"], idx["d2"], idx["d3"], idx["fa"]]] = -1.0
+        t[idx["Jm"]] = jm
+        t[[idx["Ja1"], idx["Ja2"], idx["Ja3"]]] = arms
+        out.append(t)
+    return out
+
+
+@pytest.mark.parametrize("method", ["sliding"])
+def test_shipped_c2_keeps_its_promised_radius_on_the_stiff_face_of_m2(method, bench):
+    spec = get(method).defaults()["C2"]
+    promised = spec.box_radius if method == "sliding" else spec.radius
+    assert "M2" in spec.boxes
+    c2 = rd.load_controller(ROOT / "designs" / "controllers" / f"{method}_C2.json")
+    box = UncertaintyBox.from_benchmark(bench, "M2")
+    worst, where = 0.0, None
+    for t in face_points(box):
+        members = box.members(t)
+        assert members[-1].k1 == pytest.approx(box["k1"].upper * bench.gear.slopes[-1])
+        for m in members:
+            r = float(np.abs(m.closed_loop_poles(c2)).max())
+            if r > worst:
+                worst, where = r, m.name
+    assert worst < promised, f"{method} C2: spectral radius {worst:.6f} at {where}"

@@ -23,10 +23,13 @@ Run from the repository root::
     M1:1, M1:2, M2:1, M2:2 (soft/heavy/weakly damped and stiff/light/well
     damped) at k1_low and k1_high; both with the loop gain x2.5 and the 2 ms
     delay on the nominal model as stability-only vertices.  The region is
-    then verified on every member (5 for C1, 105 for C2).
+    then verified on every member (5 for C1, 105 for C2) and, for C2, screened
+    on every corner of the M1 and M2 uncertainty boxes (2^12 extreme members
+    each, at every gear slope): the worst violating corners become box
+    vertices (the region, no H2 bound) and the problem is solved again.
 
-The orders, radii, vertex models and iterations are the registered method's
-default specs (``robustdesign.design.lmi.design.DEFAULTS``).
+The orders, radii, vertex models, iterations, screened boxes and rounds are
+the registered method's default specs (``robustdesign.design.lmi.design.DEFAULTS``).
 
 Writes ``designs/controllers/lmi_{C1,C2}.json`` and prints the convergence,
 each design's verification (the certificates' smallest eigenvalues, the H2

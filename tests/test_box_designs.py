@@ -12,6 +12,10 @@ dampers and the arm friction at the bottom, the motor friction at the top,
 ``Jm`` at both ends and the three arm inertias on three levels (corners and
 the midpoints between them, which the designs never saw).  The shipped C2s
 must keep every pole inside the radius their design promises.
+
+The LMI design's box screen is checked on a small box against the same
+member-by-member poles: the worst point it reports, and the vertices it adds
+(the worst violating corner of every gear slope that leaves the region).
 """
 from __future__ import annotations
 
@@ -42,7 +46,7 @@ def face_points(box: UncertaintyBox) -> list[np.ndarray]:
     return out
 
 
-@pytest.mark.parametrize("method", ["sliding"])
+@pytest.mark.parametrize("method", ["sliding", "lmi"])
 def test_shipped_c2_keeps_its_promised_radius_on_the_stiff_face_of_m2(method, bench):
     spec = get(method).defaults()["C2"]
     promised = spec.box_radius if method == "sliding" else spec.radius
@@ -58,3 +62,27 @@ def test_shipped_c2_keeps_its_promised_radius_on_the_stiff_face_of_m2(method, be
             if r > worst:
                 worst, where = r, m.name
     assert worst < promised, f"{method} C2: spectral radius {worst:.6f} at {where}"
+
+
+def test_lmi_box_screen_adds_the_worst_violating_corner_of_each_slope(bench, pid):
+    # the screen (batched BoxLoop eigenvalues) against the corners' members built
+    # one by one, for a region that some corners violate and others keep
+    from robustdesign.design.lmi import Region
+    from robustdesign.design.lmi.fixed_order import _box_screen
+
+    box = UncertaintyBox.from_ranges({"k1": 0.3, "d1": 0.5, "Ja1": 0.2}, bench, name="small")
+    corners = box.corners()
+    radius = np.array([[float(np.abs(m.closed_loop_poles(pid)).max()) for m in box.members(t)]
+                       for t in corners])                      # (corner, slope)
+    region = Region(0.0, float(np.median(radius)))
+    worst, add = _box_screen(pid, [(box, corners)], region, per_box=radius.shape[1])
+    ratio, point, seg = worst["small"]
+    i, s = np.unravel_index(np.argmax(radius), radius.shape)
+    assert ratio == pytest.approx(radius[i, s] / region.radius, rel=1e-9)
+    assert (seg, list(point)) == (s, list(corners[i]))
+    violated = [s for s in range(radius.shape[1]) if radius[:, s].max() >= region.radius]
+    assert 0 < len(violated) == len(add)
+    for m in add:                # each: the worst corner of its slope, outside the region
+        r = float(np.abs(m.closed_loop_poles(pid)).max())
+        assert r >= region.radius
+        assert r == pytest.approx(radius[:, m.segment].max(), rel=1e-9)

@@ -88,6 +88,11 @@ class FixedOrderResult(DesignResult):
         ``max |z - c| / r`` of the closed loop for every member checked.
     member_poles : dict
         The closed-loop poles of every member checked.
+    box_worst : dict
+        Per screened box (``fixed_order(..., boxes=)``): its name -> the worst
+        screened point ``(max |z - c| / r, point, gear segment)`` of the final loop.
+    boxes : tuple
+        The screened boxes (:class:`~robustdesign.analysis.uncertainty.UncertaintyBox`).
     """
 
     status: str = "feasible"
@@ -99,13 +104,15 @@ class FixedOrderResult(DesignResult):
     omega: np.ndarray | None = None
     member_radius: dict = field(default_factory=dict, repr=False)
     member_poles: dict = field(default_factory=dict, repr=False)
+    box_worst: dict = field(default_factory=dict)
+    boxes: tuple = field(default=(), repr=False)
 
     def certificate_eigenvalues(self) -> list[dict[str, float]]:
         """Smallest eigenvalue of every certified matrix, per vertex (all > 0 when valid)."""
         out = []
         for v, c in zip(self.vertices, self.certificates):
             A, B, C, D = v.closed_loop(self.omega)
-            reg = self.region if v.performance else STABLE
+            reg = v.pole_region(self.region)
             e = {"P_D": min_eig(c["P_D"]),
                  "region": min_eig(_region_lmi(c["P_D"], c["G_D"], A, reg))}
             if v.performance:
@@ -123,8 +130,11 @@ class FixedOrderResult(DesignResult):
 
     def verify(self, family) -> Verification:
         """The certificates' smallest eigenvalues (> 0), each performance vertex's
-        exact H2 norm from a discrete Lyapunov equation (``<= mu``), and the poles
-        of every member in ``designed_for`` inside the region, computed afresh.
+        exact H2 norm from a discrete Lyapunov equation (``<= mu``), the poles
+        of every member in ``designed_for`` inside the region, computed afresh,
+        and for each screened box the poles of its worst screened point (rebuilt by
+        ``UncertaintyBox.members`` and ``FamilyMember.closed_loop_poles``, not by
+        the batched screen) inside the region.
         """
         checks = []
         eigs = self.certificate_eigenvalues()
@@ -142,6 +152,12 @@ class FixedOrderResult(DesignResult):
             p = family[name].closed_loop_poles(self.controller)
             r = float(np.max(np.abs(p - self.region.center)) / self.region.radius)
             checks.append(Check(f"max |z - c| / r on {name}", r, 1.0, r < 1.0))
+        for box in self.boxes:
+            _, point, seg = self.box_worst[box.name]
+            p = box.members(point)[seg].closed_loop_poles(self.controller)
+            r = float(np.max(np.abs(p - self.region.center)) / self.region.radius)
+            checks.append(Check(f"max |z - c| / r at the worst screened point of box "
+                                f"{box.name}", r, 1.0, r < 1.0))
         return Verification(self.method, tuple(checks))
 
     def plot(self, fig=None):
@@ -183,7 +199,7 @@ def _convex_step(vertices, region, Om_fixed, G_fixed, phase: int, solver: str, G
         A, B, C, D = v.closed_loop(Om)
         c = {"P_D": cp.Variable((n, n), symmetric=True)}
         c["G_D"] = cp.Variable((n, n)) if G_fixed is None else G_fixed[i]["G_D"]
-        F = _region_lmi(c["P_D"], c["G_D"], A, region if v.performance else STABLE)
+        F = _region_lmi(c["P_D"], c["G_D"], A, v.pole_region(region))
         Gr = sym(G_ref[i]["G_D"])
         Mref = scipy.linalg.block_diag(Gr, Gr)
         cons += [cp.trace(c["P_D"]) == n, F >> (t if phase == 1 else eps[i]) * Mref]
@@ -214,7 +230,7 @@ def _radius(vertices, Om, region) -> float:
     out = 0.0
     for v in vertices:
         p = np.linalg.eigvals(v.closed_loop(Om)[0])
-        reg = region if v.performance else STABLE
+        reg = v.pole_region(region)
         out = max(out, float(np.abs(p - reg.center).max() / reg.radius))
     return out
 
@@ -226,7 +242,7 @@ def _lyapunov_certificates(vertices, Om, region, margin: float = 1e-6, h2: bool 
     for v in vertices:
         A, B, C, D = v.closed_loop(Om)
         n = A.shape[0]
-        reg = region if v.performance else STABLE
+        reg = v.pole_region(region)
         At = (A - reg.center * np.eye(n)) / reg.radius
         rho = float(np.abs(np.linalg.eigvals(At)).max())
         P = scipy.linalg.solve_discrete_lyapunov(At / max(1.0, rho * (1 + margin)), np.eye(n))
@@ -362,7 +378,7 @@ def _whitened_margins(vertices, Om, region) -> list[float]:
     out = []
     for v in vertices:
         A = v.closed_loop(Om)[0]
-        reg = region if v.performance else STABLE
+        reg = v.pole_region(region)
         At = (A - reg.center * np.eye(A.shape[0])) / reg.radius
         out.append(max(1.0 - float(np.linalg.norm(At, 2)), 1e-12))
     return out
@@ -392,7 +408,7 @@ def certify(vertices, Om, region):
     for v in vertices:
         A, B, C, D = v.closed_loop(Om)
         n = A.shape[0]
-        reg = region if v.performance else STABLE
+        reg = v.pole_region(region)
         At = (A - reg.center * np.eye(n)) / reg.radius
         if np.abs(np.linalg.eigvals(At)).max() >= 1:
             raise ValueError(f"vertex {v.name}: the loop leaves the region")
@@ -465,11 +481,34 @@ def _scaled(Om, ky):
     return out
 
 
+def _box_screen(ctrl: DiscreteController, boxes, region: Region, per_box: int = 2):
+    """Screen the loop over each box's points at every gear slope (batched eigenvalues,
+    :class:`~robustdesign.analysis.robust.BoxLoop`).
+
+    Returns ``(worst, violators)``: per box name its worst ``(max |z| / r, point,
+    segment)``, and the members to add as vertices: for each box the worst
+    violating point of each gear slope (``max |z| / r >= 1``), the ``per_box``
+    worst of those (a box is screened with ``region.center == 0``).
+    """
+    from ...analysis.robust import BoxLoop
+
+    worst, add = {}, []
+    for box, points in boxes:
+        ratio = BoxLoop(ctrl, box).radii(points)[0] / region.radius
+        i, seg = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+        worst[box.name] = (float(ratio[i, seg]), points[i], int(seg))
+        per_slope = [(float(ratio[:, s].max()), int(np.argmax(ratio[:, s])), s)
+                     for s in range(ratio.shape[1]) if ratio[:, s].max() >= 1]
+        for _, i, s in sorted(per_slope, key=lambda t: -t[0])[:per_box]:
+            add.append(box.members(points[i])[s])
+    return worst, add
+
+
 def fixed_order(family: PlantFamily, initial: DiscreteController, region: Region,
                 vertices: list[str] | None = None, order: int | None = None,
                 bench: Benchmark | None = None, stability_checks: bool = True,
                 weights: tuple[float, float] = (1e3, 1.0), iters: int = 8,
-                tol: float = 2e-3, rounds: int = 3, solver: str = DEFAULT_SOLVER,
+                tol: float = 2e-3, rounds: int = 3, boxes=(), solver: str = DEFAULT_SOLVER,
                 name: str = "LMI fixed order", verbose=True) -> FixedOrderResult:
     """Fixed-order robust controller: region + H2 on vertices (module docstring, (b)).
 
@@ -500,6 +539,12 @@ def fixed_order(family: PlantFamily, initial: DiscreteController, region: Region
         Iterations per phase; stop phase 2 when mu improves by less than ``tol``.
     rounds : int
         Cutting-plane rounds.
+    boxes : sequence of (UncertaintyBox, ndarray)
+        Boxes and points of each (normalized coordinates, e.g. ``box.corners()``)
+        on which the region is screened after each round, at every gear slope;
+        the worst violating points (:func:`_box_screen`) become vertices with the
+        region and no H2 bound (box vertices), and the problem is solved again.
+        Needs ``region.center == 0``.
     solver : str
         cvxpy SDP solver (default Clarabel; :class:`SolverError` if missing).
     name : str
@@ -540,6 +585,9 @@ def fixed_order(family: PlantFamily, initial: DiscreteController, region: Region
     if order is not None and order != initial.order:
         raise ValueError(f"order {order} given but the initial controller has order "
                          f"{initial.order}; reduce it to the design order first")
+    if len(boxes) and region.center != 0:
+        raise ValueError(f"a box is screened on |z| < r only; the region has center "
+                         f"{region.center:g}")
     Om0, nk = _omega_from_controller(initial)
     ky = np.maximum(np.abs(Om0[nk, nk:]), 1e-12)
     names = list(vertices) if vertices is not None else [
@@ -555,11 +603,14 @@ def fixed_order(family: PlantFamily, initial: DiscreteController, region: Region
                               performance=False, weights=weights, sigma=sigma),
                       _vertex(m, nk, ky, Om, delay=bench.requirements.delay_test_samples,
                               performance=False, weights=weights, sigma=sigma)]
-    history, seconds = [], 0.0
+    history, seconds, box_members, box_worst = [], 0.0, [], {}
     for rnd in range(rounds):
-        verts = [_vertex(family[nm], nk, ky, Om, weights=weights, sigma=sigma)
-                 for nm in names] + extra
-        log(f"round {rnd}: {len(names)} vertices + {len(extra)} stability-only")
+        verts = ([_vertex(family[nm], nk, ky, Om, weights=weights, sigma=sigma)
+                  for nm in names]
+                 + [_vertex(m, nk, ky, Om, performance=False, in_region=True,
+                            weights=weights, sigma=sigma) for m in box_members] + extra)
+        log(f"round {rnd}: {len(names)} vertices + {len(box_members)} box vertices + "
+            f"{len(extra)} stability-only")
         Om, reached, sec, _ = _phase1(verts, region, Om, iters, solver, log, history)
         seconds += sec
         if not reached < 1:
@@ -576,12 +627,21 @@ def fixed_order(family: PlantFamily, initial: DiscreteController, region: Region
                   for k, p in poles.items()}
         outside = [k for k, r in sorted(radius.items(), key=lambda kv: -kv[1]) if r >= 1]
         log(f"  verified on {len(family)} members: {len(outside)} outside the region")
-        if not outside:
+        box_worst, add = _box_screen(ctrl, boxes, region) if len(boxes) else ({}, [])
+        for b, (r, _, seg) in box_worst.items():
+            log(f"  box {b}: worst screened max |z| / r = {r:.6f} (gear segment {seg})")
+        if add:
+            log(f"  {len(add)} box vertices added: " + "; ".join(m.name for m in add))
+        if not outside and not add:
             break
-        names.append(outside[0])
-    info = {"order": ctrl.order, "vertices": len(names), "mu (H2 bound)": mu,
-            "max member |z-c|/r": max(radius.values()), "solver time [s]": seconds,
-            "convex steps": len(history)}
-    status = "feasible" if not outside else "region violated on some members"
+        if outside:
+            names.append(outside[0])
+        box_members += add
+    info = {"order": ctrl.order, "vertices": len(names), "box vertices": len(box_members),
+            "mu (H2 bound)": mu, "max member |z-c|/r": max(radius.values()),
+            **{f"box {b} max |z|/r": v[0] for b, v in box_worst.items()},
+            "solver time [s]": seconds, "convex steps": len(history)}
+    status = ("feasible" if not outside and all(v[0] < 1 for v in box_worst.values())
+              else "region violated on some members")
     return FixedOrderResult("lmi", ctrl, info, status, region, mu, history, verts, certs,
-                            Om, radius, poles)
+                            Om, radius, poles, box_worst, tuple(b for b, _ in boxes))

@@ -23,8 +23,11 @@ __all__ = ["Region", "STABLE", "Vertex"]
 class Vertex:
     """One closed-loop vertex: ``A_cl = A0 + B0 Omega C0`` and its H2 channel.
 
-    ``performance`` is False for stability-only vertices (the loop-gain and
-    delay tests), which get the unit disk instead of the design region.
+    ``performance`` is False for the vertices without an H2 bound: the
+    stability-only vertices (the loop-gain and delay tests), which get the
+    unit disk instead of the design region, and the box vertices of
+    :func:`~robustdesign.design.lmi.fixed_order.fixed_order` (``in_region``
+    True: the design region, no H2 bound).
     """
 
     name: str
@@ -36,12 +39,19 @@ class Vertex:
     Dzu: np.ndarray
     Dyw: np.ndarray
     performance: bool = True
+    in_region: bool = False
+
+    def pole_region(self, region: "Region") -> "Region":
+        """The region this vertex's poles must lie in: ``region``, or the unit disk
+        (:data:`STABLE`) for a stability-only vertex."""
+        return region if (self.performance or self.in_region) else STABLE
 
     def transformed(self, L: np.ndarray) -> "Vertex":
         """The same vertex in the state coordinates ``x = L x~`` (Omega unchanged)."""
         Li = np.linalg.inv(L)
         return Vertex(self.name, Li @ self.A0 @ L, Li @ self.B0, self.C0 @ L, Li @ self.Bw,
-                      self.Cz @ L, self.Dzu, self.Dyw, self.performance)
+                      self.Cz @ L, self.Dzu, self.Dyw, self.performance,
+                      self.in_region)
 
     def closed_loop(self, Om):
         """``(A, B, C, D)`` of the loop; affine in ``Om`` (numpy or cvxpy)."""
@@ -62,7 +72,7 @@ def _loop_scaling(A, Bu, Cy, Om) -> np.ndarray:
 
 
 def _vertex(member: FamilyMember, nk: int, ky: np.ndarray, Om_ref=None, gain: float = 1.0,
-            delay: int | None = None, performance: bool = True,
+            delay: int | None = None, performance: bool = True, in_region: bool = False,
             weights=(1e3, 1.0), sigma: float = 1e-4) -> Vertex:
     """Augmented plant ``[x; delay line; xi]`` of one member, measured ``[e; xi] * ky``."""
     d = member.delay if delay is None else int(delay)
@@ -94,7 +104,7 @@ def _vertex(member: FamilyMember, nk: int, ky: np.ndarray, Om_ref=None, gain: fl
     Dzu[1, nk] = weights[1] * gain
     name = (m.name + (f" x{gain:g}" if gain != 1.0 else "")
             + (f" delay {d}" if d != member.delay else ""))
-    return Vertex(name, A0, B0, C0, Bw, Czl, Dzu, Dyw, performance)
+    return Vertex(name, A0, B0, C0, Bw, Czl, Dzu, Dyw, performance, in_region)
 
 
 @dataclass(frozen=True)

@@ -196,3 +196,70 @@ def _selector():
     F = np.zeros((3, 3))
     F[2, 2] = 1.0
     return F
+
+
+# -- the box promise of the shipped C2 -----------------------------------------------------
+def test_shipped_c2_holds_on_the_weakly_damped_faces_of_the_m2_box():
+    """The shipped hinf C2 on the M2 box's weakly damped face, checked afresh.
+
+    Independent of the box search (its batched ZOH and eigenvalue path):
+    every model is built by ``Plant.from_factors`` and ``FamilyMember`` and its
+    loop's poles computed by :meth:`FamilyMember.closed_loop_poles`.  The
+    points: every damper and friction at its lower end (0.5, the face where
+    the search finds the worst loops), k1 at 0.7, 1 and 1.3, and every corner
+    of the other six factors (Jm, Ja1-3, k2, k3): 192 models, every gear
+    slope.  The design promises a radius at most 0.9997 over the whole box.
+    """
+    import itertools
+    from pathlib import Path
+
+    from robustdesign import load_benchmark, load_controller
+    from robustdesign.analysis.uncertainty import UncertaintyBox
+
+    bench = load_benchmark()
+    c2 = load_controller(Path(__file__).resolve().parents[1] / "designs" / "controllers"
+                         / "hinf_C2.json")
+    box = UncertaintyBox.from_benchmark(bench, "M2")
+    lo, hi = dict(zip(box.names, box.lower)), dict(zip(box.names, box.upper))
+    free = ("Jm", "Ja1", "Ja2", "Ja3", "k2", "k3")
+    worst = 0.0
+    for k1 in (lo["k1"], 1.0, hi["k1"]):
+        for ends in itertools.product((0, 1), repeat=len(free)):
+            f = {n: lo[n] for n in ("d1", "d2", "d3", "fm", "fa")}
+            f.update({n: (lo, hi)[e][n] for n, e in zip(free, ends)}, k1=k1)
+            for m in box.members(box.coordinates(f)):
+                worst = max(worst, float(np.abs(m.closed_loop_poles(c2)).max()))
+    assert 0.99 < worst <= 0.9997
+
+
+def test_box_design_raises_when_no_order_holds(member):
+    """A box target no design can reach: the adversarial loop gives up with the reason."""
+    from robustdesign.design.hinf import HinfDesign, design_hinf
+
+    fam = PlantFamily.from_benchmark(sets=("nom",))
+    quick = HinfDesign("C1", member.name, spec(), reduce=False, box="M1", box_radius=0.99,
+                       box_samples=0, box_rounds=2)
+    with pytest.raises(HinfError, match="no order of the design holds on box M1"):
+        design_hinf(fam, quick)
+
+
+def test_box_round_check_is_an_independent_recomputation():
+    """BoxRound.check recomputes the worst loop's radius; a false target fails."""
+    from pathlib import Path
+
+    from robustdesign import load_controller
+    from robustdesign.design.hinf import BoxRound
+
+    c2 = load_controller(Path(__file__).resolve().parents[1] / "designs" / "controllers"
+                         / "hinf_C2.json")
+    corner = {"Jm": 0.9, "Ja1": 0.7, "Ja2": 0.7, "Ja3": 0.7, "k1": 1.3, "k2": 1.3, "k3": 1.3,
+              "d1": 0.5, "d2": 0.5, "d3": 0.5, "fm": 0.5, "fa": 0.5}
+    rnd = BoxRound(c2.order, 0.0, 130.0, corner, "M2")
+    ok, lie = rnd.check(c2, 0.9997), rnd.check(c2, 0.999)
+    assert ok.ok and not lie.ok and ok.value == lie.value
+    from robustdesign.analysis.robust import BoxLoop
+    from robustdesign.analysis.uncertainty import UncertaintyBox
+
+    box = UncertaintyBox.from_benchmark(set="M2")      # the search's batched path agrees
+    r, _ = BoxLoop(c2, box).radii(box.coordinates(corner))
+    assert ok.value == pytest.approx(r.max(), abs=1e-9)

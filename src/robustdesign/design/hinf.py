@@ -81,7 +81,7 @@ from .result import (Check, DesignBound, DesignError, DesignResult, Verification
 from .weights import WeightError, check_weight
 
 __all__ = ["HinfError", "MixedSensitivitySpec", "HinfResult", "hinf_mixsyn",
-           "generalized_plant", "hinfsyn", "closed_loop", "w_plane", "HinfDesign",
+           "generalized_plant", "hinfsyn", "closed_loop", "w_plane", "HinfDesign", "BoxRound",
            "design_hinf", "METHOD"]
 
 
@@ -418,7 +418,9 @@ class HinfResult(DesignResult):
     ``gamma_opt``, ``gamma``, ``omega`` and ``weighted`` (the largest
     singular value of the unshifted weighted closed loop on the grid
     ``omega``, rad/s, true frequencies), ``reduction`` (``convert.Reduction``
-    or None).
+    or None), ``box_rounds`` (the :class:`BoxRound` of each round of a design
+    for an uncertainty box, :func:`design_hinf`; empty otherwise) and
+    ``box_target`` (the radius those rounds had to reach).
     """
 
     full: DiscreteController = None
@@ -431,6 +433,8 @@ class HinfResult(DesignResult):
     omega: np.ndarray = field(default=None, repr=False)
     weighted: np.ndarray = field(default=None, repr=False)
     reduction: object = None
+    box_rounds: tuple = ()
+    box_target: float = math.nan
 
     @property
     def bound(self) -> DesignBound:
@@ -465,6 +469,8 @@ class HinfResult(DesignResult):
         checks += stability_checks(self.controller, family, self.designed_for)
         if self.reduction is not None:
             checks.append(reduction_check(self.reduction))
+        if self.box_rounds:
+            checks.append(self.box_rounds[-1].check(self.controller, self.box_target))
         return Verification(self.method, tuple(checks))
 
     def plot(self, fig=None):
@@ -560,6 +566,60 @@ def hinf_mixsyn(member: FamilyMember, spec: MixedSensitivitySpec, order: int | N
 
 # -- the registered method --------------------------------------------------------------
 @dataclass(frozen=True)
+class BoxRound:
+    """One round of a design for an uncertainty box (:func:`design_hinf`).
+
+    Attributes
+    ----------
+    order : int
+        Order of the controller the round chose.
+    radius : float
+        The largest closed-loop spectral radius the box search
+        (:func:`robustdesign.analysis.robust.robust_stability`) found for it.
+    k1 : float
+        Gear slope (Nm/rad) of that worst loop.
+    factors : dict
+        The worst point's factors.
+    box : str
+        The box's name (``[uncertainty]`` of the definition).
+
+    Examples
+    --------
+    >>> from robustdesign import reference_pid
+    >>> b = BoxRound(2, 0.99, 100.0, {"k1": 1.0}, "M1")    # the nominal point of M1
+    >>> c = b.check(reference_pid(), 1.0)                  # stable, lightly damped
+    >>> c.ok, bool(0.999 < c.value < 1)
+    (True, True)
+    """
+
+    order: int
+    radius: float
+    k1: float
+    factors: dict
+    box: str
+
+    def __str__(self) -> str:
+        where = " ".join(f"{k}={v:.3f}" for k, v in self.factors.items())
+        return (f"order {self.order}: worst radius {self.radius:.6f} over box {self.box} at "
+                f"k1 = {self.k1:.4g} Nm/rad ({where})")
+
+    def check(self, ctrl: DiscreteController, target: float, bench=None) -> Check:
+        """The worst point's loops re-checked: poles of every gear slope, computed afresh.
+
+        :meth:`UncertaintyBox.members` builds the point's sampled models and
+        :meth:`FamilyMember.closed_loop_poles` their loops (not the batched
+        path of the box search).
+        """
+        from ..analysis.uncertainty import UncertaintyBox
+
+        box = UncertaintyBox.from_benchmark(bench, self.box)
+        point = box.coordinates(self.factors)
+        r = max(float(np.abs(m.closed_loop_poles(ctrl)).max()) for m in box.members(point))
+        return Check(f"closed-loop radius at the worst point found in box {self.box}", r,
+                     target, r <= target)
+
+
+@dataclass(frozen=True)
 class HinfDesign:
     """Spec of the registered method ``hinf``.
 
@@ -573,12 +633,27 @@ class HinfDesign:
         Reduce to the lowest order that meets every requirement on the
         evaluator and keeps the worst Ms within 10 %
         (:func:`robustdesign.design.reduction.reduce_to_requirements`).
+    box : str or None
+        An uncertainty box of the definition (``"M1"``, ``"M2"``) the
+        controller must hold on: see :func:`design_hinf`.
+    box_radius : float
+        The largest closed-loop spectral radius allowed over the box (below
+        1: a margin for the points no search has seen).
+    box_samples : int
+        Sobol' points of the box on top of its corners, for the order's
+        acceptance (seed 0) and for each round's search (seed 1).
+    box_rounds : int
+        Rounds of the adversarial loop at most.
     """
 
     target: str
     member: str
     weights: MixedSensitivitySpec
     reduce: bool = True
+    box: str | None = None
+    box_radius: float = 0.9997
+    box_samples: int = 256
+    box_rounds: int = 4
 
 
 def design_hinf(family, spec: HinfDesign, *, partner=None, bench=None,
@@ -587,7 +662,8 @@ def design_hinf(family, spec: HinfDesign, *, partner=None, bench=None,
 
     The registered entry point (:mod:`robustdesign.design.method`).  The
     loop is promised stable on the design member, and with ``reduce`` on
-    every member of the target's set.
+    every member of the target's set.  With ``spec.box``, the controller
+    must also hold on that uncertainty box: :func:`_design_for_box`.
     """
     from .reduction import reduce_to_requirements
 
@@ -596,7 +672,10 @@ def design_hinf(family, spec: HinfDesign, *, partner=None, bench=None,
     def make(order=None):
         return hinf_mixsyn(member, spec.weights, order=order, name=f"hinf {spec.target}")
 
-    if spec.reduce:
+    if spec.box is not None:
+        res = _design_for_box(make, family, spec, partner, bench, progress)
+        members = tuple(m.name for m in target_members(family, spec.target))
+    elif spec.reduce:
         res = reduce_to_requirements(make, family, spec.target, partner, bench, progress)
         members = tuple(m.name for m in target_members(family, spec.target))
     else:
@@ -604,20 +683,103 @@ def design_hinf(family, spec: HinfDesign, *, partner=None, bench=None,
     return replace(res, designed_for=members)
 
 
+def _design_for_box(make, family, spec: HinfDesign, partner, bench, progress) -> HinfResult:
+    """The lowest order that meets every requirement and holds on ``spec.box``.
+
+    An adversarial loop over the reduction (Calafiore & Campi's scenario
+    approach with the scenarios found by a worst-case search, *IEEE TAC*
+    51(5), 2006, in its simplest form): the accepted order must meet every
+    requirement on the evaluator (as :func:`reduce_to_requirements`) and keep
+    the closed-loop spectral radius at or below ``spec.box_radius`` on the
+    scenarios: the box's corners and ``box_samples`` Sobol' points (seed 0),
+    at every gear slope.  The box search of
+    :func:`robustdesign.analysis.robust.robust_stability` (its own Sobol'
+    sample, seed 1, and local optimization from the worst points) then looks
+    for a worse point; if it finds one above the limit, that point joins
+    the scenarios and the order is chosen again.  Deterministic: fixed seeds,
+    no clock.  Raises :class:`HinfError` when no order (the full one
+    included) holds after ``box_rounds`` rounds: the weights must change.
+    """
+    from ..analysis.robust import BoxLoop, robust_stability
+    from ..analysis.uncertainty import UncertaintyBox
+    from ..benchmark import load_benchmark
+    from ..evaluation import Evaluator
+    from .reduction import lowest_order, requirements_met
+
+    bench = bench if bench is not None else load_benchmark()
+    box = UncertaintyBox.from_benchmark(bench, spec.box)
+    if not (0 < spec.box_radius <= 1) or spec.box_samples < 0 or spec.box_rounds < 1:
+        raise HinfError(f"box design needs 0 < box_radius <= 1, box_samples >= 0 and "
+                        f"box_rounds >= 1, got {spec.box_radius!r}, {spec.box_samples!r}, "
+                        f"{spec.box_rounds!r}")
+    scenarios = [box.corners()] + ([box.sample(spec.box_samples, seed=0)]
+                                   if spec.box_samples else [])
+    evaluator = Evaluator(bench, keep_signals=False)
+    chosen = {} if partner is None else {"C1": partner.controller}
+
+    def holds(ctrl):
+        r, _ = BoxLoop(ctrl, box).radii(np.vstack(scenarios))
+        return float(r.max()) <= spec.box_radius
+
+    def accept(ctrl):
+        return requirements_met(evaluator, spec.target, ctrl, chosen) and holds(ctrl)
+
+    full = make(None)
+    if progress:
+        progress(str(full))
+    members = target_members(family, spec.target)
+    rounds = []
+    for _ in range(spec.box_rounds):
+        res = lowest_order(make, full, members, accept) if spec.reduce else full
+        if res is full and not accept(full.controller):
+            break
+        found = robust_stability(res.controller, box, samples=spec.box_samples, seed=1,
+                                 margins=False, certify=False).worst["radius"]
+        rounds.append(BoxRound(res.controller.order, float(found.value), float(found.k1),
+                               dict(found.factors), box.name))
+        if progress:
+            progress(f"{spec.target}: box round {len(rounds)}: {rounds[-1]}")
+        if found.value <= spec.box_radius:
+            info = dict(res.info, **{f"box {box.name} round {i + 1}": str(b)
+                                     for i, b in enumerate(rounds)})
+            return replace(res, info=info, box_rounds=tuple(rounds),
+                           box_target=float(spec.box_radius))
+        scenarios.append(np.atleast_2d(found.point))
+    raise HinfError(f"no order of the design holds on box {box.name} with radius <= "
+                    f"{spec.box_radius} and meets every requirement after {len(rounds)} "
+                    f"round(s) ({'; '.join(map(str, rounds)) or 'the full order fails'}): "
+                    f"change the weights")
+
+
 def _defaults() -> dict:
     """The shipped designs' weights.
 
-    Found by a Nelder-Mead search of V (C1: V_nom; C2: V1 + 0.3 V2; requirements
-    as penalties, the closed-loop spectral radii over the family as the penalty
-    while unstable, and a penalty on the worst Ms above 3 (C1) or 4 (C2)) over
-    the weights on the evaluator.  C2 as C1, on a stiffer design member with a
-    wider k1 channel.  In both, the weight on the motor angle with the noise
-    input (Wn) bounds T by gamma / |W_T| (robust stability against
-    multiplicative uncertainty at the measurement, S&P 2005 eq. 7.33).
+    C1: found by a Nelder-Mead search of V_nom (requirements as penalties,
+    the closed-loop spectral radii over the family as the penalty while
+    unstable, and a penalty on the worst Ms above 3) over the weights on the
+    evaluator.  The weight on the motor angle with the noise input (Wn)
+    bounds T by gamma / |W_T| (robust stability against multiplicative
+    uncertainty at the measurement, S&P 2005 eq. 7.33).
+
+    C2: designed for the M2 box (``box="M2"``, :func:`_design_for_box`).  Its
+    weights came from a Nelder-Mead search of ``V1 + 0.3 V2`` from the
+    previous C2 weights, with every requirement on the listed models and
+    the worst closed-loop spectral radius over the M2 box's corners and 256
+    Sobol' points (seed 0) above 0.99965 as penalties: a lag performance
+    weight ``Wp = kp (s + M wb)/(s + wb)`` on the tool (low-frequency gain
+    ``M kp`` against the motor torque's steps and pulses) and a smaller
+    prescribed degree of stability sigma than C1's.  The search moved the
+    T weight's crossover down (48 rad/s, below the arm's first resonance) and
+    its high-frequency gain up: the loop rolls off before the resonances
+    that the stiff, weakly damped corner of the box moves.
     """
+    import control
     from control import series
 
     from .weights import constant, high_pass
+
+    def lag(kp, zero, pole):
+        return control.ss(control.tf([kp, kp * zero], [1.0, pole]))
 
     return {
         "C1": HinfDesign("C1", "nom / k1=58.35", MixedSensitivitySpec(
@@ -625,9 +787,10 @@ def _defaults() -> dict:
             shift=2.633, stiffness_radius=34.01, Wn=6.808e-4,
             Wt=series(constant(1 / 6.808e-4), high_pass(0.134, 661.3, 51.5)))),
         "C2": HinfDesign("C2", "nom / k1=79.17", MixedSensitivitySpec(
-            Wp=constant(1.191), Wu=high_pass(0.1327, 63.21, 7.112), integral=2.542 + 1.0,
-            shift=2.542, stiffness_radius=58.26, Wn=3.73e-4,
-            Wt=series(constant(1 / 3.73e-4), high_pass(0.07444, 97.72, 44.82)))),
+            Wp=lag(7.909, 52.57, 4.944), Wu=high_pass(0.1327, 63.21, 7.112),
+            integral=4.845, shift=3.397, stiffness_radius=58.26, Wn=3.73e-4,
+            Wt=series(constant(1 / 3.73e-4), high_pass(0.07444, 47.99, 57.86))),
+            box="M2", box_radius=0.9997),
     }
 
 

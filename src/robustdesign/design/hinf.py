@@ -752,12 +752,43 @@ def _design_for_box(make, family, spec: HinfDesign, partner, bench, progress) ->
 
 
 def _defaults() -> dict:
-    """The shipped designs' weights.
+    """The nominal-model specs: hinf's designs before they were made for the box.
+
+    Not the registered defaults (those are :func:`_box_defaults`): the mu
+    design (:mod:`.mu.synthesis`) scales these weights, so they stay as they
+    were, and the contract test's quick spec is C1's.  Found by a
+    Nelder-Mead search of V (C1: V_nom; C2: V1 + 0.3 V2; requirements
+    as penalties, the closed-loop spectral radii over the family as the penalty
+    while unstable, and a penalty on the worst Ms above 3 (C1) or 4 (C2)) over
+    the weights on the evaluator.  C2 as C1, on a stiffer design member with a
+    wider k1 channel.  In both, the weight on the motor angle with the noise
+    input (Wn) bounds T by gamma / |W_T| (robust stability against
+    multiplicative uncertainty at the measurement, S&P 2005 eq. 7.33).
+    """
+    from control import series
+
+    from .weights import constant, high_pass
+
+    return {
+        "C1": HinfDesign("C1", "nom / k1=58.35", MixedSensitivitySpec(
+            Wp=constant(1.209), Wu=high_pass(0.1299, 38.02, 7.771), integral=2.633 + 1.0,
+            shift=2.633, stiffness_radius=34.01, Wn=6.808e-4,
+            Wt=series(constant(1 / 6.808e-4), high_pass(0.134, 661.3, 51.5)))),
+        "C2": HinfDesign("C2", "nom / k1=79.17", MixedSensitivitySpec(
+            Wp=constant(1.191), Wu=high_pass(0.1327, 63.21, 7.112), integral=2.542 + 1.0,
+            shift=2.542, stiffness_radius=58.26, Wn=3.73e-4,
+            Wt=series(constant(1 / 3.73e-4), high_pass(0.07444, 97.72, 44.82)))),
+    }
+
+
+def _box_defaults() -> dict:
+    """The shipped designs' specs (the registered defaults).
 
     C1: found by a Nelder-Mead search of V_nom (requirements as penalties,
     the closed-loop spectral radii over the family as the penalty while
     unstable, and a penalty on the worst Ms above 3) over the weights on the
-    evaluator.  The weight on the motor angle with the noise input (Wn)
+    evaluator, then a second one from there with the lag ``Wp`` below
+    (V_nom 71.4 -> 70.3).  The weight on the motor angle with the noise input (Wn)
     bounds T by gamma / |W_T| (robust stability against multiplicative
     uncertainty at the measurement, S&P 2005 eq. 7.33).
 
@@ -783,9 +814,9 @@ def _defaults() -> dict:
 
     return {
         "C1": HinfDesign("C1", "nom / k1=58.35", MixedSensitivitySpec(
-            Wp=constant(1.209), Wu=high_pass(0.1299, 38.02, 7.771), integral=2.633 + 1.0,
-            shift=2.633, stiffness_radius=34.01, Wn=6.808e-4,
-            Wt=series(constant(1 / 6.808e-4), high_pass(0.134, 661.3, 51.5)))),
+            Wp=lag(0.6494, 8.759, 4.503), Wu=high_pass(0.1299, 38.02, 7.771), integral=4.726,
+            shift=3.595, stiffness_radius=34.01, Wn=6.808e-4,
+            Wt=series(constant(1 / 6.808e-4), high_pass(0.134, 2507.0, 25.53)))),
         "C2": HinfDesign("C2", "nom / k1=79.17", MixedSensitivitySpec(
             Wp=lag(7.909, 52.57, 4.944), Wu=high_pass(0.1327, 63.21, 7.112),
             integral=4.845, shift=3.397, stiffness_radius=58.26, Wn=3.73e-4,
@@ -795,5 +826,5 @@ def _defaults() -> dict:
 
 
 METHOD = Method("hinf", "mixed-sensitivity H-infinity (SB10AD in the w-plane), reduced order",
-                HinfDesign, design_hinf, _defaults,
+                HinfDesign, design_hinf, _box_defaults,
                 lambda: replace(_defaults()["C1"], reduce=False))

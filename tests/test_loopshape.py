@@ -136,3 +136,4 @@ def test_bad_input(family):
 def test_unstable_loop_has_zero_margin():
     assert coprime_margin(control.tf([1.0], [1.0, 0.0]), 1.0) == 0.0   # positive feedback
     assert coprime_margin(control.tf([1.0], [1.0, 0.0]), -1.0) == pytest.approx(2 ** -0.5)
+

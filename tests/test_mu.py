@@ -268,3 +268,21 @@ def test_fit_with_a_shift_keeps_poles_and_zeros_left_of_it():
     assert np.isfinite(f.rms_log_error)
     assert f.magnitude(w) == pytest.approx(np.abs(np.polyval(f.num, 1j * w)
                                                   / np.polyval(f.den, 1j * w)))
+
+
+def test_kept_bound_is_monotone_and_the_k_steps_beat_their_incumbents(distillation_dk):
+    """What the D-K iteration guarantees (dk module docstring), on the S&P 8.12.4 run."""
+    r = distillation_dk
+    # the previous controller is feasible for each K-step: gamma_opt <= its norm there
+    assert np.isnan(r.steps[0].incumbent_peak)
+    for step in r.steps[1:]:
+        assert step.gamma_opt <= step.incumbent_peak * 1.001
+    assert r.k_step_monotone
+    assert r.bound_per_iteration == r.mu_per_iteration          # monotone here
+    assert r.monotone_note.startswith("mu upper bound non-increasing")
+    # the same steps in reverse order: the raw bound rises, the kept one does not
+    rev = replace(r, steps=r.steps[::-1], best=0)
+    kept = rev.bound_per_iteration
+    assert not rev.monotone and kept == [rev.mu_per_iteration[0]] * len(kept)
+    assert rev.monotone_note.startswith("mu upper bound not monotone")
+    assert "fitted rational scales" in rev.monotone_note

@@ -33,6 +33,13 @@ def test_quick_design_stabilizes_the_box_it_was_designed_for(quick, bench):
     # the D-K record: one bound per iteration; the reported bound is the best one
     assert len(quick.dk.mu_per_iteration) == 2
     assert quick.dk.bound == min(quick.dk.mu_per_iteration)
+    # the kept bound never rises; the K-steps beat their incumbents; the note names the
+    # reasons the raw bound need not fall (here: the shifted K-step problem)
+    kept = quick.dk.bound_per_iteration
+    assert kept[-1] == quick.dk.bound and all(b <= a for a, b in zip(kept, kept[1:]))
+    assert quick.dk.k_step_monotone
+    assert "shifted by sigma = 2.6 rad/s" in quick.dk.monotone_note
+    assert quick.info["mu of the kept controller per iteration"].endswith(f"{kept[-1]:.4g}")
     assert quick.verify()
     # independent: the robust-stability mu (mixed, discrete loop, refined grid) of the
     # shipped controller over its own box is at most the robust-performance bound
@@ -65,21 +72,18 @@ def test_bad_inputs(bench):
             _spec().weights, Wu=control.ss(1 / (s + 10)))))
 
 
-def test_shipped_c1_is_reproduced_by_its_script(bench):
-    """designs/mu.py's C1 spec, designed again and truncated to the shipped order."""
-    import importlib.util
+def test_shipped_c1_is_reproduced_by_its_spec(bench):
+    """The registered C1 spec (what designs/mu.py runs), designed again at the shipped order."""
     from pathlib import Path
 
     from robustdesign.controller import load_controller
+    from robustdesign.design import registry
 
-    root = Path(__file__).resolve().parents[1]
-    path = root / "designs" / "controllers" / "mu_C1.json"
+    path = Path(__file__).resolve().parents[1] / "designs" / "controllers" / "mu_C1.json"
     if not path.exists():
         pytest.skip("mu_C1.json is not shipped")
-    spec_mod = importlib.util.spec_from_file_location("mu_script", root / "designs" / "mu.py")
-    mod = importlib.util.module_from_spec(spec_mod)
-    spec_mod.loader.exec_module(mod)
     shipped = load_controller(path)
-    fresh = mu_synthesis(bench, mod.specs(bench)["C1"], order=shipped.order, name="mu C1")
+    spec = registry.get("mu").defaults()["C1"].spec
+    fresh = mu_synthesis(bench, spec, order=shipped.order, name="mu C1")
     assert np.allclose(fresh.controller.freqresp([1.0, 100.0, 3000.0]),
                        shipped.freqresp([1.0, 100.0, 3000.0]), rtol=1e-8)

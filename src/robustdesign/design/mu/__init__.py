@@ -7,6 +7,7 @@
 ``analysis``   ``mu_analysis`` of an N-Delta loop on a frequency grid -> ``MuAnalysis``
 ``scales``     ``fit_scale``: stable minimum-phase rational D scales (the D-step)
 ``dk``         ``UncertainPlant`` (the w/u -> z/y partition), ``dk_iteration`` -> ``DKResult``
+``weights``    the mu design's own performance weights, ``HinfStart`` (the C2 scales' start)
 =============  ==========================================================================
 """
 from .analysis import MuAnalysis, frequency_response, mu_analysis, refined_grid

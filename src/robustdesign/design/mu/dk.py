@@ -32,13 +32,22 @@ D-K iteration (Doyle 1985; S&P 2005, section 8.12.1; Zhou, Doyle & Glover
    of the chosen order (:func:`.scales.fit_scale`), the performance block's
    scale normalized to 1.
 
-The mu upper bound would be non-increasing if each step were exact (the
-K-step minimizes the scaled norm that the previous D-step bounds); it is
-not guaranteed here, for two reasons said in each result: the fitted
-``d_i(s)`` only approximates the optimal scales (so the scaled norm the
-next K-step minimizes is not the previous bound), and the K-step is the
-central controller at ``factor x gamma_opt``, not the optimum.  The result
-keeps the iteration with the lowest bound.  Real blocks are treated as
+What is monotone.  The previous controller is a feasible point of each
+K-step's problem, so the K-step's optimal gamma is at most the previous
+controller's norm on the newly scaled plant (recorded per step as
+``incumbent_peak``, checked by :attr:`DKResult.k_step_monotone`).  The mu
+upper bound of the loop would be non-increasing too if each step were exact
+(the K-step minimizing the scaled norm that the previous D-step bounds); it
+is not guaranteed here, for reasons each result names
+(:attr:`DKResult.monotone_note`): the fitted ``d_i(s)`` only approximates the
+optimal scales (so the scaled norm the next K-step minimizes is not the
+previous bound); with a prescribed degree of stability the K-step minimizes
+the norm of the shifted plant, not the unshifted loop's that mu measures;
+the K-step is the central controller at ``factor x gamma_opt``, not the
+optimum; and started from another loop's scales, the first step is no
+``D = I`` H-infinity design.  The result keeps the iteration with the lowest
+bound, so the bound of the kept controller
+(:attr:`DKResult.bound_per_iteration`) is non-increasing by construction.  Real blocks are treated as
 complex in the iteration (D-K, not D-G-K: the G scales of real parameters
 are not absorbed), so its bound is the complex mu's, larger than or equal to
 the mixed real mu reported beside it (:attr:`DKResult.mixed`).
@@ -187,6 +196,12 @@ class DKStep:
         Orders of the scales the K-step used.
     fit_errors : tuple of float
         RMS log errors of the scale fits the K-step used (0 for the unit start).
+    incumbent_peak : float
+        The previous step's controller on the problem this K-step solves (its
+        scaled, shifted plant), peak over the grid: a feasible point of this
+        K-step, so ``gamma_opt <= incumbent_peak`` up to the grid and SB10AD's
+        bisection (the part of the iteration that is monotone by
+        construction); nan for the first step.
     """
 
     gamma_opt: float
@@ -196,6 +211,7 @@ class DKStep:
     K: object = field(repr=False)
     scale_orders: tuple = ()
     fit_errors: tuple = ()
+    incumbent_peak: float = math.nan
 
 
 @dataclass(frozen=True, eq=False)
@@ -211,6 +227,10 @@ class DKResult:
     mixed : MuAnalysis or None
         The best loop's mixed real/complex bound (real blocks real, G scales).
     omega : ndarray
+    shift, factor : float
+        The K-steps' prescribed degree of stability and gamma factor.
+    initial : bool
+        Whether the first step's scales came from another controller's loop.
     """
 
     plant: UncertainPlant
@@ -218,6 +238,9 @@ class DKResult:
     best: int
     mixed: MuAnalysis | None
     omega: np.ndarray = field(repr=False)
+    shift: float = 0.0
+    factor: float = 1.0
+    initial: bool = False
 
     @property
     def K(self):
@@ -266,6 +289,77 @@ class DKResult:
         m = self.mu_per_iteration
         return all(b <= a * (1 + 1e-9) for a, b in zip(m, m[1:]))
 
+    @property
+    def bound_per_iteration(self) -> list[float]:
+        """The bound of the controller kept after each iteration (the best so far).
+
+        Non-increasing by construction: an iteration whose loop has a larger
+        mu upper bound than an earlier one does not replace it (the result's
+        controller is :attr:`K`, the best step's).
+
+        Examples
+        --------
+        >>> b = _example_result().bound_per_iteration
+        >>> all(y <= x for x, y in zip(b, b[1:]))
+        True
+        """
+        return [float(v) for v in np.minimum.accumulate(self.mu_per_iteration)]
+
+    @property
+    def k_step_monotone(self) -> bool:
+        """Whether every K-step did at least as well as the controller it replaced.
+
+        ``gamma_opt <= incumbent_peak`` (1 % slack for the grid, on which
+        the incumbent's peak is a lower estimate of its norm, and SB10AD's
+        gamma bisection): what the method guarantees (:attr:`monotone_note`).
+
+        Examples
+        --------
+        >>> _example_result().k_step_monotone
+        True
+        """
+        return all(s.gamma_opt <= 1.01 * s.incumbent_peak for s in self.steps[1:])
+
+    @property
+    def monotone_note(self) -> str:
+        """Why the mu bound per iteration is or is not non-increasing, for this run.
+
+        The D-K iteration guarantees only that each K-step's optimal gamma is
+        at most the previous controller's norm on the same scaled problem
+        (:attr:`k_step_monotone`).  The mu upper bound of the unshifted loop
+        would follow if the D-step were exact and the K-step optimal on the
+        problem mu measures; the reasons that fails in this run are named.
+
+        Examples
+        --------
+        >>> print(_example_result().monotone_note.split(";")[0])
+        mu upper bound non-increasing over the iterations
+        """
+        m = self.mu_per_iteration
+        head = ("mu upper bound non-increasing over the iterations" if self.monotone
+                else "mu upper bound not monotone (" + ", ".join(f"{v:.4g}" for v in m)
+                + "); the best so far is kept (" + ", ".join(
+                    f"{v:.4g}" for v in self.bound_per_iteration) + ")")
+        reasons = []
+        fe = max((max(s.fit_errors, default=0.0) for s in self.steps[1:]), default=0.0)
+        if len(self.steps) > 1 and fe > 0:
+            reasons.append(f"the K-steps minimize the norm with fitted rational scales "
+                           f"(largest rms log error {fe:.3g}), not with the previous "
+                           f"mu-step's optimal ones")
+        if self.shift:
+            reasons.append(f"each K-step minimizes the scaled norm of the plant shifted by "
+                           f"sigma = {self.shift:g} rad/s (the loop along Re s = -sigma), "
+                           f"while mu is of the unshifted loop")
+        if self.factor > 1:
+            reasons.append(f"the controller is the central one at {self.factor:g} x gamma_opt")
+        if self.initial:
+            reasons.append("the first step's scales are another controller's loop's")
+        guarantee = ("each K-step's gamma_opt is at most the previous controller's norm on "
+                     "its scaled problem" + ("" if self.k_step_monotone
+                                            else " [VIOLATED on the grid]"))
+        return "; ".join([head] + (["not guaranteed: " + "; ".join(reasons)] if reasons else [])
+                         + ["guaranteed: " + guarantee])
+
     def verify(self, omega=None) -> bool:
         """Recompute the best loop ``F_l(P, K)`` and its mu upper bound on a grid.
 
@@ -311,13 +405,16 @@ class DKResult:
         D-K iteration: 2 steps
         """
         lines = [f"D-K iteration: {len(self.steps)} steps",
-                 "  it  gamma_opt   gamma  scaled peak  mu upper  scale orders  fit rms(log)"]
-        for i, s in enumerate(self.steps, 1):
+                 "  it  incumbent  gamma_opt   gamma  scaled peak  mu upper  best so far"
+                 "  scale orders  fit rms(log)"]
+        for i, (s, b) in enumerate(zip(self.steps, self.bound_per_iteration), 1):
             fe = max(s.fit_errors, default=0.0)
-            lines.append(f"  {i:2d}  {s.gamma_opt:9.4g}  {s.gamma:6.4g}  {s.scaled_peak:11.4g}"
-                         f"  {s.mu.peak:8.4g}  {str(s.scale_orders):>12}  {fe:12.3g}")
+            lines.append(f"  {i:2d}  {s.incumbent_peak:9.4g}  {s.gamma_opt:9.4g}  {s.gamma:6.4g}"
+                         f"  {s.scaled_peak:11.4g}  {s.mu.peak:8.4g}  {b:11.4g}"
+                         f"  {_orders(s.scale_orders):>12}  {fe:12.3g}")
         lines.append(f"  best: iteration {self.best + 1}, mu upper bound {self.bound:.4g}"
                      f" (monotone: {self.monotone})")
+        lines.append("  " + self.monotone_note)
         if self.mixed is not None:
             lines.append(f"  mixed real/complex mu upper bound of the best loop: "
                          f"{self.mixed.peak:.4g}")
@@ -331,6 +428,12 @@ class DKResult:
         from ...plotting.mu import plot_dk
 
         return plot_dk(self, fig)
+
+
+def _orders(orders) -> str:
+    """Scale orders, compressed when all equal: ``13 x 0``."""
+    o = tuple(orders)
+    return f"{len(o)} x {o[0]}" if len(o) > 1 and len(set(o)) == 1 else str(o)
 
 
 def as_generalized(P, nmeas: int, ncon: int):
@@ -454,6 +557,10 @@ def dk_iteration(up: UncertainPlant, omega, iterations: int = 4, order=2,
     steps = []
     for it in range(iterations):
         Ps = scaled_plant(up, fits)
+        incumbent = math.nan
+        if steps:                       # the previous controller on this K-step's problem
+            incumbent = _sigma_peak(_shifted(Ps, shift).lft(_shifted(steps[-1].K, shift),
+                                                             up.ncon, up.nmeas), omega)
         K, g_opt, g = _k_step(_shifted(Ps, shift), factor, up)
         K = _shifted(K, -shift)
         N = up.closed_loop(K)
@@ -463,7 +570,7 @@ def dk_iteration(up: UncertainPlant, omega, iterations: int = 4, order=2,
         mu = mu_analysis(N, s_complex, omega, lower=False, name=f"iteration {it + 1}")
         steps.append(DKStep(g_opt, g, _sigma_peak(Ps.lft(K, up.ncon, up.nmeas), omega), mu, K,
                             tuple(f.order for f in fits),
-                            tuple(f.rms_log_error for f in fits)))
+                            tuple(f.rms_log_error for f in fits), incumbent))
         if it + 1 < iterations:
             d = mu.scales()
             wgt = (mu.upper / mu.peak) ** weight_power
@@ -474,7 +581,8 @@ def dk_iteration(up: UncertainPlant, omega, iterations: int = 4, order=2,
     if mixed and up.uncertainty.n_real:
         mixed_res = mu_analysis(up.closed_loop(steps[best].K), up.structure, omega,
                                 lower=True, name="best loop, mixed")
-    return DKResult(up, steps, best, mixed_res, omega)
+    return DKResult(up, steps, best, mixed_res, omega, float(shift), float(factor),
+                    initial is not None)
 
 
 def _example_plant() -> UncertainPlant:

@@ -256,6 +256,9 @@ def mu_synthesis(bench, spec: MuSpec, order: int | None = None, name: str = "mu"
             "factors": ", ".join(f.name for f in lft.factors),
             "loop gain tolerated (design)": spec.gain if spec.gain is not None else "-",
             "mu per iteration": ", ".join(f"{m:.4g}" for m in dk.mu_per_iteration),
+            "mu of the kept controller per iteration": ", ".join(
+                f"{m:.4g}" for m in dk.bound_per_iteration),
+            "monotone": dk.monotone_note,
             "robust performance mu (best)": dk.bound,
             "scale order": spec.order, "order (full)": full.order, "order": ctrl.order}
     return MuResult("mu", ctrl, info, dk=dk, full=full, lft=lft, spec=spec,
@@ -272,16 +275,15 @@ class MuDesign:
     spec : MuSpec
     order : int or None
         Balanced truncation of the controller (None: full order).
-    initial : {"hinf", None}
-        Start the D-K scales from the registered hinf design of the target
-        (for C2 the hinf pair is designed, as ``designs/hinf.py`` does, so the
-        start is the shipped ``hinf_C2``).
+    initial : HinfStart or None
+        An H-infinity design (:class:`.weights.HinfStart`) whose loop's scales
+        start the D-K iteration (None: unit scales).
     """
 
     target: str
     spec: MuSpec
     order: int | None = None
-    initial: str | None = None
+    initial: object = None
 
 
 def design_mu(family, spec: MuDesign, *, partner=None, bench=None, progress=None) -> MuResult:
@@ -303,43 +305,43 @@ def design_mu(family, spec: MuDesign, *, partner=None, bench=None, progress=None
     from ..method import target_members
 
     bench = bench or load_benchmark()
-    initial = None
-    if spec.initial == "hinf":
-        from ..registry import get
-
-        hinf = get("hinf")
-        specs = hinf.defaults()
-        c1 = hinf.design(family, specs["C1"], bench=bench) if spec.target == "C2" else None
-        initial = hinf.design(family, specs[spec.target], partner=c1, bench=bench).controller
+    initial = None if spec.initial is None else spec.initial.controller(bench)
     res = mu_synthesis(bench, spec.spec, order=spec.order, name=f"mu {spec.target}",
                        initial=initial)
     return _replace(res, designed_for=tuple(target_members(family, spec.target).names))
 
 
+#: The design gear slope of the LFT (Nm/rad), the middle of the gear curve's slopes.
+DESIGN_SLOPE = 58.35
+
+
 def _defaults() -> dict:
-    """The shipped designs' specs (``designs/mu.py``, with its reductions)."""
+    """The shipped designs' specs (``designs/mu.py``), weights of :mod:`.weights`.
+
+    * C1: two real parameters, the gear slope over the whole gear curve and
+      the loop gain (x2.5, the benchmark's gain check); three D-K iterations
+      from unit scales with first-order scales; order 10.
+    * C2: the twelve factors of the M2 box (``k1``: the gear curve times
+      M2's range) and the loop gain; one D-K iteration: the D-step fits
+      constant scales to :func:`.weights.c2_start`'s loop, the K-step designs
+      on them; order 8.  A second iteration lowers the complex-mu bound
+      (4.986 -> 4.702) but softens the loop (V1 96.8 -> 143.4, V2 103.6 ->
+      151.1): the robust performance level of the weighted problem is not the
+      benchmark's cost, and the first K-step is shipped.
+    """
     from ...benchmark.definition import load_benchmark
     from .four_mass import box_factors
-    from ..hinf import _defaults as hinf_defaults
+    from .weights import c1_weights, c2_start, c2_weights
 
     bench = load_benchmark()
-    lo, hi, base = min(bench.gear.slopes), max(bench.gear.slopes), 58.35
-
-    def scaled(w, alpha):
-        import control
-
-        a = control.ss([], [], [], [[alpha]])
-        return replace(w, stiffness_radius=0.0, Wp=control.series(a, w.Wp),
-                       Wu=control.series(a, w.Wu), Wt=control.series(a, w.Wt))
-
+    lo, hi, base = min(bench.gear.slopes), max(bench.gear.slopes), DESIGN_SLOPE
     m2 = tuple((f.name, f.lower, f.upper) if f.name != "k1" else
                ("k1", lo * f.lower / base, hi * f.upper / base) for f in box_factors(bench, "M2"))
-    return {"C1": MuDesign("C1", MuSpec(scaled(hinf_defaults()["C1"].weights, 1.0),
-                                        (("k1", lo / base, hi / base),), base, iterations=3,
-                                        order=1, n_grid=60, gain=2.5), order=10),
-            "C2": MuDesign("C2", MuSpec(scaled(hinf_defaults()["C2"].weights, 0.05), m2, base,
-                                        iterations=2, order=0, n_grid=60, gain=2.5),
-                           order=8, initial="hinf")}
+    return {"C1": MuDesign("C1", MuSpec(c1_weights(), (("k1", lo / base, hi / base),), base,
+                                        iterations=3, order=1, n_grid=60, gain=2.5), order=10),
+            "C2": MuDesign("C2", MuSpec(c2_weights(), m2, base, iterations=1, order=0,
+                                        n_grid=60, gain=2.5),
+                           order=8, initial=c2_start())}
 
 
 def _quick() -> MuDesign:
@@ -352,4 +354,5 @@ def _method():
     from ..method import Method
 
     return Method("mu", "mu-synthesis by D-K iteration on the box's LFT (real parameters "
-                  "as complex blocks), hinf's weights", MuDesign, design_mu, _defaults, _quick)
+                  "as complex blocks), its own hinf-style weights", MuDesign, design_mu,
+                  _defaults, _quick)

@@ -1,0 +1,88 @@
+"""The shipped mu C2 holds on the M2 box: closed-loop poles at the box's extreme points.
+
+Independent of the analysis layer: each model's linear plant
+(``Plant.from_factors(...).linear``) is sampled here by the matrix
+exponential of the augmented ``[[A, B], [0, 0]] h`` (ZOH, Franklin, Powell &
+Workman, *Digital Control of Dynamic Systems*, 3rd ed. 1998, eq. 4.58), the
+one-sample measurement delay and the controller are closed by hand
+(``u = C(z) e``, ``e = -y``), and the eigenvalues of that matrix are the
+closed-loop poles.  The points: every corner of the inertias and arm
+springs (2^6), with the gear slope factor ``k1`` at both ends and the five
+damping and friction factors all at their lower or all at their upper end
+(the M2 search's worst points lie at k1 x1.3 with the dampers x0.5), at
+every gear slope of the model's gear curve (``k1`` scales the whole
+curve): 256 models x 5 slopes.
+"""
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+from robustdesign.controller import load_controller
+from robustdesign.design.mu.four_mass import FACTORS, box_factors
+from robustdesign.evaluation.checks import linearized_radii
+from robustdesign.plant import Plant
+
+SHIPPED = Path(__file__).resolve().parents[1] / "designs" / "controllers" / "mu_C2.json"
+CORNER_FACTORS = ("Jm", "Ja1", "Ja2", "Ja3", "k2", "k3")
+DAMPING = ("d1", "d2", "d3", "fm", "fa")
+
+
+def _radius(lin, ctrl, h: float) -> float:
+    """Spectral radius of the sampled loop, built from the continuous model by hand."""
+    n = lin.A.shape[0]
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n], M[:n, n] = lin.A, lin.B[:, 0]
+    E = expm(M * h)
+    Ad, Bd = E[:n, :n], E[:n, n:]
+    Ac, Bc, Cc, Dc = (np.atleast_2d(np.asarray(X, float)) for X in
+                      (ctrl.A, ctrl.B, ctrl.C, ctrl.D))
+    nc = Ac.shape[0]
+    L = np.zeros((n + 1 + nc, n + 1 + nc))
+    L[:n, :n] = Ad                                   # x+ = Ad x + Bd u,  u = Cc xc + Dc e
+    L[:n, n:n + 1] = -Bd @ Dc                        # e = -s (the delayed motor angle)
+    L[:n, n + 1:] = Bd @ Cc
+    L[n, :n] = lin.C[0]                              # s+ = y = motor angle
+    L[n + 1:, n:n + 1] = -Bc                         # xc+ = Ac xc + Bc e
+    L[n + 1:, n + 1:] = Ac
+    return float(np.abs(np.linalg.eigvals(L)).max())
+
+
+def _points(bench):
+    box = {f.name: f for f in box_factors(bench, "M2")}
+    for corner in itertools.product((0, 1), repeat=len(CORNER_FACTORS) + 2):
+        f = dict.fromkeys(FACTORS, 1.0)
+        for name, end in zip(CORNER_FACTORS + ("k1",), corner):
+            f[name] = (box[name].lower, box[name].upper)[end]
+        for name in DAMPING:
+            f[name] = (box[name].lower, box[name].upper)[corner[-1]]
+        yield f
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    if not SHIPPED.exists():
+        pytest.skip("mu_C2.json is not shipped")
+    return load_controller(SHIPPED)
+
+
+def test_hand_built_loop_agrees_with_the_evaluator(bench, shipped):
+    """The reference of this file against the evaluator's radius at two extreme points."""
+    pts = list(_points(bench))
+    for f in (pts[0], pts[-1]):
+        plant = Plant.from_factors(bench, "point", f)
+        ours = [_radius(plant.linear(k), shipped, bench.h) for k in plant.gear.slopes]
+        theirs = [r for _, r in linearized_radii(plant, shipped, bench.h)]
+        assert ours == pytest.approx(theirs, abs=1e-9)
+
+
+def test_shipped_c2_is_stable_with_margin_at_the_box_extremes(bench, shipped):
+    plants = [Plant.from_factors(bench, "point", f) for f in _points(bench)]
+    worst = max((_radius(p.linear(k), shipped, bench.h), k) for p in plants
+                for k in p.gear.slopes)        # the slopes of the model's (scaled) gear curve
+    # every loop stable, with the margin the design promises (radius <= 0.9997)
+    assert worst[0] <= 0.9997, worst

@@ -26,6 +26,16 @@ The D-K iterations treat the real blocks as complex; C1's bound is not
 monotone and the best iteration is kept (the reasons: each result's
 ``dk.monotone_note``).  Writes ``designs/controllers/mu_{C1,C2}.json``;
 ``designs/mu_box.py`` then checks C2 over the M1 and M2 boxes.
+
+What mu certifies for the shipped C2 over the M2 box (robust stability, the
+mixed real mu upper bound of the sampled LFT, ``four_mass.box_stability``'s
+loop, 60 frequencies refined at the loop's poles, measured at two gear
+slopes): 1.653 at k1 = 100 Nm/rad (peak at 269 rad/s) and 1.669 at
+16.7 Nm/rad (73.6 rad/s).  That certifies the box shrunk about its centre
+by 1 / 1.669 = 0.599 (every factor within 60 % of its half-range), not the
+whole box; the lower bounds at the peaks (0.380, 0.455) find no
+destabilizing point inside it.  That the whole box holds rests on the
+worst-case search (``robustdesign robust``: largest radius 0.99957).
 """
 from __future__ import annotations
 

@@ -27,15 +27,18 @@ monotone and the best iteration is kept (the reasons: each result's
 ``dk.monotone_note``).  Writes ``designs/controllers/mu_{C1,C2}.json``;
 ``designs/mu_box.py`` then checks C2 over the M1 and M2 boxes.
 
-What mu certifies for the shipped C2 over the M2 box (robust stability, the
-mixed real mu upper bound of the sampled LFT, ``four_mass.box_stability``'s
-loop, 60 frequencies refined at the loop's poles, measured at two gear
-slopes): 1.653 at k1 = 100 Nm/rad (peak at 269 rad/s) and 1.669 at
-16.7 Nm/rad (73.6 rad/s).  That certifies the box shrunk about its centre
-by 1 / 1.669 = 0.599 (every factor within 60 % of its half-range), not the
-whole box; the lower bounds at the peaks (0.380, 0.455) find no
-destabilizing point inside it.  That the whole box holds rests on the
-worst-case search (``robustdesign robust``: largest radius 0.99957).
+What mu says of the shipped C2 over the M2 box (robust stability: the mixed
+real mu upper bound of the sampled LFT with the twelve M2 factors,
+``four_mass.box_stability(c2, bench, "M2", omega=...)``, at every gear slope):
+on 592 frequencies (the default 150 plus 0.25 rad/s steps over 100-180 rad/s
+and 1 rad/s steps over 380-500 rad/s) the bound peaks at 0.641, 0.710, 0.801,
+0.897 and 0.987 at k1 = 16.7, 37.5, 58.4, 79.2 and 100 Nm/rad (all near
+135-149 rad/s).  Below 1 on the grid, so no point of the box destabilizes the
+sampled-LFT loop at those frequencies; but the peak at 100 Nm/rad is sharp
+(60 points: 0.952, 150: 0.931, 592: 0.987), so this is a grid figure, not a
+certificate between grid points, and the LFT is the ZOH approximation of the
+uncertain channels.  That the whole box holds rests on the worst-case search
+(``robustdesign robust``: largest radius 0.99957).
 """
 from __future__ import annotations
 

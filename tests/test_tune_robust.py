@@ -119,7 +119,9 @@ def test_robust_tuning_rounds_are_deterministic(robust):
     assert [r.cost for r in a.rounds] == [r.cost for r in b.rounds]
     assert a.scenarios == b.scenarios
     assert np.array_equal(a.x, b.x)
-    assert a.table().splitlines()[-len(a.rounds):] != []
+    lines = a.table().splitlines()
+    assert lines[-1] == f"returned: round {a.rounds[a.chosen].index}"
+    assert lines[-1 - len(a.rounds):-1] == [r.line() for r in a.rounds]
 
 
 def test_robust_tuning_that_cannot_hold_raises_with_its_rounds():

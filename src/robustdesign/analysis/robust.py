@@ -295,6 +295,9 @@ class RobustStability:
     influence : dict
         Parameter -> regression slope of the worst segment's radius on the
         normalized coordinate over the samples (which parameters matter).
+    samples : (ndarray, ndarray)
+        The searched points (nominal, corners, space-filling samples;
+        normalized) and their radii per gear segment, before local refinement.
     """
 
     controller: str
@@ -310,6 +313,7 @@ class RobustStability:
     certificate: object = None
     influence: dict = field(default_factory=dict)
     loop: BoxLoop = field(default=None, repr=False)
+    samples: tuple = field(default=None, repr=False)
 
     def to_dict(self) -> dict:
         """JSON-ready summary (``"stable"``, ``"worst"``, ``"margin"``, ...)."""
@@ -630,7 +634,7 @@ def robust_stability(ctrl: DiscreteController, box: UncertaintyBox, samples: int
     influence = _influence(pts, r[:, worst["radius"].segment], box.names)
     return RobustStability(ctrl.name, box.name, bool(worst["radius"].value < 1 and not unstable),
                            worst, lower, upper, critical, k_search, loop.evaluations,
-                           time.perf_counter() - t0, cert, influence, loop)
+                           time.perf_counter() - t0, cert, influence, loop, (pts, r))
 
 
 def _influence(pts, r, names) -> dict:

@@ -823,20 +823,16 @@ class RobustTuneResult(TuneResult):
 
     def verify(self, family) -> Verification:
         """The tuning checks, and the linearized loop of every scenario at every gear slope
-        stable (closed-loop poles of the sampled loop, :mod:`robustdesign.analysis.family`)."""
-        from ..analysis.family import FamilyMember
+        stable (the evaluator's exact sampled loop,
+        :func:`robustdesign.evaluation.checks.linearized_radii`)."""
+        from ..evaluation.checks import linearized_radii
 
         base = super().verify(family)
         bench = self.bench if self.bench is not None else load_benchmark()
         checks = list(base.checks)
-        h, d = bench.h, bench.control.delay_samples
         for sc in self.scenarios:
-            plant = sc.plant(bench)
-            slopes = plant.gear.slopes
-            r = max(float(np.abs(FamilyMember.from_plant(sc.name, plant.linear(k), i, h, d,
-                                                         len(slopes))
-                                 .closed_loop_poles(self.controller)).max())
-                    for i, k in enumerate(slopes))
+            r = max(radius for _, radius in linearized_radii(
+                sc.plant(bench), self.controller, bench.h, delay=bench.control.delay_samples))
             checks.append(Check(f"scenario {sc.name}: closed-loop spectral radius", r, 1.0,
                                 r < 1.0))
         return Verification(self.method, tuple(checks))

@@ -159,11 +159,10 @@ class BoxResult:
 
 
 def _sampled_offenders(lin, box, settings: BoxSettings, limit: int) -> tuple:
-    """Distinct sampled points with a radius at or above the limit, worst first."""
-    from ..analysis.robust import _candidates, _distinct_starts
+    """Distinct searched points with a radius at or above the limit, worst first."""
+    from ..analysis.robust import _distinct_starts
 
-    pts = _candidates(box, settings.samples, settings.seed, "sobol", settings.max_corners)
-    r, _ = lin.loop.radii(pts)
+    pts, r = lin.samples
     out = []
     for i, seg in _distinct_starts(r, pts, limit, True):
         if r[i, seg] < settings.radius_limit:

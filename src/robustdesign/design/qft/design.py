@@ -36,6 +36,7 @@ performance bounds stay on the listed models, which the cost is computed on.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -51,6 +52,7 @@ from .shaping import QFTResult, automatic_loop_shaping
 from .templates import Templates
 
 __all__ = ["OMEGA_COARSE", "OMEGA", "NOMINAL", "QFTDesign", "design_qft", "initial_loop",
+           "arm_mode_loop",
            "reference_weight", "closed_loop_specs", "qft_problem", "box_points", "box_family",
            "METHOD"]
 
@@ -96,6 +98,21 @@ class QFTDesign:
         The ``|T|`` bound at the box's template points.
     box_samples : int
         Sobol' points (seed 0) of the box on top of its face corners.
+    check_mu : float
+        The ``|T|`` bound of the nominal model's templates with the loop gain
+        x2.5 and with 3 more samples of delay (the benchmark's checks).
+    start : {"pid", "arm"}
+        The starting loop without ``start_lead``: :func:`initial_loop` or
+        :func:`arm_mode_loop`.
+    box_rounds : int
+        Adversarial rounds over ``box``: search the designed C2's worst
+        closed-loop radius over the box (:func:`_box_search`); if it exceeds
+        the radius the box's watched loops are held to (decay rate
+        ``decay_rate["<box> box"]``), add that point to the box's templates and
+        watched loops and shape again from the loop found (dense stage).  At
+        most this many searches.
+    box_search : int
+        Sobol' points of each search, on top of the box's corners.
     """
 
     target: str
@@ -114,6 +131,14 @@ class QFTDesign:
     box: str | None = None
     box_mu: float = 3.0
     box_samples: int = 16
+    check_mu: float = 8.0
+    start: str = "pid"
+    box_rounds: int = 0
+    box_search: int = 256
+
+    def __post_init__(self):
+        if self.start not in ("pid", "arm"):
+            raise ValueError(f"qft: start must be 'pid' or 'arm', got {self.start!r}")
 
     @property
     def sets(self) -> tuple[str, ...]:
@@ -131,6 +156,41 @@ def initial_loop(h: float) -> LoopController:
     """
     c = LoopController(300.0, h, zeros=((8.53, 0.86),), poles=((500.0,), (3000.0,)))
     return c.add_notch(90.0, 0.3, 0.3)
+
+
+def arm_mode_loop(h: float, nominal) -> LoopController:
+    """The PID of :func:`initial_loop` with the arm's first mode phase-stabilized.
+
+    The collocated loop ``y/u`` of the nominal model has its first
+    antiresonance ``wa`` and resonance ``wr`` close together (18 and 55
+    rad/s at rest): the template swings by +180 deg and back between them,
+    and a stable controller pole pair there drags the loop's phase round the
+    -180 deg line.  This start puts an *unstable* pole pair (``zeta = -0.5``)
+    at ``sqrt(wa wr)``, whose phase rises by 180 deg where a stable pair's
+    falls, and a zero pair at ``wr`` (``zeta = 0.5``); a roll-off pair at
+    1330 rad/s (``zeta = 0.7``) keeps the order at 5.  A controller with
+    right half-plane poles is admissible in QFT (Horowitz 1992, *Quantitative
+    Feedback Design Theory*, sec. 6: the bounds hold for any ``L0``; the
+    Nyquist condition is checked here by the closed-loop poles the shaper
+    watches).  The shaper keeps the pair's sign and moves every factor.
+
+    Parameters
+    ----------
+    h : float
+        Sample time (s).
+    nominal : FamilyMember
+        The nominal plant (its ``antiresonances()`` and ``resonances()``).
+
+    Examples
+    --------
+    >>> from robustdesign.analysis.family import PlantFamily
+    >>> c = arm_mode_loop(0.0005, PlantFamily.from_benchmark(sets=("nom",))[0])
+    >>> c.order, c.poles[0][1], round(c.poles[0][0], 1)
+    (5, -0.5, 31.8)
+    """
+    wa, wr = float(nominal.antiresonances()[0]), float(nominal.resonances()[0])
+    return LoopController(300.0, h, zeros=((8.53, 0.86), (wr, 0.5)),
+                          poles=((math.sqrt(wa * wr), -0.5), (1330.0, 0.7)))
 
 
 def reference_weight(family: PlantFamily, spec, bench, factor: float, cap: float, low: float):
@@ -156,8 +216,10 @@ def closed_loop_specs(family: PlantFamily, nominal: Templates, bench, spec: QFTD
             InputDisturbance(w_w, omega_range=(0, 300.0), output="z"),
             ToolDisturbance(w_v, omega_range=(0, 100.0)),
             ControlEffort(spec.noise, omega_range=(500.0, np.inf)),
-            (RobustStability(8.0, name="|T| <= 8, gain x2.5"), nominal.scaled(2.5)),
-            (RobustStability(8.0, name="|T| <= 8, delay +3"), nominal.delayed(3))]
+            (RobustStability(spec.check_mu, name=f"|T| <= {spec.check_mu:g}, gain x2.5"),
+             nominal.scaled(2.5)),
+            (RobustStability(spec.check_mu, name=f"|T| <= {spec.check_mu:g}, delay +3"),
+             nominal.delayed(3))]
 
 
 def box_points(box: UncertaintyBox, samples: int = 16) -> np.ndarray:
@@ -190,32 +252,38 @@ def box_points(box: UncertaintyBox, samples: int = 16) -> np.ndarray:
     return np.vstack([corners, box.sample(samples, 0)]) if samples else corners
 
 
-def box_family(box: UncertaintyBox, samples: int = 16) -> PlantFamily:
-    """The members (every gear slope) of :func:`box_points`, models named
-    ``"<box> box:<i>"`` (their set: ``"<box> box"``).
+def box_family(box: UncertaintyBox, samples: int = 16, extra=()) -> PlantFamily:
+    """The members (every gear slope) of :func:`box_points` and of the normalized
+    points ``extra`` (the worst points of the adversarial rounds, appended in
+    order), models named ``"<box> box:<i>"`` (their set: ``"<box> box"``).
 
     Examples
     --------
     >>> fam = box_family(UncertaintyBox.from_benchmark(set="M1"), 0)
     >>> len(fam), fam[0].set
     (160, 'M1 box')
+    >>> len(box_family(UncertaintyBox.from_benchmark(set="M1"), 0, [np.ones(12)]))
+    165
     """
-    return PlantFamily([m for i, p in enumerate(box_points(box, samples))
+    pts = list(box_points(box, samples)) + [np.asarray(p, float) for p in extra]
+    return PlantFamily([m for i, p in enumerate(pts)
                         for m in box.members(p, name=f"{box.name} box:{i + 1}")])
 
 
-def qft_problem(family: PlantFamily, spec: QFTDesign, bench, omega, phases=None):
+def qft_problem(family: PlantFamily, spec: QFTDesign, bench, omega, phases=None, extra=()):
     """``(family, bounds)``: the spec's members of ``family`` and the intersected
     bounds at ``omega`` (on the phase grid ``phases``, default 2 deg steps); with
-    ``spec.box``, the box's templates (:func:`box_family`) in a robust stability bound."""
+    ``spec.box``, the box's templates (:func:`box_family`, with the points
+    ``extra``) in a robust stability bound."""
     fam = family.select(set=spec.sets)
     t = Templates.from_family(fam, omega, nominal=NOMINAL)
     tnom = t if spec.target == "C1" else Templates.from_family(fam.nominal(), omega,
                                                                nominal=NOMINAL)
     specs = closed_loop_specs(fam, tnom, bench, spec)
     if spec.box is not None:
-        extra = box_family(UncertaintyBox.from_benchmark(bench, spec.box), spec.box_samples)
-        tbox = Templates.from_family(PlantFamily(list(fam.nominal()) + list(extra)), omega,
+        members = box_family(UncertaintyBox.from_benchmark(bench, spec.box), spec.box_samples,
+                             extra)
+        tbox = Templates.from_family(PlantFamily(list(fam.nominal()) + list(members)), omega,
                                      nominal=NOMINAL)
         specs.append((RobustStability(spec.box_mu, name=f"|T| <= mu, box {spec.box}"), tbox))
     return fam, compute_bounds(specs, t, phases)
@@ -239,17 +307,21 @@ def design_qft(family: PlantFamily, spec: QFTDesign, *, partner=None, bench=None
         if partner is None or getattr(partner, "loop", None) is None:
             raise ValueError("qft: start_lead needs the C1 QFT design as partner")
         loop = partner.loop.add_lead(*spec.start_lead)
+    elif spec.start == "arm":
+        loop = arm_mode_loop(bench.h, family[NOMINAL])
     else:
         loop = initial_loop(bench.h)
-    box = None if spec.box is None else box_family(
-        UncertaintyBox.from_benchmark(bench, spec.box), spec.box_samples)
-    t_bounds = t_shape = 0.0
-    for omega, evals in ((np.array(spec.omega_coarse), spec.max_evals),
-                         (np.array(spec.omega), spec.max_evals // 2)):
+    ubox = None if spec.box is None else UncertaintyBox.from_benchmark(bench, spec.box)
+    stages = [(np.array(spec.omega_coarse), spec.max_evals, ()),
+              (np.array(spec.omega), spec.max_evals // 2, ())]
+    rounds, t_bounds, t_shape, k = [], 0.0, 0.0, 0
+    while k < len(stages):
+        omega, evals, extra = stages[k]
         t0 = time.perf_counter()
-        fam, bounds = qft_problem(family, spec, bench, omega)
+        fam, bounds = qft_problem(family, spec, bench, omega, extra=extra)
         t_bounds += time.perf_counter() - t0
-        watched = fam if box is None else PlantFamily(list(fam) + list(box))
+        watched = fam if ubox is None else PlantFamily(
+            list(fam) + list(box_family(ubox, spec.box_samples, extra)))
         res = automatic_loop_shaping(loop, bounds, watched,
                          checks=[(req.gain_factor, bench.control.delay_samples),
                                  (1.0, req.delay_test_samples)],
@@ -258,12 +330,47 @@ def design_qft(family: PlantFamily, spec: QFTDesign, *, partner=None, bench=None
         t_shape += res.info["shaper time [s]"]
         loop = res.loop
         if progress:
-            progress(f"qft {spec.target}: {len(omega)} frequencies, worst bound margin "
-                     f"{res.shape.worst_margin:.3g} dB")
+            progress(f"qft {spec.target}: {len(omega)} frequencies, {len(extra)} searched box "
+                     f"points, worst bound margin {res.shape.worst_margin:.3g} dB")
+        k += 1
+        if k == len(stages) and len(rounds) < spec.box_rounds:
+            worst = _box_search(res.controller, ubox, spec, bench.h)
+            rounds.append(worst)
+            if progress:
+                progress(f"qft {spec.target}: box round {len(rounds)}: worst radius "
+                         f"{worst.value:.6f} at {worst.k1:.4g} Nm/rad")
+            if worst.value > _box_target(spec, bench.h):
+                stages.append((np.array(spec.omega), spec.max_evals // 2,
+                               tuple(extra) + (worst.point,)))
     if progress:
-        progress(f"qft {spec.target}: bounds computed in {t_bounds:.1f} s, shaper (both "
+        progress(f"qft {spec.target}: bounds computed in {t_bounds:.1f} s, shaper (all "
                  f"stages) {t_shape:.1f} s")
-    return replace(res, designed_for=tuple(m.name for m in target_members(fam, spec.target)))
+    info = dict(res.info)
+    if rounds:
+        info["box rounds"] = len(rounds)
+        info["box worst radius per round"] = tuple(round(float(w.value), 7) for w in rounds)
+        info["box points added"] = len(stages[-1][2])
+    return replace(res, info=info,
+                   designed_for=tuple(m.name for m in target_members(fam, spec.target)))
+
+
+def _box_target(spec: QFTDesign, h: float) -> float:
+    """The radius the box's watched loops are held to: ``exp(-rate h)``, ``rate`` the
+    spec's decay rate of the set ``"<box> box"``."""
+    rate = spec.decay_rate
+    rate = float(rate.get(f"{spec.box} box", 0.0)) if isinstance(rate, dict) else float(rate)
+    return math.exp(-rate * h)
+
+
+def _box_search(ctrl, box: UncertaintyBox, spec: QFTDesign, h: float):
+    """The worst closed-loop radius over the box found by
+    :func:`~robustdesign.analysis.robust.robust_stability` (its corners and
+    ``spec.box_search`` Sobol' points, seed 0, then local search), a
+    :class:`~robustdesign.analysis.robust.WorstCase`."""
+    from ...analysis.robust import robust_stability
+
+    return robust_stability(ctrl, box, samples=spec.box_search, seed=0, margins=False,
+                            certify=False).worst["radius"]
 
 
 def _defaults() -> dict:

@@ -32,8 +32,8 @@ def _check_factor(f, what: str):
         raise ValueError(f"{what} must be (w,) (real) or (w, zeta) (complex), got {f}")
     if not f[0] > 0 or not math.isfinite(f[0]):
         raise ValueError(f"{what}: frequency must be positive and finite, got {f[0]}")
-    if len(f) == 2 and not f[1] > 0:
-        raise ValueError(f"{what}: damping must be positive, got {f[1]}")
+    if len(f) == 2 and not (f[1] != 0 and math.isfinite(f[1])):
+        raise ValueError(f"{what}: damping must be non-zero and finite, got {f[1]}")
     return f
 
 
@@ -283,7 +283,10 @@ class LoopController:
 
     # -- parameter vector (the shaper's variables) ------------------------------
     def parameters(self) -> np.ndarray:
-        """``[log10 k, log10 w, (log10 zeta), ...]`` over zeros then poles.
+        """``[log10 k, log10 w, (log10 |zeta|), ...]`` over zeros then poles.
+
+        The sign of a damping is part of the structure (:meth:`from_parameters`
+        keeps it): a pair with ``zeta < 0`` stays in the right half-plane.
 
         Examples
         --------
@@ -291,7 +294,7 @@ class LoopController:
         array([ 2.,  1., -1.,  3.])"""
         x = [math.log10(abs(self.gain))]
         for f in self.zeros + self.poles:
-            x += [math.log10(f[0])] + ([math.log10(f[1])] if len(f) == 2 else [])
+            x += [math.log10(f[0])] + ([math.log10(abs(f[1]))] if len(f) == 2 else [])
         return np.array(x)
 
     def damping_mask(self) -> np.ndarray:
@@ -320,7 +323,8 @@ class LoopController:
         def take(factors):
             out = []
             for f in factors:
-                out.append(tuple(10 ** x.pop(0) for _ in f))
+                w = 10 ** x.pop(0)
+                out.append((w,) if len(f) == 1 else (w, math.copysign(10 ** x.pop(0), f[1])))
             return tuple(out)
 
         return replace(self, gain=gain, zeros=take(self.zeros), poles=take(self.poles))

@@ -9,6 +9,7 @@ import scipy.signal
 from robustdesign import DiscreteController
 from robustdesign.analysis import PlantFamily
 from robustdesign.analysis.convert import (as_statespace, balanced_truncation, c2d, d2c,
+                                           tustin_polynomial,
                                            fractional_delay,
                                            feedback, freqresp, loop, minimal_realization,
                                            parallel, poles, series, zeros)
@@ -57,6 +58,35 @@ def test_tustin_matches_scipy(lead_lag):
     nd, dd, _ = scipy.signal.cont2discrete((num, den), H, method="bilinear")
     ref = DiscreteController.from_tf(np.ravel(nd), dd, H)
     assert np.allclose(c2d(lead_lag, H).freqresp(OMEGA), ref.freqresp(OMEGA), rtol=1e-8)
+
+
+@pytest.mark.parametrize("num,den", [([1.0], [1.0, 0.0]),
+                                     ([2.0, 30.0, 5.0], [1e-3, 1.0, 0.0]),
+                                     ([1.0, 4.0, 900.0, 1e4], [1.0, 60.0, 2e5, 3e6, 0.0])])
+def test_tustin_polynomial_matches_scipy_and_the_state_space_map(num, den):
+    nz, dz = tustin_polynomial(num, den, 2.0 / H)
+    nd, dd, _ = scipy.signal.cont2discrete((num, den), H, method="bilinear")
+    np.testing.assert_allclose(nz / dz[0], np.ravel(nd), rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(dz / dz[0], dd, rtol=1e-9, atol=1e-12)
+    ref = c2d(control.tf(num, den), H, "tustin")                 # the balanced state space
+    mine = DiscreteController.from_tf(nz, dz, H)
+    np.testing.assert_allclose(mine.freqresp(OMEGA), ref.freqresp(OMEGA), rtol=1e-7)
+
+
+def test_tustin_polynomial_second_order_is_the_hand_formula():
+    """b2 c^2 + b1 c + b0, -2 b2 c^2 + 2 b0, b2 c^2 - b1 c + b0 (s = c (z-1)/(z+1)), bit for bit."""
+    rng = np.random.default_rng(3)
+    c = 2.0 / H
+    for _ in range(200):
+        p = rng.standard_normal(3) * 10.0 ** rng.uniform(-4, 4, 3)
+        hand = np.array([p[0] * c * c + p[1] * c + p[2], -2.0 * p[0] * c * c + 2.0 * p[2],
+                         p[0] * c * c - p[1] * c + p[2]])
+        assert np.array_equal(tustin_polynomial(p, p, c)[0], hand)
+
+
+def test_tustin_polynomial_rejects_an_improper_function():
+    with pytest.raises(ValueError, match="deg num <= deg den"):
+        tustin_polynomial([1.0, 0.0, 0.0], [1.0, 1.0], 2.0 / H)
 
 
 def test_zoh_matches_scipy_and_step_invariance(lead_lag):

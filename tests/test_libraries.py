@@ -4,11 +4,10 @@
   roots of a transfer function's numerator and against the generalized
   eigenvalues of the full Rosenbrock pencil (the code it replaced);
 * balanced truncation of discrete controllers with an integrator: SLICOT
-  AB09MD (``balanced_truncation(method="slicot")``) against the numpy
-  square-root method, which stays the default because the shipped designs
-  were reduced with it (their bit-for-bit reproduction is tested in
-  ``test_design_contract.py``): the same Hankel singular values, the same
-  unstable part kept, both within the same error bound on a grid.
+  AB09MD (``balanced_truncation``'s default, which reduced the shipped
+  designs) against the numpy square-root method it replaced
+  (``method="numpy"``): the same Hankel singular values, the same unstable
+  part kept, both within the same error bound on a grid.
 * null spaces: ``scipy.linalg.null_space`` in the LMI synthesis
   (``test_lmi.py`` checks its gamma against SB10AD).
 """
@@ -65,8 +64,8 @@ def full_sliding(bench):
 
 @pytest.mark.parametrize("order", [4, 5, 7])
 def test_slicot_ab09md_agrees_with_the_square_root_method(full_sliding, order):
-    ours = balanced_truncation(full_sliding, order)
-    lib = balanced_truncation(full_sliding, order, method="slicot")
+    ours = balanced_truncation(full_sliding, order, method="numpy")
+    lib = balanced_truncation(full_sliding, order)                  # AB09MD, the default
     assert ours.n_unstable == lib.n_unstable >= 1                # the integrator is kept
     big = ours.hsv > 1e-6 * ours.hsv.max()
     np.testing.assert_allclose(lib.hsv[big], ours.hsv[big], rtol=1e-6)

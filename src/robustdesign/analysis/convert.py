@@ -26,6 +26,7 @@ system names, so names handed to it have "_" for ".".
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,7 +39,7 @@ from .family import FamilyMember
 from .zeros import transmission_zeros
 
 __all__ = ["as_statespace", "series", "parallel", "feedback", "loop", "c2d", "d2c",
-           "tustin", "tustin_inverse", "cascade", "transmission_zeros",
+           "tustin", "tustin_inverse", "tustin_polynomial", "tustin_alpha", "cascade", "transmission_zeros",
            "balanced_truncation", "Reduction", "minimal_realization", "poles", "zeros",
            "order", "freqresp", "fractional_delay"]
 
@@ -303,8 +304,15 @@ def _continuous_ss(sys):
     return sys
 
 
-def _tustin_alpha(h: float, prewarp: float | None) -> float:
-    """``s = alpha (z - 1) / (z + 1)``; ``alpha = w0 / tan(w0 h / 2)`` pre-warped."""
+def tustin_alpha(h: float, prewarp: float | None = None) -> float:
+    """Tustin's ``s = alpha (z - 1) / (z + 1)``: ``alpha = 2 / h``, or ``w0 / tan(w0 h / 2)``
+    pre-warped at ``w0`` (Franklin, Powell & Workman, section 6.3.2).
+
+    Examples
+    --------
+    >>> tustin_alpha(0.0005), round(tustin_alpha(0.0005, 2000.0), 3)
+    (4000.0, 3660.975)
+    """
     if prewarp is None or prewarp == 0:
         return 2.0 / h
     if not 0 < prewarp < math.pi / h:
@@ -319,7 +327,8 @@ def tustin(A, B, C, D, alpha: float):
     The balanced form (Al-Saggaf & Franklin 1987): with ``M = (alpha I - A)^-1``,
     ``Ad = M (alpha I + A)``, ``Bd = sqrt(2 alpha) M B``, ``Cd = sqrt(2 alpha) C M``,
     ``Dd = D + C M B``.  The one forward bilinear map of the package
-    (:func:`c2d`); :func:`tustin_inverse` is its inverse.
+    (:func:`c2d`); :func:`tustin_inverse` is its inverse and
+    :func:`tustin_polynomial` the same map on transfer-function polynomials.
 
     Examples
     --------
@@ -361,6 +370,71 @@ def tustin_inverse(A, B, C, D, alpha: float):
     Pinv = np.linalg.inv(P)
     r = math.sqrt(2 * alpha)
     return alpha * np.eye(n) - 2 * alpha * Pinv, r * Pinv @ B, r * C @ Pinv, D - C @ Pinv @ B
+
+
+def tustin_polynomial(num, den, alpha: float) -> tuple[np.ndarray, np.ndarray]:
+    """The Tustin map ``s = alpha (z - 1) / (z + 1)`` of a transfer function's polynomials.
+
+    With ``n = max(deg num, deg den)``, ``b(s) = sum_k b_k s^k`` becomes
+    ``sum_k b_k alpha^k (z - 1)^k (z + 1)^(n - k)`` (numerator and
+    denominator both multiplied by ``(z + 1)^n``; Franklin, Powell & Workman,
+    *Digital Control of Dynamic Systems*, eq. 6.14), not normalized.  The
+    polynomial twin of :func:`tustin`, for the searches that map thousands of
+    low-order prototypes (the QFT shaper, the tuner's structures).
+
+    The terms are summed from the highest power of s down, each
+    ``b_k alpha^k`` formed by repeated multiplication, so the rounding is
+    that of writing the sums out by hand (``b2 c c + b1 c + b0`` for a
+    second-order section), which the shipped tuned controllers were built
+    with.
+
+    Parameters
+    ----------
+    num, den : array_like
+        Coefficients in descending powers of s; ``deg num <= deg den``.
+    alpha : float
+        ``2 / h``, or ``w0 / tan(w0 h / 2)`` pre-warped at ``w0``.
+
+    Returns
+    -------
+    numz, denz : ndarray
+        Coefficients in descending powers of z, both of length ``n + 1``.
+
+    Examples
+    --------
+    An integrator ``1/s`` at h = 0.5 ms is ``(h/2) (z + 1) / (z - 1)``:
+
+    >>> numz, denz = tustin_polynomial([1.0], [1.0, 0.0], 4000.0)
+    >>> numz, denz
+    (array([1., 1.]), array([ 4000., -4000.]))
+    """
+    b = np.atleast_1d(np.asarray(num, dtype=float))
+    a = np.atleast_1d(np.asarray(den, dtype=float))
+    if b.ndim != 1 or a.ndim != 1 or b.size > a.size:
+        raise ValueError(f"tustin_polynomial needs 1-D coefficients with deg num <= deg den, "
+                         f"got {b.size - 1} over {a.size - 1}")
+    n = a.size - 1
+    b = np.concatenate([np.zeros(a.size - b.size), b])
+    basis = [np.convolve(_power((1.0, -1.0), n - i), _power((1.0, 1.0), i)) for i in range(n + 1)]
+
+    def subst(p):
+        out = np.zeros(n + 1)
+        for i in range(n + 1):          # p[i] multiplies s^(n - i)
+            term = p[i]
+            for _ in range(n - i):
+                term = term * alpha
+            out = out + basis[i] * term
+        return out
+
+    return subst(b), subst(a)
+
+
+def _power(p, k: int) -> np.ndarray:
+    """Coefficients of ``p(z)^k``."""
+    out = np.array([1.0])
+    for _ in range(k):
+        out = np.convolve(out, p)
+    return out
 
 
 def c2d(sys, h: float, method: str = "tustin", prewarp: float | None = None,
@@ -414,7 +488,7 @@ def c2d(sys, h: float, method: str = "tustin", prewarp: float | None = None,
         return DiscreteController(Ad, Bd, C, D, h, name)
     if method == "matched":
         return _matched_c2d(s, h, name)
-    alpha = _tustin_alpha(h, prewarp)
+    alpha = tustin_alpha(h, prewarp)
     if n == 0:
         return DiscreteController(A, B, C, D, h, name)
     return DiscreteController(*tustin(A, B, C, D, alpha), h, name)
@@ -494,7 +568,7 @@ def d2c(ctrl: DiscreteController, method: str = "tustin", prewarp: float | None 
         return control.ss(L[:n, :n], L[:n, n:], Cd, Dd)
     if method == "matched":
         return _matched_d2c(ctrl)
-    alpha = _tustin_alpha(h, prewarp)
+    alpha = tustin_alpha(h, prewarp)
     return control.ss(*tustin_inverse(Ad, Bd, Cd, Dd, alpha))
 
 
@@ -604,8 +678,13 @@ def _slicot_truncation(ctrl: DiscreteController, order: int, name, tol: float) -
     if not (isinstance(order, (int, np.integer)) and nu <= order <= n):
         raise ValueError(f"order must be an integer between the number of unstable poles "
                          f"({nu}) and the controller's order ({n}), got {order!r}")
-    nr, Ar, Br, Cr, ns, hsv = ab09md("D", "B", "N", n, 1, 1, A, B, C, alpha=1 - tol,
-                                     nr=int(order))
+    with warnings.catch_warnings():      # nr above the minimal order: AB09MD lowers it
+        warnings.simplefilter("ignore")
+        nr, Ar, Br, Cr, ns, hsv = ab09md("D", "B", "N", n, 1, 1, A.copy(), B.copy(), C.copy(),
+                                         alpha=1 - tol, nr=int(order))
+        if order == nu and n > nu:       # the whole stable part discarded: AB09MD returns
+            hsv = ab09md("D", "B", "N", n, 1, 1, A, B, C,   # early, without its Hankel
+                         alpha=1 - tol, nr=None)[5]          # values; ask for them alone
     red = DiscreteController(Ar[:nr, :nr], Br[:nr], Cr[:, :nr], ctrl.D, ctrl.dt,
                              name or f"{ctrl.name} (order {order})")
     hsv = np.asarray(hsv[:ns], dtype=float)
@@ -614,7 +693,7 @@ def _slicot_truncation(ctrl: DiscreteController, order: int, name, tol: float) -
 
 
 def balanced_truncation(ctrl: DiscreteController, order: int, name: str | None = None,
-                        tol: float = 1e-9, method: str = "numpy") -> Reduction:
+                        tol: float = 1e-9, method: str = "slicot") -> Reduction:
     """Reduce ``ctrl`` to ``order`` states by balanced truncation.
 
     Poles with ``|z| >= 1 - tol`` (integrators, unstable poles) are split off
@@ -632,12 +711,15 @@ def balanced_truncation(ctrl: DiscreteController, order: int, name: str | None =
         Name of the reduced controller.
     tol : float
         Margin inside the unit circle below which a pole counts as stable.
-    method : {"numpy", "slicot"}
-        ``"numpy"``: the square-root method here (the shipped designs were
-        reduced with it, so it stays the default for their bit-for-bit
-        reproduction); ``"slicot"``: SLICOT AB09MD (slycot), balance &
-        truncate of the alpha-stable part of a discrete system, the unstable
-        part kept (the same Hankel singular values and error bound; tested).
+    method : {"slicot", "numpy"}
+        ``"slicot"`` (default): SLICOT AB09MD through slycot, balance &
+        truncate (square-root method) of the alpha-stable part of a discrete
+        system with ``alpha = 1 - tol``, the unstable part kept; if the stable
+        part is not minimal, AB09MD may return fewer states than asked.
+        ``"numpy"``: the same square-root method written out here (Schur
+        split, discrete Lyapunov Gramians, SVD), kept as the independent
+        reference the tests compare AB09MD against (same Hankel singular
+        values, transfer functions within the error bound).
 
     Returns
     -------

@@ -38,7 +38,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..analysis.convert import cascade
+from ..analysis.convert import cascade, tustin_polynomial
 from ..controller import DiscreteController
 
 __all__ = ["Part", "PID", "LeadLag", "Biquad", "Gain", "Integrator", "Fixed", "Structure",
@@ -120,12 +120,8 @@ class PID(Part):
 
 
 def _bilinear2(b: np.ndarray, a: np.ndarray, c: float):
-    """Tustin of a second-order ``b(s)/a(s)`` (coefficients of s^2, s, 1)."""
-    def poly(p):
-        return np.array([p[0] * c * c + p[1] * c + p[2],
-                         -2.0 * p[0] * c * c + 2.0 * p[2],
-                         p[0] * c * c - p[1] * c + p[2]])
-    num, den = poly(b), poly(a)
+    """Tustin of a second-order ``b(s)/a(s)`` (coefficients of s^2, s, 1), monic in z."""
+    num, den = tustin_polynomial(b, a, c)
     return num / den[0], den / den[0]
 
 

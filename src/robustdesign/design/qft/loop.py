@@ -21,7 +21,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ...analysis.convert import c2d
+from ...analysis.convert import c2d, tustin_alpha, tustin_polynomial
 from ...controller import DiscreteController
 
 __all__ = ["LoopController"]
@@ -236,15 +236,15 @@ class LoopController:
         --------
         >>> LoopController(1.0, 0.0005).alpha()
         4000.0"""
-        w0 = self.prewarp
-        return 2.0 / self.h if not w0 else w0 / math.tan(w0 * self.h / 2)
+        return tustin_alpha(self.h, self.prewarp)
 
     def discrete_tf(self) -> tuple[np.ndarray, np.ndarray]:
         """``(num, den)`` of ``C(z)``, descending powers of z: the prototype with
-        ``s = alpha (z - 1) / (z + 1)`` substituted, both multiplied by ``(z + 1)^n``.
+        ``s = alpha (z - 1) / (z + 1)`` substituted, both multiplied by ``(z + 1)^n``
+        (:func:`robustdesign.analysis.convert.tustin_polynomial`).
 
         Equals :func:`robustdesign.analysis.convert.c2d` with Tustin (tested);
-        written out here because the shaper calls it thousands of times.
+        the polynomial form because the shaper calls it thousands of times.
 
         Examples
         --------
@@ -253,15 +253,7 @@ class LoopController:
         (array([1., 1.]), array([ 1., -1.]))
         """
         num, den = self.transfer_function()
-        n, a = den.size - 1, self.alpha()
-        # basis[k] = a^k (z - 1)^k (z + 1)^(n - k), all of length n + 1
-        basis = np.array([a ** k * np.convolve(_ppow((1.0, -1.0), k), _ppow((1.0, 1.0), n - k))
-                          for k in range(n + 1)])
-
-        def subst(p):  # p in descending powers of s: coefficient of s^k is p[-1 - k]
-            return p[::-1] @ basis[:p.size]
-
-        return subst(num), subst(den)
+        return tustin_polynomial(num, den, self.alpha())
 
     def to_controller(self, name: str = "QFT controller", fast: bool = False) -> DiscreteController:
         """The discrete controller: Tustin of the prototype.
@@ -343,14 +335,6 @@ class LoopController:
 
     def __str__(self) -> str:
         return self.table()
-
-
-def _ppow(p, k: int) -> np.ndarray:
-    """Coefficients of ``p(z)^k``."""
-    out = np.array([1.0])
-    for _ in range(k):
-        out = np.convolve(out, p)
-    return out
 
 
 def _moved(factors, i, w, zeta):

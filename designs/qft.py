@@ -7,10 +7,13 @@ Run from the repository root::
 The specs, design frequencies and decay rates are the registered method's
 defaults (:mod:`robustdesign.design.qft.design`): robust stability, output
 sensitivity, disturbance rejection at the tool weighted from the reference
-PID, a noise bound and the benchmark's gain and delay checks as stability
-bounds; automatic shaping coarse to fine; C2 starts from C1's loop and is
-designed for the M2 box (templates of box points in its robust stability
-bound, their closed loops watched by the shaper: issue 12).
+PID and capped for the benchmark's disturbances, a noise bound and the
+benchmark's gain and delay checks as stability bounds; automatic shaping
+coarse to fine.  C1 starts from a PID with the arm's first mode
+phase-stabilized (a right half-plane controller pole pair); C2 starts from a
+filtered PID and is designed for the M2 box (templates of box points in its
+robust stability bound, their closed loops watched by the shaper, and
+adversarial rounds that search the box and add its worst point: issue 12).
 
 Writes ``designs/controllers/qft_{C1,C2}.json`` and the figures
 ``designs/figures/qft_{C1,C2}_{templates,nichols}.{png,svg}``, prints each

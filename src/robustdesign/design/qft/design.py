@@ -16,12 +16,14 @@ in two stages: against the bounds at the coarse frequencies
 * noise: ``|C / (1 + L)| <= noise`` Nm/rad above 500 rad/s;
 * the benchmark's checks as stability bounds: the nominal model's
   templates with the loop gain x2.5 and with 3 more samples of delay,
-  ``|T| <= 8``.
+  ``|T| <= check_mu``.
 
 C2's specs are looser than C1's: the same levels are infeasible over M2 for
 a controller of order <= 7 with the decay rates asked; the decay rates keep
-settling inside the requirements.  C2 starts from C1 with a neutral lead/lag
-added (zero and pole near 200 rad/s).
+settling inside the requirements.  The start is :func:`initial_loop` (a
+filtered PID), :func:`arm_mode_loop` (the arm's first mode phase-stabilized
+by a right half-plane pole pair) or, with ``start_lead``, the partner C1's
+loop with a lead/lag added.
 
 Templates over an uncertainty box (``QFTDesign.box``, issue 12).  The listed
 models are a sample of their box (BENCHMARK.md, "Uncertainty boxes"); C2 must
@@ -33,6 +35,11 @@ Jm, the arm inertias together, k2 and k3 at their corners) and seeded Sobol'
 points, each at every gear slope; their closed loops are watched by the
 shaper as well, with the decay rate ``decay_rate["<box> box"]``.  The
 performance bounds stay on the listed models, which the cost is computed on.
+With ``box_rounds`` the design is adversarial: the shaped C2 is searched over
+the whole box (:func:`~robustdesign.analysis.robust.robust_stability`:
+corners, Sobol' points, local search); a worst point outside the promised
+radius ``exp(-decay_rate["<box> box"] h)`` joins the box's templates and
+watched loops and the dense stage is shaped again from the loop found.
 """
 from __future__ import annotations
 
@@ -374,15 +381,32 @@ def _box_search(ctrl, box: UncertaintyBox, spec: QFTDesign, h: float):
 
 
 def _defaults() -> dict:
-    """The shipped specs.  C2 is designed for the M2 box (templates of its least
-    damped faces and 16 Sobol' points in the robust stability bound, their loops
-    watched with the M2 decay rate).  ``mu`` (C1 2.4, C2 2.6; were 1.6 and 2.2)
-    trades the margin at the listed models for torque noise: each higher value
-    lowered V (143.8 -> 142.9 in all), the box bound keeping the margin over M2."""
-    return {"C1": QFTDesign("C1", mu=2.4, decay_rate=1.5),
-            "C2": QFTDesign("C2", mu=2.6, stiff=2.5, stiff_v=1.2, cap_w=1.5e-3, cap_v=8e-3,
-                            decay_rate={"nom": 1.0, "M1": 1.0, "M2": 0.3, "M2 box": 0.3},
-                            start_lead=(200.0, 1.01), box="M2")}
+    """The shipped specs (issue 12: V 142.9 -> 134.6).
+
+    C1 (judged on Mnom alone) starts from :func:`arm_mode_loop`; its bounds
+    are chosen for the benchmark's disturbances: ``|z/w|`` capped at 0.25
+    mm/Nm (was 0.8: the 10 Nm motor steps e1-e4 are a third of V_nom, and the
+    old cap let ``|z/w|`` peak at 0.76 mm/Nm at the antiresonance, 15 rad/s),
+    ``|z/v|`` capped at 8 mm/Nm (was 4: the tool steps e5, e7 are set by the
+    arm's static compliance, and the tighter cap only kept the loop gain low
+    at 17 rad/s), the noise bound 1200 Nm/rad above 500 rad/s (was 4000,
+    inactive: the shaper's local search stops at the bound, not at the
+    noise optimum), the gain/delay checks at ``|T| <= 20`` (their loops'
+    stability is watched by the shaper anyway), decay rate 1 /s (the
+    antiresonance modes of the arm decay at about 1 /s at any loop gain).
+    C2 starts from :func:`initial_loop` (the right half-plane pair of C1
+    does not carry over the M2 box: from C1's loop the box search finds
+    radii above 0.9998), caps ``|z/w|`` at 1 mm/Nm, noise 2000 Nm/rad, and is
+    designed for the M2 box: templates of its least damped faces and 16
+    Sobol' points in the robust stability bound, their loops held to decay
+    0.6 /s (radius 0.9997), and up to two adversarial rounds (the first
+    search finds 0.99946, inside that radius: no point is added)."""
+    return {"C1": QFTDesign("C1", mu=2.4, cap_w=0.25e-3, cap_v=8e-3, noise=1200.0,
+                            check_mu=20.0, decay_rate=1.0, start="arm"),
+            "C2": QFTDesign("C2", mu=3.0, stiff=2.5, stiff_v=1.2, cap_w=1.0e-3, cap_v=8e-3,
+                            noise=2000.0, check_mu=20.0,
+                            decay_rate={"nom": 1.5, "M1": 1.5, "M2": 0.5, "M2 box": 0.6},
+                            box="M2", box_rounds=2)}
 
 
 def _quick() -> QFTDesign:

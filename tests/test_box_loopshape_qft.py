@@ -45,7 +45,15 @@ def loopshape_bound():
     return _defaults()["C2"].box_radius
 
 
-@pytest.mark.parametrize("name, bound", [("loopshape", loopshape_bound)])
+def qft_bound():
+    """The radius the QFT C2's box loops are held to, ``exp(-decay_rate["M2 box"] h)``."""
+    from robustdesign.benchmark import load_benchmark
+    from robustdesign.design.qft.design import _box_target, _defaults
+
+    return _box_target(_defaults()["C2"], load_benchmark().h)
+
+
+@pytest.mark.parametrize("name, bound", [("loopshape", loopshape_bound), ("qft", qft_bound)])
 @pytest.mark.parametrize("k1", [1.0, -1.0])
 def test_shipped_c2_holds_on_the_least_damped_faces_of_the_m2_box(bench, name, bound, k1):
     ctrl = load_controller(SHIPPED / f"{name}_C2.json")
@@ -71,7 +79,9 @@ def test_shipped_qft_c2_keeps_its_decay_rate_at_the_box_template_points(bench):
     """The QFT C2's promise over the box: every loop of its box templates
     (:func:`box_family`) decays at ``decay_rate["M2 box"]`` at least, i.e. its
     closed-loop poles lie in ``|z| <= exp(-rate h)``; recomputed here by
-    ``FamilyMember.closed_loop_poles`` (the shaper uses batched matrices)."""
+    ``FamilyMember.closed_loop_poles`` (the shaper uses batched matrices).
+    The shipped design's adversarial search found no point outside that
+    radius, so its box templates are :func:`box_family` alone."""
     from robustdesign.design.qft.design import _defaults, box_family
 
     spec = _defaults()["C2"]

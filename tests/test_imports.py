@@ -30,5 +30,6 @@ def test_an_evaluation_imports_no_design_tools():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     loaded = set(json.loads(out.splitlines()[-1]))
-    assert "robustdesign.simulate._kernel" in loaded
+    # the kernel ran: the JIT one or the one compiled ahead of time (simulate.aot)
+    assert any(m.startswith("robustdesign.simulate._kernel") for m in loaded)
     assert not [m for m in loaded if any(m == h or m.startswith(h + ".") for h in HEAVY)]

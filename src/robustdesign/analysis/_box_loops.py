@@ -12,7 +12,6 @@ and the loop's frequency response.  Shapes: ``P`` points, ``S`` slopes,
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
 
 from ..benchmark import Benchmark
 from ..benchmark.definition import FACTOR_FIELDS
@@ -96,6 +95,7 @@ def zoh_stack(A: np.ndarray, B: np.ndarray, h: float, modal: bool = False):
         M = np.zeros(A[bad].shape[:-2] + (n + 1, n + 1))
         M[..., :n, :n] = A[bad] * h
         M[..., :n, n] = Bb[bad] * h
+        import scipy.linalg  # here: an evaluation imports this package, not scipy
         E = scipy.linalg.expm(M)
         Ad[bad], Bd[bad] = E[..., :n, :n], E[..., :n, n]
     if not modal:

@@ -63,7 +63,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg
 
 from . import _box_loops as bl
 
@@ -245,6 +244,7 @@ def subbox_test(loop, lo: np.ndarray, hi: np.ndarray, segment: int):
     n = 8
     Mb = np.zeros((n + 1, n + 1))
     Mb[:n, :n], Mb[:n, n] = A0 * loop.h, B0 * loop.h
+    import scipy.linalg  # here: an evaluation imports this package, not scipy
     E = scipy.linalg.expm(Mb)
     M0 = loop.structure.matrices(E[:n, :n], E[:n, n])
     if np.abs(np.linalg.eigvals(M0)).max() >= 1.0 - SAFETY:

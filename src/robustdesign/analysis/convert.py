@@ -29,7 +29,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from ..controller import DiscreteController
 from ._response import grid_points, ss_response
@@ -487,6 +486,7 @@ def d2c(ctrl: DiscreteController, method: str = "tustin", prewarp: float | None 
                   & (np.linalg.eigvals(Ad).real <= 0)):
             raise ValueError("ZOH d2c: a pole on the negative real axis (or at 0) has no "
                              "continuous counterpart")
+        import scipy.linalg  # here: an evaluation imports this package, not scipy
         L = scipy.linalg.logm(E) / h
         if np.abs(L.imag).max() > 1e-9 * max(1.0, np.abs(L).max()):
             raise ValueError("ZOH d2c: the matrix logarithm is not real")
@@ -561,6 +561,7 @@ class Reduction:
 def _stable_split(A, B, C, tol):
     """Similarity that block-diagonalizes A into |z| < 1 - tol and the rest."""
     n = A.shape[0]
+    import scipy.linalg  # here: an evaluation imports this package, not scipy
     T, U, k = scipy.linalg.schur(A, output="real", sort=lambda x, y: np.hypot(x, y) < 1 - tol)
     if k in (0, n):
         return (A, B, C, np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0))) if k == n \
@@ -575,6 +576,7 @@ def _stable_split(A, B, C, tol):
 
 def _balanced_truncate(A, B, C, r):
     """Square-root balanced truncation of a stable discrete system to order r."""
+    import scipy.linalg  # here: an evaluation imports this package, not scipy
     P = scipy.linalg.solve_discrete_lyapunov(A, B @ B.T)
     Q = scipy.linalg.solve_discrete_lyapunov(A.T, C.T @ C)
     Lp = _psd_factor(P)
@@ -667,6 +669,7 @@ def balanced_truncation(ctrl: DiscreteController, order: int, name: str | None =
                          f"({nu}) and the controller's order ({ctrl.order}), got {order!r}")
     Ar, Br, Cr, hsv = _balanced_truncate(As, Bs, Cs, int(order) - nu) if As.size else \
         (As, Bs, Cs, np.zeros(0))
+    import scipy.linalg  # here: an evaluation imports this package, not scipy
     Af = scipy.linalg.block_diag(Ar, Au) if (Ar.size or Au.size) else np.zeros((0, 0))
     red = DiscreteController(Af, np.vstack([Br, Bu]), np.hstack([Cr, Cu]), D, ctrl.dt,
                              name or f"{ctrl.name} (order {order})")

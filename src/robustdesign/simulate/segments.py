@@ -30,10 +30,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 
 from ..plant import Plant
+from . import mapstore
 
 __all__ = ["SegmentMaps", "segment_maps", "FRACTIONS"]
 
@@ -95,8 +97,14 @@ class SegmentMaps:
         return out
 
 
-def segment_maps(plant: Plant, h: float) -> SegmentMaps:
+def segment_maps(plant: Plant, h: float, store: bool = False) -> SegmentMaps:
     """The exact ZOH maps of ``plant`` per gear segment (module docstring), cached.
+
+    Computed once per process and plant; maps stored on disk by an earlier
+    process (:mod:`.mapstore`) are read back instead of computed, bit for
+    bit the same numbers.  ``store`` writes them there if they are not yet
+    (the simulator does so for the definition's models, not for the points
+    of a box search, of which there can be thousands).
 
     Examples
     --------
@@ -105,14 +113,22 @@ def segment_maps(plant: Plant, h: float) -> SegmentMaps:
     >>> m.maps.shape, m.breakpoints.tolist()
     ((5, 16, 8, 11), [0.0, 0.016, 0.032, 0.048, 0.064])
     """
-    return _maps(plant, float(h))
+    seg, inputs, stored = _maps(plant, float(h))
+    if store and not stored and inputs not in _SAVED:
+        mapstore.save(inputs, _SOURCES, seg.maps)
+        _SAVED.add(inputs)
+    return seg
 
 
-@lru_cache(maxsize=256)
-def _maps(plant: Plant, h: float) -> SegmentMaps:
-    import scipy.linalg
+#: The code the stored maps' bits depend on (part of their digest, :mod:`.mapstore`).
+_SOURCES = (Path(__file__),)
+#: Inputs of the maps this process has written.
+_SAVED: set[bytes] = set()
 
-    g, p, q = plant.gear, plant.params, FRACTIONS
+
+def _generators(plant: Plant) -> np.ndarray:
+    """``[[A_i, B_i], [0, 0]]`` of every gear segment (module docstring), (S, 11, 11)."""
+    g, p = plant.gear, plant.params
     gear_force = np.zeros(8)
     gear_force[4], gear_force[5] = -1.0 / p.Jm, 1.0 / p.Ja1     # +g acts -1 on Jm, +1 on Ja1
     M = np.zeros((len(g.slopes), 11, 11))
@@ -122,14 +138,38 @@ def _maps(plant: Plant, h: float) -> SegmentMaps:
         M[i, :8, 8] = lin.B[:, 0]                 # u + w (both act on the motor)
         M[i, :8, 9] = lin.B[:, 2]                 # v (on the last inertia)
         M[i, :8, 10] = gear_force * (tq - k * b)  # sign(delta) o_i
-    # over h / q, then its powers: the maps over k h / q (the last one: the whole sample)
-    E = scipy.linalg.expm(M * (h / q))
-    out = np.empty((len(g.slopes), q, 8, 11))
-    Ek = E
-    for k in range(q):
-        out[:, k] = Ek[:, :8]
-        Ek = Ek @ E
+    return M
+
+
+@lru_cache(maxsize=256)
+def _maps(plant: Plant, h: float) -> tuple[SegmentMaps, bytes, bool]:
+    """The maps, the bytes that name them in the store, and whether they came from it."""
+    M, q = _generators(plant), FRACTIONS
+    inputs = np.array([h, q], dtype="<f8").tobytes() + M.astype("<f8").tobytes()
+    shape = (M.shape[0], q, 8, 11)
+    out = mapstore.load(inputs, _SOURCES, shape)
+    stored = out is not None
+    if not stored:
+        out = _compute(M, h)
     out.setflags(write=False)
-    bp = np.array(g.breakpoints, dtype=float)
+    bp = np.array(plant.gear.breakpoints, dtype=float)
     bp.setflags(write=False)
-    return SegmentMaps(out, bp, h)
+    return SegmentMaps(out, bp, h), inputs, stored
+
+
+def _compute(M: np.ndarray, h: float) -> np.ndarray:
+    """The maps over ``k h / Q``, k = 1..Q, from the generators ``M`` (S, 11, 11)."""
+    import scipy.linalg   # here, not at the top: a stored map needs no scipy
+
+    from ..threads import one_blas_thread
+
+    q = FRACTIONS
+    with one_blas_thread():     # scipy's BLAS, loaded just now, gets one thread too
+        # over h / q, then its powers: the maps over k h / q (the last one: the whole sample)
+        E = scipy.linalg.expm(M * (h / q))
+        out = np.empty((M.shape[0], q, 8, 11))
+        Ek = E
+        for k in range(q):
+            out[:, k] = Ek[:, :8]
+            Ek = Ek @ E
+    return out

@@ -23,7 +23,6 @@ from ..benchmark import Benchmark, load_benchmark
 from ..controller import ControllerError, DiscreteController, NonlinearController
 from ..plant import Plant
 from ..threads import one_blas_thread
-from . import _kernel
 from .segments import segment_maps
 from .sequence import Sequence, build_sequence
 
@@ -125,6 +124,7 @@ class Simulator:
         self.integrator = integrator
         self.workers = workers or os.cpu_count() or 1
         self._plants: dict[str, Plant] = {}
+        self._registered: set[str] = set()
 
     def plant(self, name: str) -> Plant:
         """The nonlinear model ``name``, built once."""
@@ -147,6 +147,7 @@ class Simulator:
         True
         """
         self._plants[plant.name] = plant
+        self._registered.add(plant.name)
         return plant.name
 
     def run(self, model: str, controller: Controller, gain: float = 1.0,
@@ -238,7 +239,9 @@ class Simulator:
         models = list(dict.fromkeys(r.model for r in runs))
         ctrls = list({id(r.controller): r.controller for r in runs}.values())
         plants = [self.plant(m) for m in models]
-        maps = [segment_maps(p, self.bench.control.h) for p in plants]
+        # the definition's models' maps are stored for later processes (segments.segment_maps)
+        maps = [segment_maps(p, self.bench.control.h, store=m not in self._registered)
+                for m, p in zip(models, plants)]
         # each controller's A, B, C, D row by row, one after the other (_kernel.simulate_batch)
         parts = [np.concatenate([np.ravel(m) for m in (c.A, c.B, c.C, c.D)]) for c in ctrls]
         offset = np.cumsum([0] + [len(x) for x in parts[:-1]]).astype(np.int64)
@@ -275,6 +278,7 @@ class _Batch:
         self.sim, self.runs = sim, runs
         self.P, self.maps, self.bp, self.ctrl = P, maps, bp, ctrl
         self.model, self.which, self.gain, self.delay = model, which, gain, delay
+        self.kernel = _batch_kernel()
         n = sim.sequence.n_samples
         if keep:
             self.out = (np.empty((len(runs), n)), np.empty((len(runs), n)),
@@ -290,10 +294,10 @@ class _Batch:
         else:
             z, u, stop = (x[:b - a] for x in _buffers(b - a, seq.n_samples))
         F, offset, order = self.ctrl
-        _kernel.simulate_batch(self.P, self.maps, self.bp, sim.integrator == "exact", F,
-                               offset, order, self.model[a:b], self.which[a:b], self.gain[a:b],
-                               self.delay[a:b], seq.w, seq.v, seq.noise, ctl.u_max, ctl.h,
-                               sim.substeps, Z_DIVERGED, U_DIVERGED, z, u, stop)
+        self.kernel(self.P, self.maps, self.bp, sim.integrator == "exact", F, offset, order,
+                    self.model[a:b], self.which[a:b], self.gain[a:b], self.delay[a:b], seq.w,
+                    seq.v, seq.noise, ctl.u_max, ctl.h, sim.substeps, Z_DIVERGED, U_DIVERGED,
+                    z, u, stop)
         res = [RunResult(self.runs[j], z[j - a], u[j - a],
                          None if stop[j - a] < 0 else int(stop[j - a]), ctl.h)
                for j in range(a, b)]
@@ -307,6 +311,24 @@ class _Batch:
             return
         with ThreadPoolExecutor(max_workers=min(workers, len(chunks))) as pool:
             yield from zip(chunks, pool.map(lambda ab: self.run(*ab, fn), chunks))
+
+
+_BATCH_KERNEL = []
+
+
+def _batch_kernel():
+    """``simulate_batch``: compiled ahead of time if built for this kernel (:mod:`.aot`;
+    the same numbers, without starting numba), else the JIT kernel."""
+    if not _BATCH_KERNEL:
+        from . import aot
+
+        fn = aot.load()
+        if fn is None:
+            from . import _kernel
+
+            fn = _kernel.simulate_batch
+        _BATCH_KERNEL.append(fn)
+    return _BATCH_KERNEL[0]
 
 
 #: Runs per compiled call when the signals are not kept (:meth:`Simulator.map_runs`):
@@ -334,6 +356,8 @@ def _chunks(n: int, workers: int, size: int | None = None) -> list[tuple[int, in
 def _simulate_object(p, seg, exact, ctrl, w, v, noise, gain, delay, u_max, h, substeps,
                      z_out, u_out):
     """The loop of ``_kernel.simulate_linear`` for any ``reset()/step(e)`` object."""
+    from . import _kernel
+
     ctrl.reset()
     x = np.zeros(8)
     buf = np.zeros(delay + 1)
@@ -386,6 +410,8 @@ def _torque(ctrl, out, t: float) -> float:
 
 def warm_up() -> None:
     """Compile (or load from cache) the kernels of :mod:`._kernel` on a tiny problem."""
+    from . import _kernel
+
     plant = Plant.from_benchmark(load_benchmark())
     p = plant.kernel_parameters()
     seg = segment_maps(plant, 5e-4)

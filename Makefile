@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.installed
 export OPENBLAS_NUM_THREADS ?= 1
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: setup test report bench designs clean
+.PHONY: setup kernel test report bench designs clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -16,15 +16,20 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e ".[test]"
 	touch $(STAMP)
 
-setup: $(STAMP)
+setup: $(STAMP) kernel
 
-test: $(STAMP)
+# the batch kernel compiled ahead of time, for a fast start (src/robustdesign/simulate/aot.py);
+# compiles only when missing or stale; without it the JIT kernel runs, the same numbers
+kernel: $(STAMP)
+	$(BIN)/python -m robustdesign.simulate.aot || echo "robustdesign: no ahead-of-time kernel (the JIT one will run)"
+
+test: $(STAMP) kernel
 	$(BIN)/python -m pytest
 
-report: $(STAMP)
+report: $(STAMP) kernel
 	$(BIN)/robustdesign report --out reports
 
-bench: $(STAMP)
+bench: $(STAMP) kernel
 	$(BIN)/python benchmarks/bench.py
 	$(BIN)/python benchmarks/bench_tune.py
 	$(BIN)/python benchmarks/bench_robust.py

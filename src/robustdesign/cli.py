@@ -210,7 +210,7 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     ``argv`` asks for ``design`` (or is None), so that ``evaluate`` starts fast.
     """
     parser = argparse.ArgumentParser(prog="robustdesign", description=__doc__.split("\n")[0])
-    parser.add_argument("--version", action="version", version=f"robustdesign {_version()}")
+    parser.add_argument("--version", action=_VersionAction)
     sub = parser.add_subparsers(dest="command", required=True)
     ev = sub.add_parser("evaluate", help="evaluate a controller pair on the benchmark")
     ev.add_argument("c1", help="C1: a .json or .mat controller file, or 'pid'")
@@ -261,6 +261,18 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     des.add_argument("--definition", help="a benchmark.toml (default: the shipped one)")
     des.set_defaults(func=_design)
     return parser
+
+
+class _VersionAction(argparse.Action):
+    """``--version``, the version looked up only when asked (importlib.metadata costs a start)."""
+
+    def __init__(self, option_strings, dest, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS,
+                         help="show program's version number and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"robustdesign {_version()}")
+        parser.exit()
 
 
 def _version() -> str:

@@ -154,14 +154,9 @@ def _checked(fn: Callable) -> Callable:
 def _digest() -> str:
     """What the compiled code depends on: sources, numba and numpy, processor."""
     here = Path(__file__).parent
-    numba = importlib.util.find_spec("numba")       # located, not imported
-    numba_version = b""
-    if numba is not None and numba.submodule_search_locations:
-        version = Path(list(numba.submodule_search_locations)[0]) / "_version.py"
-        numba_version = version.read_bytes() if version.is_file() else b""
-    parts = [(here / "_kernel.py").read_bytes(), Path(__file__).read_bytes(), numba_version,
-             np.__version__.encode(), sys.implementation.cache_tag.encode(),
-             mapstore.processor()]
+    parts = [(here / "_kernel.py").read_bytes(), Path(__file__).read_bytes(),
+             mapstore.version_file("numba", "_version.py"), np.__version__.encode(),
+             sys.implementation.cache_tag.encode(), mapstore.processor()]
     return hashlib.sha256(b"\0".join(parts)).hexdigest()
 
 

@@ -21,6 +21,7 @@ cannot be read or written is recomputed.
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import os
 import platform
 import tempfile
@@ -29,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["folder", "load", "save", "processor"]
+__all__ = ["folder", "load", "save", "processor", "version_file"]
 
 #: Changes whenever the layout of a file changes.
 FORMAT = b"robustdesign segment maps 1\n"
@@ -126,11 +127,28 @@ def _digest(inputs: bytes, sources: tuple[Path, ...]) -> bytes:
 @lru_cache(maxsize=8)
 def _environment(sources: tuple[Path, ...]) -> bytes:
     """What the stored bits depend on besides the inputs: code, libraries, processor."""
-    import scipy            # the top-level package only, for its version
-
-    parts = [FORMAT, np.__version__.encode(), scipy.__version__.encode(), processor()]
+    parts = [FORMAT, np.__version__.encode(), version_file("scipy", "version.py"),
+             processor()]
     parts += [hashlib.sha256(Path(s).read_bytes()).digest() for s in sources]
     return b"\n".join(parts)
+
+
+@lru_cache(maxsize=None)
+def version_file(package: str, name: str) -> bytes:
+    """The bytes of an installed package's version file, found without importing the
+    package (importing scipy costs more than the maps); b"" if there is none.
+
+    Examples
+    --------
+    >>> b"version" in version_file("scipy", "version.py"), version_file("no_such", "v.py")
+    (True, b'')
+    """
+    spec = importlib.util.find_spec(package)
+    for where in (spec.submodule_search_locations or []) if spec else []:
+        path = Path(where) / name
+        if path.is_file():
+            return path.read_bytes()
+    return b""
 
 
 @lru_cache(maxsize=1)

@@ -33,6 +33,7 @@ bench: $(STAMP) kernel
 	$(BIN)/python benchmarks/bench.py
 	$(BIN)/python benchmarks/bench_tune.py
 	$(BIN)/python benchmarks/bench_robust.py
+	$(BIN)/python benchmarks/bench_cli.py
 
 # run every design from scratch (rewrites designs/controllers/*.json; tens of minutes)
 designs: $(STAMP)

@@ -2,21 +2,23 @@
 
 Computing a model's exact sampled maps (:mod:`.segments`) takes well under a
 millisecond, but it needs ``scipy.linalg.expm``, and importing
-``scipy.linalg`` costs a command-line evaluation about 0.15 s, more than
-half of what the 25 simulations cost.  So the maps of the models a
-:class:`~robustdesign.simulate.Simulator` builds from the definition are
-written once, as the bytes computed, and later processes read them back:
-the same numbers bit for bit, without scipy.
+``scipy.linalg`` costs a command-line evaluation about 0.15 s of CPU, more
+than its 25 simulations.  (The JIT kernel's first call imports it anyway;
+the kernel compiled ahead of time, :mod:`.aot`, does not.)  So the maps of
+the models a :class:`~robustdesign.simulate.Simulator` builds from the
+definition are written once, as the bytes computed, and later processes
+read them back: the same numbers bit for bit, without scipy.
 
 A file is named by its inputs (the sample time and the block matrices whose
 exponential gives the maps) and starts with a digest of everything else the
 bits depend on (this package's source of the maps, the numpy and scipy
 versions, the processor); a file whose digest does not match is ignored and
-rewritten.  The folder is ``$ROBUSTDESIGN_CACHE_DIR`` when set (empty: keep
-nothing), else the ``__pycache__`` folder beside this module (where numba
-keeps the compiled kernels), else ``~/.cache/robustdesign`` when the package
-folder is read-only.  Nothing here is needed for correctness: a file that
-cannot be read or written is recomputed.
+rewritten.  The folder (also that of the :mod:`.aot` kernel) is
+``$ROBUSTDESIGN_CACHE_DIR`` when set (empty: keep nothing), else the
+``__pycache__`` folder beside this module (where numba keeps its compiled
+kernels), else ``~/.cache/robustdesign`` when the package folder is
+read-only.  Nothing here is needed for correctness: a file that cannot be
+read or written is recomputed.
 """
 from __future__ import annotations
 

@@ -102,7 +102,9 @@ def build(folder: Path | None = None) -> Path:
     from . import _kernel
 
     options = _kernel._OPTS
-    assert not options["fastmath"] and options["nogil"] and options["error_model"] == "numpy"
+    if options["fastmath"] or not options["nogil"] or options["error_model"] != "numpy":
+        raise RuntimeError(f"the JIT kernel's options changed ({options}): make build() "
+                           "compile with the same ones")
 
     class Flags(compiler.Flags):                 # the JIT kernel's options (_kernel._OPTS)
         def __init__(self, *args, **kwargs):

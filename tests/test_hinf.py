@@ -263,3 +263,60 @@ def test_box_round_check_is_an_independent_recomputation():
     box = UncertaintyBox.from_benchmark(set="M2")      # the search's batched path agrees
     r, _ = BoxLoop(c2, box).radii(box.coordinates(corner))
     assert ok.value == pytest.approx(r.max(), abs=1e-9)
+
+
+def test_shipped_c2_holds_at_unseen_uniform_points_of_both_boxes():
+    """The shipped hinf C2 at points of M1 and M2 that no design step has seen.
+
+    Independent uniform draws (seed 7, not the design's Sobol' seeds 0 and
+    1), half of them pushed onto the weakly damped end of every damper and
+    friction; each model built by :meth:`UncertaintyBox.members` and its
+    loop's poles computed member by member (:meth:`FamilyMember.closed_loop_poles`),
+    at every gear slope.  The design promises a radius <= 0.9997 over M2
+    (M1 lies inside it).
+    """
+    from pathlib import Path
+
+    from robustdesign import load_controller
+    from robustdesign.analysis.uncertainty import UncertaintyBox
+
+    c2 = load_controller(Path(__file__).resolve().parents[1] / "designs" / "controllers"
+                         / "hinf_C2.json")
+    for name in ("M1", "M2"):
+        box = UncertaintyBox.from_benchmark(set=name)
+        pts = box.sample(24, seed=7, method="uniform")
+        damp = [box.names.index(n) for n in ("d1", "d2", "d3", "fm", "fa")]
+        pts[::2, damp] = -1.0
+        worst = max(float(np.abs(m.closed_loop_poles(c2)).max())
+                    for p in pts for m in box.members(p))
+        assert 0.9 < worst <= 0.9997, name
+
+
+def test_cost_slack_keeps_the_reduced_cost_near_the_full_orders():
+    """``cost_slack``: the chosen order's V_nom within the slack of the full order's.
+
+    Judged afresh on the evaluator (not through ``target_cost``); the order
+    just below the chosen one must break a promise (a requirement, Ms, or
+    the cost), else the chosen order was not the lowest.
+    """
+    from dataclasses import replace
+
+    from robustdesign import Evaluator
+    from robustdesign.design import registry
+    from robustdesign.design.hinf import design_hinf
+    from robustdesign.design.reduction import worst_ms
+
+    fam = PlantFamily.from_benchmark(sets=("nom",))
+    spec = replace(registry.get("hinf").defaults()["C1"], cost_slack=0.5)
+    res = design_hinf(fam, spec)
+    ev = Evaluator(keep_signals=False)
+    full = ev.evaluate(res.full, quick=True)
+    got = ev.evaluate(res.controller, quick=True)
+    assert got.met and got.nom.V <= full.nom.V + 0.5
+    n = res.controller.order
+    assert n < res.full.order
+    below = hinf_mixsyn(fam[spec.member], spec.weights, order=n - 1, n_grid=10).controller
+    e = ev.evaluate(below, quick=True)
+    breaks = (not e.met or e.nom.V > full.nom.V + 0.5
+              or worst_ms(below, fam) > 1.1 * worst_ms(res.full, fam))
+    assert breaks

@@ -82,7 +82,7 @@ from .weights import WeightError, check_weight
 
 __all__ = ["HinfError", "MixedSensitivitySpec", "HinfResult", "hinf_mixsyn",
            "generalized_plant", "hinfsyn", "closed_loop", "w_plane", "HinfDesign", "BoxRound",
-           "design_hinf", "METHOD"]
+           "design_hinf", "target_cost", "WEIGHT_PARAMETERS", "weights_from", "METHOD"]
 
 
 class HinfError(DesignError):
@@ -644,6 +644,12 @@ class HinfDesign:
         acceptance (seed 0) and for each round's search (seed 1).
     box_rounds : int
         Rounds of the adversarial loop at most.
+    cost_slack : float or None
+        With a number, a reduced order must also keep the target's share of
+        the benchmark cost (``V_nom`` for C1; ``V - 0.6 V_nom``, i.e.
+        ``V1 + 0.3 V2``, for C2) within ``cost_slack`` of the full order's:
+        the reduction may not give more than that of the cost away.  None:
+        the lowest order that keeps every other promise.
     """
 
     target: str
@@ -654,6 +660,7 @@ class HinfDesign:
     box_radius: float = 0.9997
     box_samples: int = 256
     box_rounds: int = 4
+    cost_slack: float | None = None
 
 
 def design_hinf(family, spec: HinfDesign, *, partner=None, bench=None,
@@ -675,12 +682,61 @@ def design_hinf(family, spec: HinfDesign, *, partner=None, bench=None,
     if spec.box is not None:
         res = _design_for_box(make, family, spec, partner, bench, progress)
         members = tuple(m.name for m in target_members(family, spec.target))
+    elif spec.reduce and spec.cost_slack is not None:
+        res = _reduce_within_cost(make, family, spec, partner, bench, progress)
+        members = tuple(m.name for m in target_members(family, spec.target))
     elif spec.reduce:
         res = reduce_to_requirements(make, family, spec.target, partner, bench, progress)
         members = tuple(m.name for m in target_members(family, spec.target))
     else:
         res, members = make(), (member.name,)
     return replace(res, designed_for=members)
+
+
+def target_cost(evaluator, target: str, ctrl: DiscreteController,
+                chosen: dict[str, DiscreteController]) -> tuple[bool, float]:
+    """Every requirement met, and the target's share of the benchmark cost V.
+
+    C1 alone on Mnom (``quick``): ``V_nom``; C2 with the chosen C1:
+    ``V - 0.6 V_nom = V1 + 0.3 V2`` (BENCHMARK.md, "Cost"; infinite when a
+    model is unstable and the cost undefined).
+
+    Examples
+    --------
+    >>> from robustdesign import Evaluator, reference_pid
+    >>> met, cost = target_cost(Evaluator(keep_signals=False), "C1", reference_pid(), {})
+    >>> met, round(cost, 2)          # the reference PID scores V_nom = 100 (to the reference's digits)
+    (False, 100.0)
+    """
+    if target == "C1":
+        ev = evaluator.evaluate(ctrl, quick=True)
+        cost = ev.nom.V
+    else:
+        ev = evaluator.evaluate(chosen["C1"], ctrl)
+        cost = None if ev.V is None else ev.V - evaluator.bench.cost.beta_nom * ev.nom.V
+    return ev.met, math.inf if cost is None else float(cost)
+
+
+def _reduce_within_cost(make, family, spec: HinfDesign, partner, bench, progress) -> HinfResult:
+    """The lowest order meeting every requirement within ``spec.cost_slack`` of the full cost."""
+    from ..evaluation import Evaluator
+    from .reduction import lowest_order
+
+    evaluator = Evaluator(bench, keep_signals=False)
+    chosen = {} if partner is None else {"C1": partner.controller}
+    full = make(None)
+    _, limit = target_cost(evaluator, spec.target, full.controller, chosen)
+    limit += spec.cost_slack
+
+    def accept(ctrl):
+        met, cost = target_cost(evaluator, spec.target, ctrl, chosen)
+        return met and cost <= limit
+
+    res = lowest_order(make, full, target_members(family, spec.target), accept)
+    if progress:
+        progress(f"{spec.target}: order {res.controller.order} (full {full.controller.order}, "
+                 f"cost within {spec.cost_slack} of the full order's)")
+    return res
 
 
 def _design_for_box(make, family, spec: HinfDesign, partner, bench, progress) -> HinfResult:
@@ -696,7 +752,9 @@ def _design_for_box(make, family, spec: HinfDesign, partner, bench, progress) ->
     :func:`robustdesign.analysis.robust.robust_stability` (its own Sobol'
     sample, seed 1, and local optimization from the worst points) then looks
     for a worse point; if it finds one above the limit, that point joins
-    the scenarios and the order is chosen again.  Deterministic: fixed seeds,
+    the scenarios and the order is chosen again.  With ``spec.cost_slack``
+    the accepted order must also keep its cost (:func:`target_cost`) within
+    that of the full order's.  Deterministic: fixed seeds,
     no clock.  Raises :class:`HinfError` when no order (the full one
     included) holds after ``box_rounds`` rounds: the weights must change.
     """
@@ -721,10 +779,17 @@ def _design_for_box(make, family, spec: HinfDesign, partner, bench, progress) ->
         r, _ = BoxLoop(ctrl, box).radii(np.vstack(scenarios))
         return float(r.max()) <= spec.box_radius
 
-    def accept(ctrl):
-        return requirements_met(evaluator, spec.target, ctrl, chosen) and holds(ctrl)
-
     full = make(None)
+    limit = math.inf
+    if spec.cost_slack is not None:
+        limit = target_cost(evaluator, spec.target, full.controller, chosen)[1] + spec.cost_slack
+
+    def accept(ctrl):
+        if spec.cost_slack is None:
+            return requirements_met(evaluator, spec.target, ctrl, chosen) and holds(ctrl)
+        met, cost = target_cost(evaluator, spec.target, ctrl, chosen)
+        return met and cost <= limit and holds(ctrl)
+
     if progress:
         progress(str(full))
     members = target_members(family, spec.target)
@@ -749,6 +814,59 @@ def _design_for_box(make, family, spec: HinfDesign, partner, bench, progress) ->
                     f"{spec.box_radius} and meets every requirement after {len(rounds)} "
                     f"round(s) ({'; '.join(map(str, rounds)) or 'the full order fails'}): "
                     f"change the weights")
+
+#: The numbers :func:`weights_from` builds a :class:`MixedSensitivitySpec` from
+#: (the coordinates of the weight search of ``designs/hinf_weights.py``).
+WEIGHT_PARAMETERS = ("kp", "zero", "pole", "wu_dc", "wu_wc", "wu_hf", "shift", "stiffness_radius",
+                     "wn", "wt_dc", "wt_wc", "wt_hf", "wv", "wk")
+
+
+def weights_from(params: dict, integral_gap: float) -> MixedSensitivitySpec:
+    """The weights of the shipped designs from their fourteen numbers.
+
+    ``Wp = kp (s + zero)/(s + pole)`` on the tool position (a lag when
+    ``zero > pole``: low-frequency gain ``kp zero / pole`` against the motor
+    torque's steps); ``Wu = high_pass(wu_dc, wu_wc, wu_hf)`` on the torque
+    (:func:`robustdesign.design.weights.high_pass`, S&P 2005 eq. 2.105
+    inverted); the noise ``Wn = wn`` and the motor-angle weight
+    ``Wt = high_pass(wt_dc, wt_wc, wt_hf) / wn`` (with the noise input it
+    weighs T, S&P 2005 eq. 7.33); the tool torque and the spring channels'
+    inputs through ``wv s/(s + 2 + shift)`` and ``wk s/(s + 2 + shift)``
+    (:class:`MixedSensitivitySpec`'s default high-pass, scaled: how much the
+    barely controllable tool torque and the stiffness channels count
+    against the tool-position performance); the prescribed degree of
+    stability ``shift``, the k1 channel ``stiffness_radius``, and
+    ``integral = shift + integral_gap`` (WI only re-parametrizes the
+    controller, ``C = -WI K0``, so the gap changes nothing but must not be 0).
+
+    Examples
+    --------
+    >>> import control
+    >>> p = dict(kp=2.0, zero=30.0, pole=3.0, wu_dc=0.1, wu_wc=50.0, wu_hf=5.0, shift=1.5,
+    ...          stiffness_radius=40.0, wn=1e-4, wt_dc=0.1, wt_wc=60.0, wt_hf=50.0, wv=0.5, wk=2.0)
+    >>> w = weights_from(p, 1.0)
+    >>> float(control.dcgain(w.Wp)), w.integral, round(float(control.dcgain(w.Wt)), 6)
+    (20.0, 2.5, 1000.0)
+    >>> round(float(abs(control.evalfr(w.Wv, 1e6j))), 4), round(float(abs(control.evalfr(w.Wk, 1e6j))), 4)
+    (0.5, 2.0)
+    """
+    import control
+    from control import series
+
+    from .weights import constant, high_pass
+
+    missing = [k for k in WEIGHT_PARAMETERS if k not in params]
+    if missing:
+        raise WeightError(f"weights_from needs {', '.join(missing)}")
+    p = {k: float(params[k]) for k in WEIGHT_PARAMETERS}
+    s = p["shift"]
+    hp = control.ss(control.tf([1.0, 0.0], [1.0, 2.0 + s]))
+    return MixedSensitivitySpec(
+        Wp=control.ss(control.tf([p["kp"], p["kp"] * p["zero"]], [1.0, p["pole"]])),
+        Wu=high_pass(p["wu_dc"], p["wu_wc"], p["wu_hf"]), integral=s + float(integral_gap),
+        shift=s, stiffness_radius=p["stiffness_radius"], Wn=p["wn"], Wv=hp * p["wv"],
+        Wk=hp * p["wk"],
+        Wt=series(constant(1 / p["wn"]), high_pass(p["wt_dc"], p["wt_wc"], p["wt_hf"])))
 
 
 def _defaults() -> dict:
@@ -784,44 +902,35 @@ def _defaults() -> dict:
 def _box_defaults() -> dict:
     """The shipped designs' specs (the registered defaults).
 
-    C1: found by a Nelder-Mead search of V_nom (requirements as penalties,
-    the closed-loop spectral radii over the family as the penalty while
-    unstable, and a penalty on the worst Ms above 3) over the weights on the
-    evaluator, then a second one from there with the lag ``Wp`` below
-    (V_nom 71.4 -> 70.3).  The weight on the motor angle with the noise input (Wn)
-    bounds T by gamma / |W_T| (robust stability against multiplicative
-    uncertainty at the measurement, S&P 2005 eq. 7.33).
+    The weights are the fourteen numbers of :func:`weights_from`, found by
+    CMA-ES on the benchmark cost (``designs/hinf_weights.py``, which
+    records the objective, the starts and the runs): C1's on ``V_nom``
+    (C1 is judged on Mnom only), C2's on ``V1 + 0.3 V2`` with the M2 box as
+    a constraint (the worst closed-loop spectral radius over the box's
+    weakly damped face at most 0.9996).  What the search changed against
+    the earlier weights (``_defaults`` and the Nelder-Mead ones before): a
+    smaller prescribed degree of stability (C2: 1.26 rad/s, was 3.40), a
+    stronger low-frequency tool weight on C2 (``kp zero / pole`` = 150,
+    was 84), and the tool torque's and the spring channels' inputs scaled
+    (``wv``, ``wk``): at the former unit scale their channels, which the
+    controller can barely change, set gamma and left the tool-position
+    channel slack, so the weights on the performance did not shape the loop.
 
-    C2: designed for the M2 box (``box="M2"``, :func:`_design_for_box`).  Its
-    weights came from a Nelder-Mead search of ``V1 + 0.3 V2`` from the
-    previous C2 weights, with every requirement on the listed models and
-    the worst closed-loop spectral radius over the M2 box's corners and 256
-    Sobol' points (seed 0) above 0.99965 as penalties: a lag performance
-    weight ``Wp = kp (s + M wb)/(s + wb)`` on the tool (low-frequency gain
-    ``M kp`` against the motor torque's steps and pulses) and a smaller
-    prescribed degree of stability sigma than C1's.  The search moved the
-    T weight's crossover down (48 rad/s, below the arm's first resonance) and
-    its high-frequency gain up: the loop rolls off before the resonances
-    that the stiff, weakly damped corner of the box moves.
+    C2 is designed for the M2 box (``box="M2"``, :func:`_design_for_box`:
+    every corner, 256 Sobol' points and the adversarial search at radius
+    <= 0.9997).  Both keep their reduced order's cost within 0.5 of the
+    full order's (``cost_slack``).
     """
-    import control
-    from control import series
-
-    from .weights import constant, high_pass
-
-    def lag(kp, zero, pole):
-        return control.ss(control.tf([kp, kp * zero], [1.0, pole]))
-
+    C1 = dict(kp=0.24241, zero=896.73, pole=3.2399, wu_dc=0.005245, wu_wc=176.58,
+              wu_hf=9.6266, shift=0.95071, stiffness_radius=20.222, wn=0.00032428,
+              wt_dc=0.22752, wt_wc=3822.1, wt_hf=2.7118, wv=0.048212, wk=0.096432)
+    C2 = dict(kp=8.9294, zero=23.229, pole=1.3818, wu_dc=0.35291, wu_wc=18.895, wu_hf=2.844,
+              shift=1.2557, stiffness_radius=15.746, wn=4.1253e-4, wt_dc=0.22468,
+              wt_wc=73.417, wt_hf=121.96, wv=3.5649, wk=0.21939)
     return {
-        "C1": HinfDesign("C1", "nom / k1=58.35", MixedSensitivitySpec(
-            Wp=lag(0.6494, 8.759, 4.503), Wu=high_pass(0.1299, 38.02, 7.771), integral=4.726,
-            shift=3.595, stiffness_radius=34.01, Wn=6.808e-4,
-            Wt=series(constant(1 / 6.808e-4), high_pass(0.134, 2507.0, 25.53)))),
-        "C2": HinfDesign("C2", "nom / k1=79.17", MixedSensitivitySpec(
-            Wp=lag(7.909, 52.57, 4.944), Wu=high_pass(0.1327, 63.21, 7.112),
-            integral=4.845, shift=3.397, stiffness_radius=58.26, Wn=3.73e-4,
-            Wt=series(constant(1 / 3.73e-4), high_pass(0.07444, 47.99, 57.86))),
-            box="M2", box_radius=0.9997),
+        "C1": HinfDesign("C1", "nom / k1=58.35", weights_from(C1, 0.1682), cost_slack=0.5),
+        "C2": HinfDesign("C2", "nom / k1=79.17", weights_from(C2, 1.448), box="M2",
+                         box_radius=0.9997, cost_slack=0.5),
     }
 
 

@@ -24,7 +24,15 @@ Each candidate is designed at full order on the method's design member
   synthesis rejects 10000.
 
 The search prints each improvement and writes the best point as JSON
-(``--out``); its numbers are what ``design.hinf._box_defaults`` holds.  The
+(``--out``); its numbers, to five digits, are what
+``design.hinf._box_defaults`` holds.  The runs behind them (AB09MD reducer):
+
+* C1: ``--start C1 --budget 400`` (cost 68.67 -> 62.09), then
+  ``--start <its JSON> --budget 300 --sigma 0.15`` (-> 58.71);
+* C2: ``--start C2 --budget 700`` (122.98 -> 97.53; run with this
+  objective from a scratch copy of the script, before it was written
+  here), then ``--start <its JSON> --budget 400 --sigma 0.15``, which found
+  nothing better.  The
 design itself (``robustdesign design hinf``) then chooses the order and,
 for C2, runs the adversarial box loop of ``design.hinf._design_for_box``.
 Deterministic: fixed seed, no clock in the objective.
@@ -47,9 +55,9 @@ from robustdesign.analysis.uncertainty import UncertaintyBox
 from robustdesign.design.hinf import WEIGHT_PARAMETERS, hinf_mixsyn, weights_from
 from robustdesign.evaluation import Evaluator
 
-#: The starting points: the registered defaults before issue 12's search (the
-#: C1 start is the end of a first, 13-coordinate CMA-ES run from those of
-#: C1, without ``wv`` and ``wk``).
+#: The starting points: C2's are the registered defaults before issue 12's
+#: search; C1's the end of a first CMA-ES run from the earlier C1 defaults
+#: (13 coordinates, without ``wv`` and ``wk``, numpy reducer: V_nom 70.33 -> 68.67).
 START = {
     "C1": {"kp": 0.4748, "zero": 11.11, "pole": 7.481, "wu_dc": 0.1301, "wu_wc": 24.74,
            "wu_hf": 9.791, "shift": 4.102, "stiffness_radius": 9.534, "wn": 8.811e-4,

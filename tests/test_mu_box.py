@@ -1,5 +1,7 @@
 """The shipped mu C2 holds on the M2 box: closed-loop poles at the box's extreme points.
 
+(And the shipped C1 holds the benchmark's gain and delay checks, by the same loop.)
+
 Independent of the analysis layer: each model's linear plant
 (``Plant.from_factors(...).linear``) is sampled here by the matrix
 exponential of the augmented ``[[A, B], [0, 0]] h`` (ZOH, Franklin, Powell &
@@ -32,23 +34,30 @@ CORNER_FACTORS = ("Jm", "Ja1", "Ja2", "Ja3", "k2", "k3")
 DAMPING = ("d1", "d2", "d3", "fm", "fa")
 
 
-def _radius(lin, ctrl, h: float) -> float:
-    """Spectral radius of the sampled loop, built from the continuous model by hand."""
+def _radius(lin, ctrl, h: float, gain: float = 1.0, delay: int = 1) -> float:
+    """Spectral radius of the sampled loop, built from the continuous model by hand.
+
+    ``gain`` multiplies the controller's output, ``delay`` samples delay the
+    motor angle (a shift register ``s_1 .. s_delay``, the controller sees ``-s_delay``).
+    """
     n = lin.A.shape[0]
     M = np.zeros((n + 1, n + 1))
     M[:n, :n], M[:n, n] = lin.A, lin.B[:, 0]
     E = expm(M * h)
-    Ad, Bd = E[:n, :n], E[:n, n:]
+    Ad, Bd = E[:n, :n], gain * E[:n, n:]
     Ac, Bc, Cc, Dc = (np.atleast_2d(np.asarray(X, float)) for X in
                       (ctrl.A, ctrl.B, ctrl.C, ctrl.D))
-    nc = Ac.shape[0]
-    L = np.zeros((n + 1 + nc, n + 1 + nc))
+    nc, d = Ac.shape[0], delay
+    L = np.zeros((n + d + nc, n + d + nc))
+    last = n + d - 1                                 # the delayed motor angle s_delay
     L[:n, :n] = Ad                                   # x+ = Ad x + Bd u,  u = Cc xc + Dc e
-    L[:n, n:n + 1] = -Bd @ Dc                        # e = -s (the delayed motor angle)
-    L[:n, n + 1:] = Bd @ Cc
-    L[n, :n] = lin.C[0]                              # s+ = y = motor angle
-    L[n + 1:, n:n + 1] = -Bc                         # xc+ = Ac xc + Bc e
-    L[n + 1:, n + 1:] = Ac
+    L[:n, last:last + 1] = -Bd @ Dc                  # e = -s_delay
+    L[:n, n + d:] = Bd @ Cc
+    L[n, :n] = lin.C[0]                              # s_1+ = y = motor angle
+    for i in range(1, d):
+        L[n + i, n + i - 1] = 1.0                    # s_{i+1}+ = s_i
+    L[n + d:, last:last + 1] = -Bc                   # xc+ = Ac xc + Bc e
+    L[n + d:, n + d:] = Ac
     return float(np.abs(np.linalg.eigvals(L)).max())
 
 
@@ -86,3 +95,21 @@ def test_shipped_c2_is_stable_with_margin_at_the_box_extremes(bench, shipped):
                 for k in p.gear.slopes)        # the slopes of the model's (scaled) gear curve
     # every loop stable, with the margin the design promises (radius <= 0.9997)
     assert worst[0] <= 0.9997, worst
+
+
+def test_shipped_c1_holds_the_gain_and_delay_checks_at_every_slope(bench):
+    """C1's blocks were shrunk by its weight search (``design.mu.weights``): the benchmark's
+    gain x2.5 and 2 ms checks at every gear slope, by the hand-built loop."""
+    path = SHIPPED.with_name("mu_C1.json")
+    if not path.exists():
+        pytest.skip("mu_C1.json is not shipped")
+    c1 = load_controller(path)
+    plant = Plant.from_factors(bench, "nom", dict.fromkeys(FACTORS, 1.0))
+    lin = [plant.linear(k) for k in plant.gear.slopes]
+    ours = [_radius(x, c1, bench.h, delay=4) for x in lin]
+    theirs = [r for _, r in linearized_radii(plant, c1, bench.h, delay=4)]
+    assert ours == pytest.approx(theirs, abs=1e-9)             # the reference agrees
+    for gain, delay in ((1.0, 1), (2.5, 1), (1.0, 4)):
+        assert max(_radius(x, c1, bench.h, gain, delay) for x in lin) < 1, (gain, delay)
+    # and the check can fail: a larger gain destabilizes the stiff slope
+    assert max(_radius(x, c1, bench.h, 4.0, 1) for x in lin) > 1

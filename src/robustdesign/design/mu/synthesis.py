@@ -318,9 +318,12 @@ DESIGN_SLOPE = 58.35
 def _defaults() -> dict:
     """The shipped designs' specs (``designs/mu.py``), weights of :mod:`.weights`.
 
-    * C1: two real parameters, the gear slope over the whole gear curve and
-      the loop gain (x2.5, the benchmark's gain check); three D-K iterations
-      from unit scales with first-order scales; order 10.
+    * C1: two real parameters, the gear slope (:data:`.weights.C1_K1_FRACTION`
+      of the gear curve's half-range about its centre) and the loop gain
+      (:data:`.weights.C1_GAIN`), both shrunk by the weight search of
+      :mod:`.weights` (for C1, judged on Mnom alone, nearly nominal
+      performance); three D-K iterations from unit scales with first-order
+      scales (the first, unit-scale step is kept); order 10.
     * C2: the twelve factors of the M2 box (``k1``: the gear curve times
       M2's range) and the loop gain; one D-K iteration: the D-step fits
       constant scales to :func:`.weights.c2_start`'s loop, the K-step designs
@@ -331,14 +334,16 @@ def _defaults() -> dict:
     """
     from ...benchmark.definition import load_benchmark
     from .four_mass import box_factors
-    from .weights import c1_weights, c2_start, c2_weights
+    from .weights import C1_GAIN, C1_K1_FRACTION, c1_weights, c2_start, c2_weights
 
     bench = load_benchmark()
     lo, hi, base = min(bench.gear.slopes), max(bench.gear.slopes), DESIGN_SLOPE
+    mid, half = 0.5 * (lo + hi) / base, 0.5 * (hi - lo) / base * C1_K1_FRACTION
     m2 = tuple((f.name, f.lower, f.upper) if f.name != "k1" else
                ("k1", lo * f.lower / base, hi * f.upper / base) for f in box_factors(bench, "M2"))
-    return {"C1": MuDesign("C1", MuSpec(c1_weights(), (("k1", lo / base, hi / base),), base,
-                                        iterations=3, order=1, n_grid=60, gain=2.5), order=10),
+    return {"C1": MuDesign("C1", MuSpec(c1_weights(), (("k1", mid - half, mid + half),), base,
+                                        iterations=3, order=1, n_grid=60, gain=C1_GAIN),
+                           order=10),
             "C2": MuDesign("C2", MuSpec(c2_weights(), m2, base, iterations=1, order=0,
                                         n_grid=60, gain=2.5),
                            order=8, initial=c2_start())}

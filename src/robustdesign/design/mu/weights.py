@@ -14,8 +14,8 @@ design then changed only what the robust-performance problem of the box
 responds to.  Measured with the D-K iteration of the shipped specs (the
 records are in the commit messages):
 
-* ``Wp`` has no effect on the design over a factor of 0.5 ... 2 (C1 and
-  C2): the peak of the mu bound lies where ``Wu``, ``Wt`` and the
+* a constant ``Wp`` has no effect on the design over a factor of 0.5 ... 2
+  (C2, and C1 with its first blocks): the peak of the mu bound lies where ``Wu``, ``Wt`` and the
   uncertainty channels are active, and on C1 a ``Wp`` large enough to
   become active (x10 and more) makes the loop softer, not stiffer;
 * ``alpha``, the factor on the error weights (``Wp, Wu, Wt``), sets the
@@ -30,9 +30,25 @@ records are in the commit messages):
   the M2 box holds an unstable point (radius 1.0002), at 200 rad/s
   (V1 85.5) the pair no longer meets every requirement on the listed
   models;
-* C1 (Mnom only) relaxes ``Wu`` (crossover 38 -> 80 rad/s) and ``Wt``
-  (661 -> 1200 rad/s): V_nom 69.7 -> 68.4 with the gain x2.5 and 2 ms checks
-  still met.
+* C1 (Mnom only; judged on V_nom, the gain x2.5 and 2 ms checks and
+  stability at every gear slope): a lag ``Wp = kp (s + z)/(s + p)`` on the
+  tool (low-frequency gain ``kp z / p`` = 32 against the motor torque's
+  steps and pulses), ``Wu``'s and ``Wt``'s crossovers, sigma and the
+  scaling of C1's two real blocks (:data:`C1_K1_FRACTION`, :data:`C1_GAIN`)
+  found by a Nelder-Mead search of V_nom on the evaluator (150 designs, the
+  requirements as penalties; the D-K iteration and the reduction to order 10
+  inside each evaluation, the controller never tuned directly).  V_nom
+  68.4 -> 64.1.  The search shrank the blocks to 0.18 of the gear curve's
+  half-range (k1 in 50.8 ... 65.9 Nm/rad) and gains in [0.83, 1.27]: for C1
+  the robust performance problem degenerates to nearly nominal performance
+  at the design slope, the blocks acting as a regularizer.  Whole-curve
+  stability and the x2.5 / 2 ms checks are the evaluator's (and
+  ``tests/test_mu_box.py``'s), not a mu certificate: the iteration's bound
+  stays above 1 (12.6), the first, unit-scale K-step is kept.  With the
+  unshrunk blocks (the whole curve, x2.5) the same search stalls at
+  V_nom 67.8: the complex blocks of a 71 % k1 range and a 60 % gain range
+  dominate the norm and ``Wp`` stops mattering.  Lowering the noise weight
+  ``Wn`` makes C1 worse (70.3 at Wn/2.7; x2.5 check failed at Wn/6.8).
 """
 from __future__ import annotations
 
@@ -43,7 +59,8 @@ import numpy as np
 from ..hinf import MixedSensitivitySpec
 from ..weights import WeightError, constant, high_pass
 
-__all__ = ["scaled", "c1_weights", "c2_weights", "HinfStart", "c2_start", "C2_ALPHA"]
+__all__ = ["scaled", "c1_weights", "c2_weights", "HinfStart", "c2_start", "C2_ALPHA",
+           "C1_SEARCHED", "C1_K1_FRACTION", "C1_GAIN"]
 
 #: The performance-vs-robustness factor of C2's error weights.
 C2_ALPHA = 0.05
@@ -84,16 +101,35 @@ def _spec(wp, wu, sigma, wn, wt) -> MixedSensitivitySpec:
                                 Wt=series(constant(1 / wn), high_pass(*wt)))
 
 
+def _lag(kp: float, zero: float, pole: float):
+    """``kp (s + zero) / (s + pole)``: a lag weight, low-frequency gain ``kp zero / pole``."""
+    import control
+
+    return control.ss(control.tf([kp, kp * zero], [1.0, pole]))
+
+
+#: C1's lag Wp ``(kp, zero, pole)``, Wu crossover, Wt crossover, sigma (module docstring).
+C1_SEARCHED = (2.85, 103.0, 9.10, 27.76, 3217.0, 2.105)
+#: C1's k1 block: this fraction of the gear curve's half-range about its centre.
+C1_K1_FRACTION = 0.182
+#: C1's loop-gain block: gains in ``[1/(2 - 1/g), g]`` for this ``g``.
+C1_GAIN = 1.269
+
+
 def c1_weights() -> MixedSensitivitySpec:
-    """C1's weights (module docstring).
+    """C1's weights (module docstring): a lag ``Wp`` found by a search of V_nom.
 
     Examples
     --------
     >>> w = c1_weights()
-    >>> round(w.shift, 3), w.stiffness_radius
-    (2.633, 0.0)
+    >>> round(w.shift, 3) == C1_SEARCHED[-1], w.stiffness_radius
+    (True, 0.0)
     """
-    return _spec(1.209, (0.1299, 80.0, 7.771), 2.633, 6.808e-4, (0.134, 1200.0, 51.5))
+    from dataclasses import replace as _replace
+
+    kp, zero, pole, wu, wt, sigma = C1_SEARCHED
+    return _replace(_spec(kp, (0.1299, wu, 7.771), sigma, 6.808e-4, (0.134, wt, 51.5)),
+                    Wp=_lag(kp, zero, pole))
 
 
 def _c2_base(wu_crossover: float = 130.0, wt_crossover: float = 120.0) -> MixedSensitivitySpec:

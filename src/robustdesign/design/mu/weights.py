@@ -30,6 +30,21 @@ records are in the commit messages):
   the M2 box holds an unstable point (radius 1.0002), at 200 rad/s
   (V1 85.5) the pair no longer meets every requirement on the listed
   models;
+* C2 toward V <= 135 (issue 12; each a D-K design of the shipped C2 spec
+  with one change, reduced to order 8 / 10, on the evaluator and the M1/M2
+  boxes' corners + 256 Sobol' points), none shipped: ``alpha`` 0.15: the
+  K-step gives the box away (M1 and M2 models unstable; complex RP bound
+  9.37 for 4.99); 0.15 with a second D-K iteration: holds, but V1 116.7;
+  the eleven non-k1 factors' ranges halved (alpha 0.1): V1 117.6; the lag
+  ``Wp`` of hinf's box C2 (low-frequency gain 84): V1 87.5 but the gain
+  x2.5 check fails and M2:1/M2:2 are unstable (radius 1.0006), milder lags
+  ``(4, 30, 4.94)`` V1 95.8 with the x2.5 check failed; without the gain
+  block: unstable on M1.  The complex treatment of the wide k1 range
+  (11.7 ... 130 Nm/rad, +-84 %) together with the x2.5 gain block keeps
+  the one-step D-K design soft (``|C|`` 27 / 74 / 74 at 10 / 30 / 100
+  rad/s; the loopshape C2's 102 / 218 / 221, the tuned C2's 162 / 379 /
+  320): motor-side errors e1-e4 two to four times theirs; a stiffer C2 needs
+  real (D-G-K) scales or a box-searched weight loop, not built here.
 * C1 (Mnom only; judged on V_nom, the gain x2.5 and 2 ms checks and
   stability at every gear slope): a lag ``Wp = kp (s + z)/(s + p)`` on the
   tool (low-frequency gain ``kp z / p`` = 32 against the motor torque's

@@ -39,13 +39,11 @@ default grid (150 frequencies, refined at the loop's pole frequencies) the
 bound of the C2 shipped now (reduced by SLICOT AB09MD) peaks at 0.640,
 0.707, 0.800, 0.883 and 0.931 at k1 = 16.7, 37.5, 58.4, 79.2 and
 100 Nm/rad (138-147 rad/s): margin >= 1.07 on that grid.  The peak at
-100 Nm/rad is sharp: for the same design reduced by the earlier
-balanced-truncation code, a 592-point grid (0.25 rad/s steps over
-100-180 rad/s, 1 rad/s over 380-500 rad/s) raised it from 0.931 to 0.987;
-that grid was not rerun on this reduction (the two reductions agree in
-every benchmark figure shown and in the box search's worst radius to six
-digits).  Below 1 on the grid, so no point of the box destabilizes the
-sampled-LFT loop at those frequencies; a grid figure, not a certificate
+100 Nm/rad is sharp: on 592 frequencies (the 150 plus 0.25 rad/s steps
+over 100-180 rad/s and 1 rad/s steps over 380-500 rad/s) it is 0.987 at
+135.5 rad/s (the previous reduction's C2: 0.987 too).  Below 1 on the
+grid, so no point of the box destabilizes the sampled-LFT loop at those
+frequencies; a grid figure, not a certificate
 between grid points, and the LFT is the ZOH approximation of the uncertain
 channels.  That the whole box holds rests on the worst-case search
 (``robustdesign robust``: largest radius 0.999566, seed 0 and seed 1 with

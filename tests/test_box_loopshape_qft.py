@@ -91,3 +91,52 @@ def test_shipped_qft_c2_keeps_its_decay_rate_at_the_box_template_points(bench):
     worst = max(np.abs(m.closed_loop_poles(ctrl)).max() for m in fam)
     assert len(fam) == 48 * 5
     assert worst <= np.exp(-rate * bench.h)
+
+
+# -- the QFT design's adversarial box rounds (issue 12) ---------------------------------
+def _quick_box_spec(rate):
+    import dataclasses
+
+    from robustdesign.design import registry
+
+    q = registry.get("qft").quick()
+    return dataclasses.replace(q, target="C2", box="M2", box_rounds=1, box_search=8,
+                               decay_rate={"M2 box": rate})
+
+
+@pytest.mark.parametrize("rate", [5.0, 0.0])
+def test_qft_box_round_adds_the_worst_point_it_finds(bench, rate):
+    """A round searches the box for the shaped C2's worst radius; above the target
+    ``exp(-rate h)`` that point joins the templates and the shaper runs again.
+    The round's radius is re-computed here member by member at the point an
+    independent search of the round's controller finds (the design is
+    deterministic, so ``box_rounds=0`` gives that controller), and the
+    reshaped controller must be better there."""
+    import dataclasses
+
+    from robustdesign.analysis.family import PlantFamily
+    from robustdesign.analysis.robust import robust_stability
+    from robustdesign.design import registry
+
+    qft = registry.get("qft")
+    fam = PlantFamily.from_benchmark(bench, sets=("nom",))
+    spec = _quick_box_spec(rate)
+    res = qft.design(fam, spec, bench=bench)
+    before = qft.design(fam, dataclasses.replace(spec, box_rounds=0), bench=bench).controller
+    box = UncertaintyBox.from_benchmark(bench, "M2")
+    worst = robust_stability(before, box, samples=8, seed=0, margins=False,
+                             certify=False).worst["radius"]
+
+    def radius(ctrl):
+        members = box.members(worst.point)
+        return max(float(np.abs(m.closed_loop_poles(ctrl)).max()) for m in members)
+
+    assert res.info["box rounds"] == 1
+    assert res.info["box worst radius per round"][0] == pytest.approx(radius(before), abs=1e-7)
+    added = radius(before) > np.exp(-rate * bench.h)
+    assert res.info["box points added"] == int(added)
+    assert added == (rate > 0)               # 0.9998 is above exp(-5 h), below 1
+    if added:
+        assert radius(res.controller) < radius(before)
+    else:
+        assert res.controller.to_dict() == before.to_dict()      # nothing added, same design

@@ -38,8 +38,8 @@ from .family import FamilyMember
 from .zeros import transmission_zeros
 
 __all__ = ["as_statespace", "series", "parallel", "feedback", "loop", "c2d", "d2c",
-           "tustin", "tustin_inverse", "tustin_polynomial", "tustin_alpha", "cascade", "transmission_zeros",
-           "balanced_truncation", "Reduction", "minimal_realization", "poles", "zeros",
+           "tustin", "tustin_inverse", "tustin_polynomial", "tustin_alpha", "cascade",
+           "transmission_zeros", "balanced_truncation", "Reduction", "minimal_realization", "poles", "zeros",
            "order", "freqresp", "fractional_delay"]
 
 C2D_METHODS = ("tustin", "matched", "zoh")
@@ -673,6 +673,7 @@ def _psd_factor(P):
 def _slicot_truncation(ctrl: DiscreteController, order: int, name, tol: float) -> Reduction:
     """:func:`balanced_truncation` by SLICOT AB09MD (square-root balance & truncate)."""
     from slycot import ab09md
+    from slycot.exceptions import SlycotResultWarning
 
     n = ctrl.order
     A, B, C = (np.array(M, dtype=float) for M in (ctrl.A, ctrl.B, ctrl.C))
@@ -681,7 +682,7 @@ def _slicot_truncation(ctrl: DiscreteController, order: int, name, tol: float) -
         raise ValueError(f"order must be an integer between the number of unstable poles "
                          f"({nu}) and the controller's order ({n}), got {order!r}")
     with warnings.catch_warnings():      # nr above the minimal order: AB09MD lowers it
-        warnings.simplefilter("ignore")
+        warnings.simplefilter("ignore", SlycotResultWarning)
         nr, Ar, Br, Cr, ns, hsv = ab09md("D", "B", "N", n, 1, 1, A.copy(), B.copy(), C.copy(),
                                          alpha=1 - tol, nr=int(order))
         if order == nu and n > nu:       # the whole stable part discarded: AB09MD returns

@@ -815,6 +815,7 @@ def _design_for_box(make, family, spec: HinfDesign, partner, bench, progress) ->
                     f"round(s) ({'; '.join(map(str, rounds)) or 'the full order fails'}): "
                     f"change the weights")
 
+
 #: The numbers :func:`weights_from` builds a :class:`MixedSensitivitySpec` from
 #: (the coordinates of the weight search of ``designs/hinf_weights.py``).
 WEIGHT_PARAMETERS = ("kp", "zero", "pole", "wu_dc", "wu_wc", "wu_hf", "shift", "stiffness_radius",

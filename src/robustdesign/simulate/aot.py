@@ -8,7 +8,7 @@ registries (~0.2 s, and they import ``scipy.linalg``, ~0.15 s more), against
 :func:`._kernel.simulate_batch` with the callees it inlines, compiled once by
 numba's ahead-of-time compiler (:mod:`numba.pycc`) into an extension
 module, loads in a millisecond without numba and computes the same numbers
-bit for bit (``tests/test_aot.py``): same numba, same source, same options
+bit for bit (``tests/test_fast_start.py``): same numba, same source, same options
 (``fastmath`` off, numpy's error model, the GIL released so that the
 simulator's threads run in parallel) and the same processor target as the
 JIT kernel.

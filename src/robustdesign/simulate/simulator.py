@@ -15,6 +15,7 @@ import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any, Callable, Iterable, Union
 
 import numpy as np
@@ -313,22 +314,18 @@ class _Batch:
             yield from zip(chunks, pool.map(lambda ab: self.run(*ab, fn), chunks))
 
 
-_BATCH_KERNEL = []
-
-
+@lru_cache(maxsize=1)
 def _batch_kernel():
     """``simulate_batch``: compiled ahead of time if built for this kernel (:mod:`.aot`;
     the same numbers, without starting numba), else the JIT kernel."""
-    if not _BATCH_KERNEL:
-        from . import aot
+    from . import aot
 
-        fn = aot.load()
-        if fn is None:
-            from . import _kernel
+    fn = aot.load()
+    if fn is None:
+        from . import _kernel
 
-            fn = _kernel.simulate_batch
-        _BATCH_KERNEL.append(fn)
-    return _BATCH_KERNEL[0]
+        fn = _kernel.simulate_batch
+    return fn
 
 
 #: Runs per compiled call when the signals are not kept (:meth:`Simulator.map_runs`):

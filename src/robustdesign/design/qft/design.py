@@ -161,8 +161,13 @@ def initial_loop(h: float) -> LoopController:
     >>> initial_loop(0.0005).order
     5
     """
-    c = LoopController(300.0, h, zeros=((8.53, 0.86),), poles=((500.0,), (3000.0,)))
+    c = LoopController(_PID_GAIN, h, zeros=(_PID_ZERO,), poles=((500.0,), (3000.0,)))
     return c.add_notch(90.0, 0.3, 0.3)
+
+
+#: The gain and the complex zero pair of :func:`initial_loop`'s PID, which
+#: :func:`arm_mode_loop` starts from as well.
+_PID_GAIN, _PID_ZERO = 300.0, (8.53, 0.86)
 
 
 def arm_mode_loop(h: float, nominal) -> LoopController:
@@ -196,7 +201,7 @@ def arm_mode_loop(h: float, nominal) -> LoopController:
     (5, -0.5, 31.8)
     """
     wa, wr = float(nominal.antiresonances()[0]), float(nominal.resonances()[0])
-    return LoopController(300.0, h, zeros=((8.53, 0.86), (wr, 0.5)),
+    return LoopController(_PID_GAIN, h, zeros=(_PID_ZERO, (wr, 0.5)),
                           poles=((math.sqrt(wa * wr), -0.5), (1330.0, 0.7)))
 
 

@@ -107,11 +107,13 @@ def _lying_bound(res):
         return r(res, mu=0.5 * res.mu)
     if res.method == "tuned":
         return r(res, score=r(res.score, cost=0.9 * res.score.cost))
-    if res.method == "mu":                # the best iteration's bound halved
+    if res.method == "mu":                # the best iteration's bound and the level halved
         steps = list(res.dk.steps)
         best = steps[res.dk.best]
         steps[res.dk.best] = r(best, mu=r(best.mu, upper=0.5 * best.mu.upper))
-        return r(res, dk=r(res.dk, steps=steps))
+        assert res.level is not None      # the registered method reports the refined level
+        return r(res, dk=r(res.dk, steps=steps),
+                 level=r(res.level, upper=0.5 * res.level.upper))
     raise AssertionError(f"no corruption written for {res.method}: add one")
 
 

@@ -113,3 +113,33 @@ def test_shipped_c1_holds_the_gain_and_delay_checks_at_every_slope(bench):
         assert max(_radius(x, c1, bench.h, gain, delay) for x in lin) < 1, (gain, delay)
     # and the check can fail: a larger gain destabilizes the stiff slope
     assert max(_radius(x, c1, bench.h, 4.0, 1) for x in lin) > 1
+
+
+@pytest.mark.parametrize("set", ["M1", "M2"])
+def test_shipped_c2_meets_the_requirements_at_unseen_box_points(set, bench, shipped):
+    """Seeded uniform points of each box (seed 2027, which no search of the design used)
+    through the nonlinear evaluator: every requirement of the set met, settling
+    and TNOISE below their limits."""
+    from robustdesign.analysis.uncertainty import UncertaintyBox
+    from robustdesign.evaluation.worstcase import evaluate_model
+
+    box = UncertaintyBox.from_benchmark(bench, set)
+    for t in box.sample(3, seed=2027, method="uniform"):
+        v = evaluate_model(shipped, box.factors(t), set=set, bench=bench)
+        assert v.met, v.failures
+        assert v.ratio(bench) < 1.0
+
+
+def test_shipped_c2_keeps_its_margin_at_the_m1_box_extremes(bench, shipped):
+    """The M1 box's extremes (as ``_points`` for M2), by the hand-built loop."""
+    box = {f.name: f for f in box_factors(bench, "M1")}
+    worst = 0.0
+    for corner in itertools.product((0, 1), repeat=len(CORNER_FACTORS) + 2):
+        f = dict.fromkeys(FACTORS, 1.0)
+        for name, end in zip(CORNER_FACTORS + ("k1",), corner):
+            f[name] = (box[name].lower, box[name].upper)[end]
+        for name in DAMPING:
+            f[name] = (box[name].lower, box[name].upper)[corner[-1]]
+        p = Plant.from_factors(bench, "point", f)
+        worst = max([worst] + [_radius(p.linear(k), shipped, bench.h) for k in p.gear.slopes])
+    assert worst <= 0.9997, worst

@@ -87,3 +87,46 @@ def test_shipped_c1_is_reproduced_by_its_spec(bench):
     fresh = mu_synthesis(bench, spec, order=shipped.order, name="mu C1")
     assert np.allclose(fresh.controller.freqresp([1.0, 100.0, 3000.0]),
                        shipped.freqresp([1.0, 100.0, 3000.0]), rtol=1e-8)
+
+
+def test_shipped_c2_is_reproduced_by_its_spec(bench):
+    """The registered C2 spec (the D-K iteration from the H-infinity start's scales),
+    designed again at the shipped order: the same controller, whatever BLAS threads."""
+    from pathlib import Path
+
+    from robustdesign.controller import load_controller
+    from robustdesign.design import registry
+
+    path = Path(__file__).resolve().parents[1] / "designs" / "controllers" / "mu_C2.json"
+    if not path.exists():
+        pytest.skip("mu_C2.json is not shipped")
+    shipped = load_controller(path)
+    d = registry.get("mu").defaults()["C2"]
+    fresh = mu_synthesis(bench, d.spec, order=shipped.order, name="mu C2",
+                         initial=d.initial.controller(bench))
+    w = [1.0, 100.0, 3000.0]
+    assert np.allclose(fresh.controller.freqresp(w), shipped.freqresp(w), rtol=1e-8)
+
+
+def test_searched_factors_keep_the_centres_and_scale_the_half_widths(bench):
+    """Hand-derived: M2's Jm range 1 +- 0.1 at box_fraction 0.5 is 1 +- 0.05; k1's range
+    (the gear curve's slopes 16.7 ... 100 Nm/rad times 0.7 ... 1.3, over the design slope)
+    keeps its centre at fraction 0.5 and halves its half-width."""
+    from robustdesign.design.mu.four_mass import box_factors
+    from robustdesign.design.mu.synthesis import DESIGN_SLOPE
+    from robustdesign.design.mu.weights import searched_factors
+
+    box = {f.name: f for f in box_factors(bench, "M2")}
+    full = dict((n, (lo, hi)) for n, lo, hi in searched_factors(
+        bench, {"k1_fraction": 1.0, "box_fraction": 1.0}, "M2", DESIGN_SLOPE))
+    half = dict((n, (lo, hi)) for n, lo, hi in searched_factors(
+        bench, {"k1_fraction": 0.5, "box_fraction": 0.5}, "M2", DESIGN_SLOPE))
+    lo, hi = min(bench.gear.slopes), max(bench.gear.slopes)
+    assert full["k1"] == pytest.approx((lo * box["k1"].lower / DESIGN_SLOPE,
+                                        hi * box["k1"].upper / DESIGN_SLOPE))
+    c, r = sum(full["k1"]) / 2, (full["k1"][1] - full["k1"][0]) / 2
+    assert half["k1"] == pytest.approx((c - r / 2, c + r / 2))
+    for n, f in box.items():
+        if n != "k1":
+            assert full[n] == pytest.approx((f.lower, f.upper))
+            assert half[n] == pytest.approx((1 - f.half_width / 2, 1 + f.half_width / 2))

@@ -354,6 +354,11 @@ def hinfsyn(P: GeneralizedPlant, factor: float = 1.02, gtol: float = 1e-4):
     avoids this by its shift and reports the achieved weighted closed loop on a
     grid (``HinfResult.weighted``).
     Check ``||F_l(P, K)||_inf`` (:func:`closed_loop`) on other plants.
+    When SB10AD finds no controller at ``factor * gamma_opt`` (its optimum a
+    little optimistic, seen on the ill-conditioned D-scaled plants of the mu
+    design), gamma steps geometrically, in eight steps, up to the level
+    where the first controller was found; the returned ``gamma`` is the one
+    used.
 
     Examples
     --------
@@ -400,6 +405,14 @@ def hinfsyn(P: GeneralizedPlant, factor: float = 1.02, gtol: float = 1e-4):
     gamma_opt = float(out[0]) if not isinstance(out, Exception) else g0
     gamma = factor * gamma_opt
     out = solve(gamma, 4)
+    if isinstance(out, Exception) and gamma < g0:
+        # SB10AD's optimum can be a little optimistic on ill-conditioned plants;
+        # step geometrically towards g0, where a controller was found
+        for k in range(1, 9):
+            out = solve(gamma * (g0 / gamma) ** (k / 8), 4)
+            if not isinstance(out, Exception):
+                gamma *= (g0 / gamma) ** (k / 8)
+                break
     if isinstance(out, Exception):
         raise HinfError(f"SB10AD failed at gamma = {gamma:.6g}: {out}")
     K0 = control.ss(out[1], out[2], out[3], out[4])

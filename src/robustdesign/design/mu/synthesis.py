@@ -133,7 +133,9 @@ class MuResult(DesignResult):
 
     Besides :class:`DesignResult`'s fields: ``dk`` (the :class:`.dk.DKResult`),
     ``full`` (the discrete controller before reduction), ``lft``, ``spec``,
-    ``reduction`` (``convert.Reduction`` or None), ``h``.
+    ``reduction`` (``convert.Reduction`` or None), ``h``, ``level`` (the
+    kept D-K loop's complex-mu analysis on the design grid refined at the
+    loop's pole frequencies, :meth:`with_level`; None until computed).
     """
 
     dk: DKResult = None
@@ -142,6 +144,30 @@ class MuResult(DesignResult):
     spec: MuSpec = None
     reduction: object = None
     h: float = math.nan
+    level: object = None
+
+    def with_level(self) -> "MuResult":
+        """This result with :attr:`level` computed (the registered method's designs).
+
+        The D-K iteration's own figure is the peak on its design grid, which
+        can pass between the sharp peaks of lightly damped modes; the level
+        adds the loop's pole frequencies to the grid (``analysis.refined_grid``).
+
+        Examples
+        --------
+        >>> isinstance(MuResult.with_level, object)
+        True
+        """
+        from ...threads import one_blas_thread
+        from .analysis import mu_analysis
+
+        with one_blas_thread():
+            N = self.dk.plant.closed_loop(self.dk.K)
+            level = mu_analysis(N, self.dk.plant.structure.as_complex(), self.dk.omega,
+                                lower=False, refine=True, name="robust performance level")
+        info = dict(self.info)
+        info["robust performance mu (refined grid)"] = level.peak
+        return replace(self, level=level, info=info)
 
     @property
     def bound(self):
@@ -154,15 +180,22 @@ class MuResult(DesignResult):
         """
         from ..result import DesignBound
 
-        return DesignBound("mu", float(self.dk.bound), "sup over frequency of the complex-mu "
-                           "upper bound of the weighted loop over the box (robust "
-                           "performance when below 1)")
+        if self.level is None:
+            return DesignBound("mu", float(self.dk.bound), "sup over the D-K iteration's grid "
+                               "of the complex-mu upper bound of the weighted loop over the "
+                               "box (robust performance when below 1)")
+        return DesignBound("mu", float(self.level.peak), "sup over frequency (the design "
+                           "grid refined at the loop's poles) of the complex-mu upper bound "
+                           "of the weighted loop over the box (robust performance when "
+                           "below 1)")
 
     def verify(self, family=None):
         """Re-check by independent means (a ``design.result.Verification``).
 
-        The D-K loop closed again and its mu upper bound recomputed on a refined
-        grid with every point's certificate checked (:meth:`.dk.DKResult.recheck`);
+        The D-K loop closed again and its mu upper bound recomputed on a grid
+        three times as dense as the design's, refined at the loop's poles, with
+        every point's certificate checked (:meth:`.dk.DKResult.recheck`): at
+        most 1 % above :attr:`bound`;
         the shipped (reduced) controller's sampled loop at the box's centre
         stable; with ``family``, the members in ``designed_for`` stable.
 
@@ -173,11 +206,17 @@ class MuResult(DesignResult):
         """
         from ..result import Check, Verification, stability_checks
 
-        peak, certified, stable = self.dk.recheck()
+        from ...threads import one_blas_thread
+
+        w = self.dk.omega
+        dense = np.logspace(np.log10(w.min()), np.log10(w.max()), 3 * w.size)
+        with one_blas_thread():
+            peak, certified, stable = self.dk.recheck(dense)
         N = robust_stability_loop(self.lft, self.controller, self.h)
         radius = float(np.abs(np.linalg.eigvals(np.asarray(N.A))).max())
-        checks = [Check("mu upper bound recomputed (refined grid)", peak,
-                        1.01 * self.dk.bound, bool(stable and peak <= 1.01 * self.dk.bound)),
+        bound = self.bound.value
+        checks = [Check("mu upper bound recomputed (3x denser grid, refined)", peak,
+                        1.01 * bound, bool(stable and peak <= 1.01 * bound)),
                   Check("every grid point's (D, G) certificate", float(certified), 1.0,
                         certified),
                   Check("spectral radius at the box's centre", radius, 1.0, radius < 1)]
@@ -236,22 +275,24 @@ def mu_synthesis(bench, spec: MuSpec, order: int | None = None, name: str = "mu"
     import control
 
     from ...analysis.convert import balanced_truncation, c2d
+    from ...threads import one_blas_thread
 
-    up, lft = uncertain_plant(bench, spec)
-    if dk is None:
-        omega_d = np.logspace(-1, np.log10(0.95 * np.pi / bench.h), spec.n_grid)
-        omega_w = 2.0 / bench.h * np.tan(omega_d * bench.h / 2)
-        K_init = None if initial is None else _w_plane_k0(initial, spec, bench.h)
-        dk = dk_iteration(up, omega_w, iterations=spec.iterations, order=spec.order,
-                          factor=spec.weights.factor, shift=spec.weights.shift, mixed=False,
-                          initial=K_init)
-    WI = _weights(spec.weights)["WI"]
-    Kc = -control.series(dk.K, WI)
-    full = c2d(Kc, bench.h, "tustin", name=name)
-    reduction, ctrl = None, full
-    if order is not None and order < full.order:
-        reduction = balanced_truncation(full, order, name=name)
-        ctrl = reduction.controller
+    with one_blas_thread():         # the same digits whatever the machine's BLAS threads
+        up, lft = uncertain_plant(bench, spec)
+        if dk is None:
+            omega_d = np.logspace(-1, np.log10(0.95 * np.pi / bench.h), spec.n_grid)
+            omega_w = 2.0 / bench.h * np.tan(omega_d * bench.h / 2)
+            K_init = None if initial is None else _w_plane_k0(initial, spec, bench.h)
+            dk = dk_iteration(up, omega_w, iterations=spec.iterations, order=spec.order,
+                              factor=spec.weights.factor, shift=spec.weights.shift,
+                              mixed=False, initial=K_init)
+        WI = _weights(spec.weights)["WI"]
+        Kc = -control.series(dk.K, WI)
+        full = c2d(Kc, bench.h, "tustin", name=name)
+        reduction, ctrl = None, full
+        if order is not None and order < full.order:
+            reduction = balanced_truncation(full, order, name=name)
+            ctrl = reduction.controller
     info = {"design slope k1 [Nm/rad]": float(spec.k1),
             "factors": ", ".join(f.name for f in lft.factors),
             "loop gain tolerated (design)": spec.gain if spec.gain is not None else "-",
@@ -307,7 +348,7 @@ def design_mu(family, spec: MuDesign, *, partner=None, bench=None, progress=None
     bench = bench or load_benchmark()
     initial = None if spec.initial is None else spec.initial.controller(bench)
     res = mu_synthesis(bench, spec.spec, order=spec.order, name=f"mu {spec.target}",
-                       initial=initial)
+                       initial=initial).with_level()
     return _replace(res, designed_for=tuple(target_members(family, spec.target).names))
 
 
@@ -316,37 +357,26 @@ DESIGN_SLOPE = 58.35
 
 
 def _defaults() -> dict:
-    """The shipped designs' specs (``designs/mu.py``), weights of :mod:`.weights`.
+    """The shipped designs' specs (``designs/mu.py``): :func:`.weights.mu_design_from`
+    of :data:`.weights.C1_PARAMS` and :data:`.weights.C2_PARAMS`.
 
-    * C1: two real parameters, the gear slope (:data:`.weights.C1_K1_FRACTION`
-      of the gear curve's half-range about its centre) and the loop gain
-      (:data:`.weights.C1_GAIN`), both shrunk by the weight search of
-      :mod:`.weights` (for C1, judged on Mnom alone, nearly nominal
-      performance); three D-K iterations from unit scales with first-order
-      scales (the first, unit-scale step is kept); order 10.
+    * C1: the gear slope's block (a few per cent of the gear curve) and the
+      loop gain's; three D-K iterations from unit scales with first-order
+      scales; order 10.
     * C2: the twelve factors of the M2 box (``k1``: the gear curve times
-      M2's range) and the loop gain; one D-K iteration: the D-step fits
-      constant scales to :func:`.weights.c2_start`'s loop, the K-step designs
-      on them; order 8.  A second iteration lowers the complex-mu bound
-      (4.986 -> 4.702) but softens the loop (V1 96.8 -> 143.4, V2 103.6 ->
-      151.1): the robust performance level of the weighted problem is not the
-      benchmark's cost, and the first K-step is shipped.
+      M2's range), shrunk or widened by the searched fractions, and the loop
+      gain; one D-K iteration: the D-step fits constant scales to
+      :func:`.weights.c2_start`'s loop, the K-step designs on them; order 8.
+      (A second iteration lowers the complex-mu bound but softens the loop:
+      the robust performance level of the weighted problem is not the
+      benchmark's cost.)
     """
     from ...benchmark.definition import load_benchmark
-    from .four_mass import box_factors
-    from .weights import C1_GAIN, C1_K1_FRACTION, c1_weights, c2_start, c2_weights
+    from .weights import C1_PARAMS, C2_PARAMS, mu_design_from
 
     bench = load_benchmark()
-    lo, hi, base = min(bench.gear.slopes), max(bench.gear.slopes), DESIGN_SLOPE
-    mid, half = 0.5 * (lo + hi) / base, 0.5 * (hi - lo) / base * C1_K1_FRACTION
-    m2 = tuple((f.name, f.lower, f.upper) if f.name != "k1" else
-               ("k1", lo * f.lower / base, hi * f.upper / base) for f in box_factors(bench, "M2"))
-    return {"C1": MuDesign("C1", MuSpec(c1_weights(), (("k1", mid - half, mid + half),), base,
-                                        iterations=3, order=1, n_grid=60, gain=C1_GAIN),
-                           order=10),
-            "C2": MuDesign("C2", MuSpec(c2_weights(), m2, base, iterations=1, order=0,
-                                        n_grid=60, gain=2.5),
-                           order=8, initial=c2_start())}
+    return {"C1": mu_design_from(C1_PARAMS, "C1", bench),
+            "C2": mu_design_from(C2_PARAMS, "C2", bench)}
 
 
 def _quick() -> MuDesign:

@@ -1,69 +1,43 @@
-"""The mu design's own weights and the H-infinity design that starts its C2 scales.
+"""The mu design's weights and box fractions, and the H-infinity design that starts C2.
 
 The performance weights are in the style of :mod:`robustdesign.design.hinf`
-(the same interconnection, :func:`robustdesign.design.hinf.weight_blocks`):
-``Wp`` on the tool position (mm), ``Wu`` on the torque, ``Wt`` on the motor
-angle with the noise input (it weighs ``T``, S&P 2005 eq. 7.33), ``Wn`` the
-noise, integral action ``WI = (s + wi)/s`` and a prescribed degree of
-stability sigma.  They are held here, not read from the hinf method's
-defaults, so that a redesign of hinf leaves the mu pair unchanged.
+(the same interconnection, :func:`robustdesign.design.hinf.weight_blocks`, and
+the same fourteen-number form, :func:`robustdesign.design.hinf.weights_from`,
+without its spring channel): a lag ``Wp = kp (s + zero)/(s + pole)`` on the
+tool position (mm), ``Wu`` on the torque, ``Wt`` on the motor angle with the
+noise input (it weighs ``T``, S&P 2005 eq. 7.33), ``Wn`` the noise, ``Wv``
+the tool torque input, integral action ``WI = (s + shift + 1)/s`` and a
+prescribed degree of stability ``shift``.  Three numbers more shape the mu
+problem (:func:`mu_design_from`): ``alpha`` multiplies the error weights
+(:func:`scaled`: the balance of the performance block against the
+uncertainty channels), ``k1_fraction`` and ``box_fraction`` shrink (< 1) or
+widen (> 1) the box's ranges about their centres (:func:`searched_factors`),
+``gain`` is the loop-gain block (gains in ``[1/(2 - 1/g), g]``).  They are
+held here (:data:`C1_PARAMS`, :data:`C2_PARAMS`), not read from the hinf
+method's defaults, so that a redesign of hinf leaves the mu pair unchanged.
 
-Their starting values were the hinf method's weights of its shipped pair
-(found by a Nelder-Mead search of V; ``design.hinf._defaults``); the mu
-design then changed only what the robust-performance problem of the box
-responds to.  Measured with the D-K iteration of the shipped specs (the
-records are in the commit messages):
+Both sets were found by CMA-ES on the benchmark's cost
+(``designs/mu_weights.py``, its module docstring; every candidate a whole
+D-K design, reduced, on the evaluator; C2 with the weakly damped faces of
+the M1 and M2 boxes as a constraint):
 
-* a constant ``Wp`` has no effect on the design over a factor of 0.5 ... 2
-  (C2, and C1 with its first blocks): the peak of the mu bound lies where ``Wu``, ``Wt`` and the
-  uncertainty channels are active, and on C1 a ``Wp`` large enough to
-  become active (x10 and more) makes the loop softer, not stiffer;
-* ``alpha``, the factor on the error weights (``Wp, Wu, Wt``), sets the
-  balance between the performance block and the robustness channels in
-  the bound (:func:`scaled`); C2 keeps the first mu design's 0.05 (with
-  the scales of the start loop computed for the same weights, the design
-  moves little with it: 0.045 gave V1 107.9 for 109.6);
-* C2 relaxes ``Wu`` (crossover 63 -> 130 rad/s) and ``Wt`` (98 -> 120
-  rad/s): V1 109.6 -> 96.8, V2 116.6 -> 103.6, with the largest closed-loop
-  spectral radius over the M2 box 0.9996 (seeded search).  Relaxing ``Wt``
-  further trades the box away: at 140 rad/s (``Wu`` at 90) V1 is 91.7 but
-  the M2 box holds an unstable point (radius 1.0002), at 200 rad/s
-  (V1 85.5) the pair no longer meets every requirement on the listed
-  models;
-* C2 toward V <= 135 (issue 12; each a D-K design of the shipped C2 spec
-  with one change, reduced to order 8 / 10, on the evaluator and the M1/M2
-  boxes' corners + 256 Sobol' points), none shipped: ``alpha`` 0.15: the
-  K-step gives the box away (M1 and M2 models unstable; complex RP bound
-  9.37 for 4.99); 0.15 with a second D-K iteration: holds, but V1 116.7;
-  the eleven non-k1 factors' ranges halved (alpha 0.1): V1 117.6; the lag
-  ``Wp`` of hinf's box C2 (low-frequency gain 84): V1 87.5 but the gain
-  x2.5 check fails and M2:1/M2:2 are unstable (radius 1.0006), milder lags
-  ``(4, 30, 4.94)`` V1 95.8 with the x2.5 check failed; without the gain
-  block: unstable on M1.  The complex treatment of the wide k1 range
-  (11.7 ... 130 Nm/rad, +-84 %) together with the x2.5 gain block keeps
-  the one-step D-K design soft (``|C|`` 27 / 74 / 74 at 10 / 30 / 100
-  rad/s; the loopshape C2's 102 / 218 / 221, the tuned C2's 162 / 379 /
-  320): motor-side errors e1-e4 two to four times theirs; a stiffer C2 needs
-  real (D-G-K) scales or a box-searched weight loop, not built here.
-* C1 (Mnom only; judged on V_nom, the gain x2.5 and 2 ms checks and
-  stability at every gear slope): a lag ``Wp = kp (s + z)/(s + p)`` on the
-  tool (low-frequency gain ``kp z / p`` = 32 against the motor torque's
-  steps and pulses), ``Wu``'s and ``Wt``'s crossovers, sigma and the
-  scaling of C1's two real blocks (:data:`C1_K1_FRACTION`, :data:`C1_GAIN`)
-  found by a Nelder-Mead search of V_nom on the evaluator (150 designs, the
-  requirements as penalties; the D-K iteration and the reduction to order 10
-  inside each evaluation, the controller never tuned directly).  V_nom
-  68.4 -> 64.1.  The search shrank the blocks to 0.18 of the gear curve's
-  half-range (k1 in 50.8 ... 65.9 Nm/rad) and gains in [0.83, 1.27]: for C1
-  the robust performance problem degenerates to nearly nominal performance
-  at the design slope, the blocks acting as a regularizer.  Whole-curve
-  stability and the x2.5 / 2 ms checks are the evaluator's (and
-  ``tests/test_mu_box.py``'s), not a mu certificate: the iteration's bound
-  stays above 1 (12.6), the first, unit-scale K-step is kept.  With the
-  unshrunk blocks (the whole curve, x2.5) the same search stalls at
-  V_nom 67.8: the complex blocks of a 71 % k1 range and a 60 % gain range
-  dominate the norm and ``Wp`` stops mattering.  Lowering the noise weight
-  ``Wn`` makes C1 worse (70.3 at Wn/2.7; x2.5 check failed at Wn/6.8).
+* C1, judged on Mnom alone: the search shrinks the k1 block to a few per
+  cent of the gear curve and the gain block to x1.1 (the x2.5 and 2 ms
+  checks are the evaluator's, not the design's): for C1, mu-synthesis
+  degenerates to nearly nominal performance at the design slope, the
+  blocks acting as a regularizer, and the lag ``Wp`` (low-frequency gain
+  ``kp zero / pole`` ~ 5000) is what makes the loop stiff.  V_nom 64.15 ->
+  52.85 (the earlier Nelder-Mead search of six of these numbers had
+  stalled at 64.15; with the unshrunk blocks at 67.8).
+* C2: the M2 box's twelve factors and the gain block, the real blocks
+  treated as complex in the iteration, which makes the whole box too
+  conservative a design set (the design stays soft: V1 96.8, the x2.5 gain
+  block and the +-84 % k1 range as complex blocks dominating the bound);
+  the search moves the error weights, the box fractions and the gain block
+  until the loop is stiff and still holds on the boxes (see
+  :data:`C2_PARAMS`).  What the whole box does is then checked, not
+  promised by the design: the worst-case search (``robustdesign robust``)
+  and the mixed-mu bound of ``four_mass.box_stability``.
 """
 from __future__ import annotations
 
@@ -74,11 +48,8 @@ import numpy as np
 from ..hinf import MixedSensitivitySpec
 from ..weights import WeightError, constant, high_pass
 
-__all__ = ["scaled", "c1_weights", "c2_weights", "HinfStart", "c2_start", "C2_ALPHA",
-           "C1_SEARCHED", "C1_K1_FRACTION", "C1_GAIN"]
-
-#: The performance-vs-robustness factor of C2's error weights.
-C2_ALPHA = 0.05
+__all__ = ["scaled", "HinfStart", "c2_start", "MU_PARAMETERS", "C1_PARAMS", "C2_PARAMS",
+           "searched_weights", "searched_factors", "mu_design_from"]
 
 
 def scaled(w: MixedSensitivitySpec, alpha: float) -> MixedSensitivitySpec:
@@ -90,10 +61,11 @@ def scaled(w: MixedSensitivitySpec, alpha: float) -> MixedSensitivitySpec:
 
     Examples
     --------
-    >>> w = scaled(c1_weights(), 0.5)
-    >>> float(w.Wp.D[0, 0]) == 0.5 * float(c1_weights().Wp.D[0, 0])
-    True
-    >>> scaled(c1_weights(), 0.0)
+    >>> w0 = c2_start().weights
+    >>> w = scaled(w0, 0.5)
+    >>> float(w.Wp.D[0, 0]) == 0.5 * float(w0.Wp.D[0, 0]), w.stiffness_radius
+    (True, 0.0)
+    >>> scaled(w0, 0.0)
     Traceback (most recent call last):
     ...
     robustdesign.design.weights.WeightError: alpha must be a positive finite factor, got 0.0
@@ -108,59 +80,14 @@ def scaled(w: MixedSensitivitySpec, alpha: float) -> MixedSensitivitySpec:
                    Wt=None if w.Wt is None else control.series(a, w.Wt))
 
 
-def _spec(wp, wu, sigma, wn, wt) -> MixedSensitivitySpec:
+def _c2_base(wu_crossover: float, wt_crossover: float) -> MixedSensitivitySpec:
+    """The weights of the first mu C2 (hinf's C2 weights then), for :func:`c2_start`."""
     from control import series
 
-    return MixedSensitivitySpec(Wp=constant(wp), Wu=high_pass(*wu), integral=sigma + 1.0,
-                                shift=sigma, Wn=wn,
-                                Wt=series(constant(1 / wn), high_pass(*wt)))
-
-
-def _lag(kp: float, zero: float, pole: float):
-    """``kp (s + zero) / (s + pole)``: a lag weight, low-frequency gain ``kp zero / pole``."""
-    import control
-
-    return control.ss(control.tf([kp, kp * zero], [1.0, pole]))
-
-
-#: C1's lag Wp ``(kp, zero, pole)``, Wu crossover, Wt crossover, sigma (module docstring).
-C1_SEARCHED = (2.85, 103.0, 9.10, 27.76, 3217.0, 2.105)
-#: C1's k1 block: this fraction of the gear curve's half-range about its centre.
-C1_K1_FRACTION = 0.182
-#: C1's loop-gain block: gains in ``[1/(2 - 1/g), g]`` for this ``g``.
-C1_GAIN = 1.269
-
-
-def c1_weights() -> MixedSensitivitySpec:
-    """C1's weights (module docstring): a lag ``Wp`` found by a search of V_nom.
-
-    Examples
-    --------
-    >>> w = c1_weights()
-    >>> round(w.shift, 3) == C1_SEARCHED[-1], w.stiffness_radius
-    (True, 0.0)
-    """
-    from dataclasses import replace as _replace
-
-    kp, zero, pole, wu, wt, sigma = C1_SEARCHED
-    return _replace(_spec(kp, (0.1299, wu, 7.771), sigma, 6.808e-4, (0.134, wt, 51.5)),
-                    Wp=_lag(kp, zero, pole))
-
-
-def _c2_base(wu_crossover: float = 130.0, wt_crossover: float = 120.0) -> MixedSensitivitySpec:
-    return _spec(1.191, (0.1327, wu_crossover, 7.112), 2.542, 3.73e-4,
-                 (0.07444, wt_crossover, 44.82))
-
-
-def c2_weights() -> MixedSensitivitySpec:
-    """C2's weights: the base ones scaled by :data:`C2_ALPHA` (module docstring).
-
-    Examples
-    --------
-    >>> round(float(c2_weights().Wp.D[0, 0]), 6)
-    0.05955
-    """
-    return scaled(_c2_base(), C2_ALPHA)
+    return MixedSensitivitySpec(Wp=constant(1.191), Wu=high_pass(0.1327, wu_crossover, 7.112),
+                                integral=2.542 + 1.0, shift=2.542, Wn=3.73e-4,
+                                Wt=series(constant(1 / 3.73e-4),
+                                          high_pass(0.07444, wt_crossover, 44.82)))
 
 
 @dataclass(frozen=True)
@@ -212,3 +139,140 @@ def c2_start() -> HinfStart:
     ('nom / k1=79.17', 58.26)
     """
     return HinfStart("nom / k1=79.17", replace(_c2_base(63.21, 97.72), stiffness_radius=58.26))
+
+
+#: The coordinates of a searched mu spec (:func:`mu_design_from`), C2's box searches.
+MU_PARAMETERS = ("kp", "zero", "pole", "wu_dc", "wu_wc", "wu_hf", "shift", "wn", "wt_dc",
+                 "wt_wc", "wt_hf", "wv", "alpha", "k1_fraction", "box_fraction", "gain",
+                 "gamma_excess")
+
+
+#: C1's searched numbers (``designs/mu_weights.py C1``: 400 evaluations from
+#: the earlier spec, V_nom 64.15 -> 54.18, then 300 more at step 0.15 ->
+#: 52.85; rounded to four digits, V_nom 52.852).
+C1_PARAMS = {
+    "kp": 25.45, "zero": 191.3, "pole": 0.9255, "wu_dc": 0.1646, "wu_wc": 47.49,
+    "wu_hf": 1.807, "shift": 0.8969, "wn": 0.000167, "wt_dc": 0.0651, "wt_wc": 19960.0,
+    "wt_hf": 8.021, "wv": 0.07229, "alpha": 1.0, "k1_fraction": 0.04032, "box_fraction": 1.0,
+    "gain": 1.1, "gamma_excess": 0.02}
+
+#: C2's searched numbers (``designs/mu_weights.py C2``, see the module docstring).
+C2_PARAMS = {
+    "kp": 5.51231246372528, "zero": 13.132378029344087, "pole": 2.8450543416383782,
+    "wu_dc": 0.13412447380941403, "wu_wc": 223.8366149155497, "wu_hf": 10.026354635365601,
+    "shift": 1.1771371550093956, "wn": 0.0008303394645970878, "wt_dc": 0.09431429845488012,
+    "wt_wc": 2050.7486280948456, "wt_hf": 100.39661937813264, "wv": 1.690474497390728,
+    "alpha": 0.05319651977677262, "k1_fraction": 0.7702805343351194,
+    "box_fraction": 1.0891247971935476, "gain": 14.140158063389652, "gamma_excess": 0.02}
+
+
+def searched_weights(params: dict) -> MixedSensitivitySpec:
+    """The weights of a searched spec: :func:`robustdesign.design.hinf.weights_from`
+    (no spring channel: the box is the uncertainty) scaled by ``alpha`` (:func:`scaled`),
+    every K-step's central controller at ``1 + gamma_excess`` times its optimal gamma.
+
+    Examples
+    --------
+    >>> import control
+    >>> p = dict(kp=2.0, zero=30.0, pole=3.0, wu_dc=0.1, wu_wc=50.0, wu_hf=5.0, shift=1.5,
+    ...          wn=1e-4, wt_dc=0.1, wt_wc=60.0, wt_hf=50.0, wv=1.0, alpha=0.5,
+    ...          gamma_excess=0.05)
+    >>> w = searched_weights(p)
+    >>> round(float(control.dcgain(w.Wp)), 9), w.integral, w.stiffness_radius, w.factor
+    (10.0, 2.5, 0.0, 1.05)
+    """
+    from ..hinf import weights_from
+
+    w = weights_from(dict(params, stiffness_radius=0.0, wk=1.0), 1.0)
+    w = replace(w, factor=1.0 + float(params["gamma_excess"]))
+    return scaled(w, float(params["alpha"]))
+
+
+@dataclass(frozen=True)
+class _GearCurve:
+    """The gear curve's own slopes as a factor range (``lower = upper = 1``)."""
+
+    name: str
+    lower: float
+    upper: float
+
+
+def searched_factors(bench, params: dict, set_name: str | None, base: float) -> tuple:
+    """The box ``set_name``'s factors, shrunk or widened about their centres.
+
+    With ``set_name`` None, ``k1`` alone: the gear curve's slopes (C1's).
+
+    ``k1`` (the gear curve's slopes times the box's k1 range, over the design
+    slope ``base``) keeps its centre and has its half-width times
+    ``k1_fraction``; every other factor ``1 +- r`` becomes
+    ``1 +- r box_fraction``.  A fraction below 1 is the usual answer to the
+    conservatism of treating real parameters as complex blocks in the D-K
+    iteration: what the whole box then does is not promised by the design but
+    checked afterwards (the worst-case search, ``box_stability``).
+
+    Examples
+    --------
+    >>> from robustdesign import load_benchmark
+    >>> b = load_benchmark()
+    >>> f = searched_factors(b, {"k1_fraction": 1.0, "box_fraction": 0.5}, "M2", 58.35)
+    >>> f[0][0], round(f[0][2] - 1, 4), f[4][0], round(f[4][1] * 58.35, 2)
+    ('Jm', 0.05, 'k1', 11.69)
+    >>> [tuple(round(v * 58.35, 2) for v in k[1:]) for k in searched_factors(b, {
+    ...     "k1_fraction": 1.0, "box_fraction": 1.0}, None, 58.35)]
+    [(16.7, 100.0)]
+    """
+    from .four_mass import box_factors
+
+    lo, hi = min(bench.gear.slopes), max(bench.gear.slopes)
+    kf, bf = float(params["k1_fraction"]), float(params["box_fraction"])
+    out = []
+    factors = box_factors(bench, set_name) if set_name else [_GearCurve("k1", 1.0, 1.0)]
+    for f in factors:
+        if f.name == "k1":
+            a, b = lo * f.lower / base, hi * f.upper / base
+            c, r = 0.5 * (a + b), 0.5 * (b - a) * kf
+        else:
+            c, r = 0.5 * (f.lower + f.upper), 0.5 * (f.upper - f.lower) * bf
+        out.append((f.name, c - r, c + r))
+    return tuple(out)
+
+
+def mu_design_from(params: dict, target: str, bench=None):
+    """The registered spec (a ``synthesis.MuDesign``) of searched numbers.
+
+    * C1: ``k1`` alone (the gear curve about its centre, ``k1_fraction`` of
+      its half-width) and the loop-gain block ``gain``; three D-K iterations
+      from unit scales with first-order scales; order 10;
+    * C2: the M2 box (:func:`searched_factors`) and ``gain``; one D-K
+      iteration from :func:`c2_start`'s loop with constant scales; order 8.
+
+    Examples
+    --------
+    >>> p = dict(kp=2.0, zero=30.0, pole=3.0, wu_dc=0.1, wu_wc=50.0, wu_hf=5.0, shift=1.5,
+    ...          wn=1e-4, wt_dc=0.1, wt_wc=60.0, wt_hf=50.0, wv=1.0, alpha=0.5,
+    ...          k1_fraction=0.5, box_fraction=0.5, gain=2.0, gamma_excess=0.02)
+    >>> d = mu_design_from(p, "C2")
+    >>> len(d.spec.factors), d.spec.gain, d.order, d.initial.member
+    (12, 2.0, 8, 'nom / k1=79.17')
+    >>> mu_design_from(p, "C3")
+    Traceback (most recent call last):
+    ...
+    robustdesign.design.weights.WeightError: target must be 'C1' or 'C2', got 'C3'
+    """
+    from ...benchmark.definition import load_benchmark
+    from .synthesis import DESIGN_SLOPE, MuDesign, MuSpec
+
+    if target not in ("C1", "C2"):
+        raise WeightError(f"target must be 'C1' or 'C2', got {target!r}")
+    missing = [k for k in MU_PARAMETERS if k not in params]
+    if missing:
+        raise WeightError(f"a searched mu spec needs {', '.join(missing)}")
+    bench = bench or load_benchmark()
+    w = searched_weights(params)
+    if target == "C1":
+        f = searched_factors(bench, params, None, DESIGN_SLOPE)
+        return MuDesign("C1", MuSpec(w, f, DESIGN_SLOPE, iterations=3, order=1, n_grid=60,
+                                     gain=float(params["gain"])), order=10)
+    f = searched_factors(bench, params, "M2", DESIGN_SLOPE)
+    return MuDesign("C2", MuSpec(w, f, DESIGN_SLOPE, iterations=1, order=0, n_grid=60,
+                                 gain=float(params["gain"])), order=8, initial=c2_start())

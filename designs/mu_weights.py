@@ -1,0 +1,168 @@
+"""How the searched mu specs were found: CMA-ES over the D-K problem's weights and box.
+
+Run from the repository root (C1 ~1 s, C2 ~7 s an evaluation)::
+
+    nice -n 10 .venv/bin/python designs/mu_weights.py C1 --budget 400
+    nice -n 10 .venv/bin/python designs/mu_weights.py C2 --budget 400
+
+The coordinates are the numbers of :data:`robustdesign.design.mu.weights.MU_PARAMETERS`
+(C1 keeps ``alpha`` = 1 and ``gamma_excess`` = 0.02, the K-step's default,
+and has no box for ``box_fraction``), searched
+in log10 by CMA-ES (Hansen, "The CMA Evolution Strategy: A Tutorial",
+arXiv:1604.00772; the ``cma`` package, ``--seed`` (1), population 10, initial step
+``--sigma`` decades).  Each candidate is a whole mu design
+(:func:`robustdesign.design.mu.synthesis.mu_synthesis`: the D-K iteration of
+the registered spec with the candidate's weights, box fractions and gain
+block, reduced to the registered order), never a tuned controller, judged
+on the evaluator:
+
+* C1: ``V_nom``;
+* C2: ``V1 + 0.3 V2`` with the boxes as a constraint: the worst closed-loop
+  spectral radius over the weakly damped faces of the M1 and M2 boxes
+  (``hinf_weights.weakly_damped_face``: 128 corners each, every gear slope)
+  above 0.9996 costs ``1e5`` per unit of radius;
+* every requirement not met costs 20, an unstable model 1000, a spec the
+  synthesis rejects 10000; the last two plus 100 per decade of distance
+  from the start, so that a generation of failures still points the way
+  back (CMA-ES would stop on the flat fitness).
+
+The search prints each improvement and writes the best point as JSON
+(``--out``); :mod:`robustdesign.design.mu.weights` holds the result.
+Deterministic: fixed seed, no clock in the objective.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import warnings
+
+import numpy as np
+
+import robustdesign as rd
+from hinf_weights import weakly_damped_face  # designs/hinf_weights.py, beside this script
+from robustdesign.analysis.robust import BoxLoop
+from robustdesign.analysis.uncertainty import UncertaintyBox
+from robustdesign.design.mu import weights as muw
+from robustdesign.design.mu.synthesis import DESIGN_SLOPE, MuDesign, MuSpec, mu_synthesis
+from robustdesign.evaluation import Evaluator
+
+#: Where the searches start: the mu specs shipped before the search (C2's
+#: constant Wp as a lag with zero = pole).
+START = {
+    "C1": {"kp": 2.85, "zero": 103.0, "pole": 9.10, "wu_dc": 0.1299, "wu_wc": 27.76,
+           "wu_hf": 7.771, "shift": 2.105, "wn": 6.808e-4, "wt_dc": 0.134, "wt_wc": 3217.0,
+           "wt_hf": 51.5, "wv": 1.0, "alpha": 1.0, "k1_fraction": 0.182, "box_fraction": 1.0,
+           "gain": 1.269, "gamma_excess": 0.02},
+    "C2": {"kp": 1.191, "zero": 10.0, "pole": 10.0, "wu_dc": 0.1327, "wu_wc": 130.0,
+           "wu_hf": 7.112, "shift": 2.542, "wn": 3.73e-4, "wt_dc": 0.07444, "wt_wc": 120.0,
+           "wt_hf": 44.82, "wv": 1.0, "alpha": 0.05, "k1_fraction": 1.0, "box_fraction": 1.0,
+           "gain": 2.5, "gamma_excess": 0.02},
+}
+FIXED = {"C1": ("alpha", "box_fraction", "gamma_excess"), "C2": ()}
+RADIUS = 0.9996
+
+
+def coordinates(target: str) -> tuple:
+    return tuple(k for k in muw.MU_PARAMETERS if k not in FIXED[target])
+
+
+class Objective:
+    """The search's cost of one point (log10 coordinates), see the module docstring."""
+
+    def __init__(self, target: str, start: dict):
+        self.bench = rd.load_benchmark()
+        self.target, self.start = target, dict(start)
+        self.evaluator = Evaluator(self.bench, keep_signals=False)
+        self.c1 = rd.load_controller("designs/controllers/mu_C1.json")
+        self.faces = []
+        for name in ("M1", "M2"):
+            box = UncertaintyBox.from_benchmark(self.bench, name)
+            self.faces.append((box, weakly_damped_face(box)))
+        self.initial = muw.c2_start().controller(self.bench) if target == "C2" else None
+
+    def distance(self, x) -> float:
+        x0 = np.log10([self.start[k] for k in coordinates(self.target)])
+        return 100.0 * float(np.linalg.norm(np.asarray(x) - x0))
+
+    def params(self, x) -> dict:
+        p = dict(self.start)
+        p.update(zip(coordinates(self.target), (10.0 ** np.asarray(x)).tolist()))
+        return p
+
+    def controller(self, p: dict):
+        design = muw.mu_design_from(p, self.target, self.bench)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return mu_synthesis(self.bench, design.spec, order=design.order,
+                                initial=self.initial).controller
+
+    def __call__(self, x) -> float:
+        try:
+            c = self.controller(self.params(x))
+            if self.target == "C1":
+                ev = self.evaluator.evaluate(c, quick=True)
+                V = ev.nom.V
+            else:
+                ev = self.evaluator.evaluate(self.c1, c)
+                V1, V2 = ev.sets["M1"].V, ev.sets["M2"].V
+                V = None if V1 is None or V2 is None else V1 + 0.3 * V2
+        except Exception:               # a spec the synthesis or the truncation rejects
+            return 1e4 + self.distance(x)
+        if V is None:
+            return 1e3 + self.distance(x)
+        penalty = 20.0 * len(ev.failures)
+        if self.target == "C2":
+            r = max(float(BoxLoop(c, box).radii(face)[0].max()) for box, face in self.faces)
+            penalty += 1e5 * max(0.0, r - RADIUS)
+        return V + penalty
+
+
+def search(target: str, start: dict, budget: int, sigma: float, out: str | None,
+           seed: int = 1) -> dict:
+    import cma
+
+    f = Objective(target, start)
+    best = {"cost": math.inf}
+
+    def scored(x):
+        v = f(x)
+        if v < best["cost"]:
+            best.clear()
+            best.update(f.params(x), cost=v)
+            print(f"{target}: best {v:.3f}", flush=True)
+            if out:
+                with open(out, "w") as fh:
+                    json.dump(best, fh, indent=1)
+        return v
+
+    x0 = np.log10([start[k] for k in coordinates(target)])
+    scored(x0)
+    es = cma.CMAEvolutionStrategy(x0.tolist(), sigma, {"seed": seed, "maxfevals": budget,
+                                                       "popsize": 10, "verbose": -9,
+                                                       "tolflatfitness": budget})
+    while not es.stop():
+        X = es.ask()
+        es.tell(X, [scored(x) for x in X])
+    return best
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("target", choices=("C1", "C2"))
+    ap.add_argument("--budget", type=int, default=400)
+    ap.add_argument("--sigma", type=float, default=0.3)
+    ap.add_argument("--start", default=None, help="C1, C2 (the START points) or a JSON file")
+    ap.add_argument("--out", default=None)
+    ap.add_argument("--seed", type=int, default=1)
+    a = ap.parse_args(argv)
+    key = a.start or a.target
+    start = START[key] if key in START else json.load(open(key))
+    start.pop("cost", None)
+    start.setdefault("gamma_excess", 0.02)      # the JSONs written before it was searched
+    best = search(a.target, start, a.budget, a.sigma, a.out, a.seed)
+    print(json.dumps(best, indent=1))
+
+
+if __name__ == "__main__":
+    main()

@@ -52,7 +52,7 @@ def main(names):
                   f"{r:.6f} at k1 = {k1:.4g} ({'stable' if r < 1 else 'UNSTABLE'}), "
                   f"{time.perf_counter() - t0:.1f} s", flush=True)
             t0 = time.perf_counter()
-            print(box_stability(ctrl, bench, box, mixed_points=12, name=f"{name}_C2"))
+            print(box_stability(ctrl, bench, box, name=f"{name}_C2"))
             print(f"  ({time.perf_counter() - t0:.1f} s)\n", flush=True)
 
 

@@ -42,7 +42,6 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
-import math
 import warnings
 
 import numpy as np
@@ -54,6 +53,7 @@ from robustdesign.analysis.robust import BoxLoop
 from robustdesign.analysis.uncertainty import UncertaintyBox
 from robustdesign.design.hinf import WEIGHT_PARAMETERS, hinf_mixsyn, weights_from
 from robustdesign.evaluation import Evaluator
+from _search import cma_search, share_of_v  # designs/_search.py, beside this script
 
 #: The starting points: C2's are the registered defaults before issue 12's
 #: search; C1's the end of a first CMA-ES run from the earlier C1 defaults
@@ -109,13 +109,7 @@ class Objective:
         params = dict(zip(WEIGHT_PARAMETERS, (10.0 ** np.asarray(x)).tolist()))
         try:
             c = self.controller(params)
-            if self.target == "C1":
-                ev = self.evaluator.evaluate(c, quick=True)
-                V = ev.nom.V
-            else:
-                ev = self.evaluator.evaluate(self.c1, c)
-                V1, V2 = ev.sets["M1"].V, ev.sets["M2"].V
-                V = None if V1 is None or V2 is None else V1 + 0.3 * V2
+            V, ev = share_of_v(self.evaluator, self.target, self.c1, c)
         except Exception:               # weights the synthesis or the truncation rejects
             return 1e4
         if V is None:
@@ -128,29 +122,10 @@ class Objective:
 
 
 def search(target: str, start: dict, budget: int, sigma: float, out: str | None) -> dict:
-    import cma
-
-    f = Objective(target)
-    best = {"cost": math.inf}
-
-    def scored(x):
-        v = f(x)
-        if v < best["cost"]:
-            best.update(dict(zip(WEIGHT_PARAMETERS, (10.0 ** np.asarray(x)).tolist())), cost=v)
-            print(f"{target}: best {v:.3f}", flush=True)
-            if out:
-                with open(out, "w") as fh:
-                    json.dump(best, fh, indent=1)
-        return v
-
     x0 = np.log10([start[k] for k in WEIGHT_PARAMETERS])
-    scored(x0)
-    es = cma.CMAEvolutionStrategy(x0.tolist(), sigma, {"seed": 1, "maxfevals": budget,
-                                                       "popsize": 10, "verbose": -9})
-    while not es.stop():
-        X = es.ask()
-        es.tell(X, [scored(x) for x in X])
-    return best
+    return cma_search(Objective(target), x0,
+                      lambda x: dict(zip(WEIGHT_PARAMETERS, (10.0 ** np.asarray(x)).tolist())),
+                      target, budget, sigma, out)
 
 
 def main(argv=None):

@@ -33,9 +33,24 @@ recomputes it on a grid three times as dense.  Writes
 ``designs/controllers/mu_{C1,C2}.json``; ``designs/mu_box.py`` then checks
 C2 over the M1 and M2 boxes.
 
-What mu says of the shipped C2 over the M2 box is in ``designs/mu_box.py``
-and the README; that the whole box holds rests on the worst-case search
-(``robustdesign robust``).
+What mu says of the shipped C2 (robust stability: the mixed real mu upper
+bound of the sampled LFT with the twelve factors,
+``four_mass.box_stability(c2, bench, box)``, at every gear slope; mixed
+bounds at every grid point): over the M2 box, on the default grid (150
+frequencies, refined at the loop's pole frequencies), 0.635, 0.678, 0.747,
+0.816 and 0.890 at k1 = 16.7, 37.5, 58.4, 79.2 and 100 Nm/rad (130-147
+rad/s): margin >= 1.12 on that grid; on 592 frequencies (the 150 plus
+0.25 rad/s steps over 100-180 rad/s and 1 rad/s steps over 380-500 rad/s)
+the peak is 0.903 at 133 rad/s (k1 = 100; the C2 shipped before: 0.987).
+Over the M1 box: at most 0.325 (margin >= 3.07).  Below 1 on the grid, so
+no point of the box destabilizes the sampled-LFT loop at those
+frequencies: a grid figure, not a certificate between grid points, and the
+LFT is the ZOH approximation of the uncertain channels.  That the whole box
+holds rests on the worst-case search as well (``robustdesign robust``:
+largest radius 0.999559 over M2, 0.999129 over M1, at seed 0 and at seed 1
+with 2048 samples).  With the mixed bound capped at 12 points per slope
+(as ``designs/mu_box.py`` did before), complex bounds stay at the peak and
+the figure is 2.4: valid, but no certificate.
 """
 from __future__ import annotations
 

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import warnings
 
 import numpy as np
@@ -44,8 +43,9 @@ from hinf_weights import weakly_damped_face  # designs/hinf_weights.py, beside t
 from robustdesign.analysis.robust import BoxLoop
 from robustdesign.analysis.uncertainty import UncertaintyBox
 from robustdesign.design.mu import weights as muw
-from robustdesign.design.mu.synthesis import DESIGN_SLOPE, MuDesign, MuSpec, mu_synthesis
+from robustdesign.design.mu.synthesis import mu_synthesis
 from robustdesign.evaluation import Evaluator
+from _search import cma_search, share_of_v  # designs/_search.py, beside this script
 
 #: Where the searches start: the mu specs shipped before the search (C2's
 #: constant Wp as a lag with zero = pole).
@@ -100,13 +100,7 @@ class Objective:
     def __call__(self, x) -> float:
         try:
             c = self.controller(self.params(x))
-            if self.target == "C1":
-                ev = self.evaluator.evaluate(c, quick=True)
-                V = ev.nom.V
-            else:
-                ev = self.evaluator.evaluate(self.c1, c)
-                V1, V2 = ev.sets["M1"].V, ev.sets["M2"].V
-                V = None if V1 is None or V2 is None else V1 + 0.3 * V2
+            V, ev = share_of_v(self.evaluator, self.target, self.c1, c)
         except Exception:               # a spec the synthesis or the truncation rejects
             return 1e4 + self.distance(x)
         if V is None:
@@ -120,31 +114,10 @@ class Objective:
 
 def search(target: str, start: dict, budget: int, sigma: float, out: str | None,
            seed: int = 1) -> dict:
-    import cma
-
     f = Objective(target, start)
-    best = {"cost": math.inf}
-
-    def scored(x):
-        v = f(x)
-        if v < best["cost"]:
-            best.clear()
-            best.update(f.params(x), cost=v)
-            print(f"{target}: best {v:.3f}", flush=True)
-            if out:
-                with open(out, "w") as fh:
-                    json.dump(best, fh, indent=1)
-        return v
-
     x0 = np.log10([start[k] for k in coordinates(target)])
-    scored(x0)
-    es = cma.CMAEvolutionStrategy(x0.tolist(), sigma, {"seed": seed, "maxfevals": budget,
-                                                       "popsize": 10, "verbose": -9,
-                                                       "tolflatfitness": budget})
-    while not es.stop():
-        X = es.ask()
-        es.tell(X, [scored(x) for x in X])
-    return best
+    return cma_search(f, x0, f.params, target, budget, sigma, out, seed,
+                      tolflatfitness=budget)
 
 
 def main(argv=None):

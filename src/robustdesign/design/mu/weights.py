@@ -34,10 +34,17 @@ the M1 and M2 boxes as a constraint):
   conservative a design set (the design stays soft: V1 96.8, the x2.5 gain
   block and the +-84 % k1 range as complex blocks dominating the bound);
   the search moves the error weights, the box fractions and the gain block
-  until the loop is stiff and still holds on the boxes (see
-  :data:`C2_PARAMS`).  What the whole box does is then checked, not
-  promised by the design: the worst-case search (``robustdesign robust``)
-  and the mixed-mu bound of ``four_mass.box_stability``.
+  until the loop is stiffer and still holds on the boxes (see
+  :data:`C2_PARAMS`): V1 + 0.3 V2 127.8 -> 112.2.  It ends at k1's range
+  x0.77, the other ranges x1.09 and a gain block of x14 (gains 0.52 ...
+  14), ``alpha`` 0.053, a lag ``Wp`` of low-frequency gain 25.  What the
+  whole box does is then checked, not promised by the design: the
+  worst-case search (``robustdesign robust``) and the mixed-mu bound of
+  ``four_mass.box_stability`` (0.89 over M2 on its default grid,
+  ``designs/mu.py``).  More performance weight does not stiffen it: at the
+  searched point, ``Wp`` x2 gives V1 86.7 and fails the x2.5 check, its zero
+  x4 an unstable M1; the motor-side errors e1-e4 stay about twice
+  loopshape's.
 """
 from __future__ import annotations
 

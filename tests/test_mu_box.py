@@ -61,8 +61,8 @@ def _radius(lin, ctrl, h: float, gain: float = 1.0, delay: int = 1) -> float:
     return float(np.abs(np.linalg.eigvals(L)).max())
 
 
-def _points(bench):
-    box = {f.name: f for f in box_factors(bench, "M2")}
+def _points(bench, set_name: str = "M2"):
+    box = {f.name: f for f in box_factors(bench, set_name)}
     for corner in itertools.product((0, 1), repeat=len(CORNER_FACTORS) + 2):
         f = dict.fromkeys(FACTORS, 1.0)
         for name, end in zip(CORNER_FACTORS + ("k1",), corner):
@@ -132,14 +132,6 @@ def test_shipped_c2_meets_the_requirements_at_unseen_box_points(set, bench, ship
 
 def test_shipped_c2_keeps_its_margin_at_the_m1_box_extremes(bench, shipped):
     """The M1 box's extremes (as ``_points`` for M2), by the hand-built loop."""
-    box = {f.name: f for f in box_factors(bench, "M1")}
-    worst = 0.0
-    for corner in itertools.product((0, 1), repeat=len(CORNER_FACTORS) + 2):
-        f = dict.fromkeys(FACTORS, 1.0)
-        for name, end in zip(CORNER_FACTORS + ("k1",), corner):
-            f[name] = (box[name].lower, box[name].upper)[end]
-        for name in DAMPING:
-            f[name] = (box[name].lower, box[name].upper)[corner[-1]]
-        p = Plant.from_factors(bench, "point", f)
-        worst = max([worst] + [_radius(p.linear(k), shipped, bench.h) for k in p.gear.slopes])
+    plants = [Plant.from_factors(bench, "point", f) for f in _points(bench, "M1")]
+    worst = max(_radius(p.linear(k), shipped, bench.h) for p in plants for k in p.gear.slopes)
     assert worst <= 0.9997, worst

@@ -7,7 +7,7 @@ Run from the repository root::
 Each controller: :func:`robustdesign.design.mu.synthesis.mu_synthesis` with the
 method's own weights on the LFT of the four-mass plant at the design slope
 58.35 Nm/rad, the registered method's default specs
-(``registry.get("mu").defaults()``: :func:`robustdesign.design.mu.weights.mu_design_from`
+(``registry.get("mu").defaults()``: :func:`robustdesign.design.mu.synthesis.mu_design_from`
 of ``weights.C1_PARAMS`` and ``weights.C2_PARAMS``, found by the CMA-ES
 searches of ``designs/mu_weights.py`` on the benchmark's cost):
 

@@ -43,7 +43,7 @@ from hinf_weights import weakly_damped_face  # designs/hinf_weights.py, beside t
 from robustdesign.analysis.robust import BoxLoop
 from robustdesign.analysis.uncertainty import UncertaintyBox
 from robustdesign.design.mu import weights as muw
-from robustdesign.design.mu.synthesis import mu_synthesis
+from robustdesign.design.mu.synthesis import mu_design_from, mu_synthesis
 from robustdesign.evaluation import Evaluator
 from _search import cma_search, share_of_v  # designs/_search.py, beside this script
 
@@ -91,7 +91,7 @@ class Objective:
         return p
 
     def controller(self, p: dict):
-        design = muw.mu_design_from(p, self.target, self.bench)
+        design = mu_design_from(p, self.target, self.bench)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             return mu_synthesis(self.bench, design.spec, order=design.order,

@@ -29,7 +29,7 @@ from .dk import DKResult, UncertainPlant, dk_iteration
 from .four_mass import FourMassLFT, _as_factor, robust_stability_loop
 from .structure import Block, BlockStructure, StructureError
 
-__all__ = ["MuSpec", "MuResult", "uncertain_plant", "mu_synthesis"]
+__all__ = ["MuSpec", "MuResult", "uncertain_plant", "mu_synthesis", "mu_design_from"]
 
 
 @dataclass(frozen=True)
@@ -357,7 +357,7 @@ DESIGN_SLOPE = 58.35
 
 
 def _defaults() -> dict:
-    """The shipped designs' specs (``designs/mu.py``): :func:`.weights.mu_design_from`
+    """The shipped designs' specs (``designs/mu.py``): :func:`mu_design_from`
     of :data:`.weights.C1_PARAMS` and :data:`.weights.C2_PARAMS`.
 
     * C1: the gear slope's block (a few per cent of the gear curve) and the
@@ -372,11 +372,53 @@ def _defaults() -> dict:
       benchmark's cost.)
     """
     from ...benchmark.definition import load_benchmark
-    from .weights import C1_PARAMS, C2_PARAMS, mu_design_from
+    from .weights import C1_PARAMS, C2_PARAMS
 
     bench = load_benchmark()
     return {"C1": mu_design_from(C1_PARAMS, "C1", bench),
             "C2": mu_design_from(C2_PARAMS, "C2", bench)}
+
+
+def mu_design_from(params: dict, target: str, bench=None):
+    """The registered spec (a ``synthesis.MuDesign``) of searched numbers.
+
+    * C1: ``k1`` alone (the gear curve about its centre, ``k1_fraction`` of
+      its half-width) and the loop-gain block ``gain``; three D-K iterations
+      from unit scales with first-order scales; order 10;
+    * C2: the M2 box (:func:`.weights.searched_factors`) and ``gain``; one D-K
+      iteration from :func:`.weights.c2_start`'s loop with constant scales; order 8.
+
+    Examples
+    --------
+    >>> p = dict(kp=2.0, zero=30.0, pole=3.0, wu_dc=0.1, wu_wc=50.0, wu_hf=5.0, shift=1.5,
+    ...          wn=1e-4, wt_dc=0.1, wt_wc=60.0, wt_hf=50.0, wv=1.0, alpha=0.5,
+    ...          k1_fraction=0.5, box_fraction=0.5, gain=2.0, gamma_excess=0.02)
+    >>> d = mu_design_from(p, "C2")
+    >>> len(d.spec.factors), d.spec.gain, d.order, d.initial.member
+    (12, 2.0, 8, 'nom / k1=79.17')
+    >>> mu_design_from(p, "C3")
+    Traceback (most recent call last):
+    ...
+    robustdesign.design.weights.WeightError: target must be 'C1' or 'C2', got 'C3'
+    """
+    from ...benchmark.definition import load_benchmark
+    from ..weights import WeightError
+    from .weights import MU_PARAMETERS, c2_start, searched_factors, searched_weights
+
+    if target not in ("C1", "C2"):
+        raise WeightError(f"target must be 'C1' or 'C2', got {target!r}")
+    missing = [k for k in MU_PARAMETERS if k not in params]
+    if missing:
+        raise WeightError(f"a searched mu spec needs {', '.join(missing)}")
+    bench = bench or load_benchmark()
+    w = searched_weights(params)
+    if target == "C1":
+        f = searched_factors(bench, params, None, DESIGN_SLOPE)
+        return MuDesign("C1", MuSpec(w, f, DESIGN_SLOPE, iterations=3, order=1, n_grid=60,
+                                     gain=float(params["gain"])), order=10)
+    f = searched_factors(bench, params, "M2", DESIGN_SLOPE)
+    return MuDesign("C2", MuSpec(w, f, DESIGN_SLOPE, iterations=1, order=0, n_grid=60,
+                                 gain=float(params["gain"])), order=8, initial=c2_start())
 
 
 def _quick() -> MuDesign:

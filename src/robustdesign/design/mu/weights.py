@@ -8,7 +8,7 @@ tool position (mm), ``Wu`` on the torque, ``Wt`` on the motor angle with the
 noise input (it weighs ``T``, S&P 2005 eq. 7.33), ``Wn`` the noise, ``Wv``
 the tool torque input, integral action ``WI = (s + shift + 1)/s`` and a
 prescribed degree of stability ``shift``.  Three numbers more shape the mu
-problem (:func:`mu_design_from`): ``alpha`` multiplies the error weights
+problem (:func:`.synthesis.mu_design_from`): ``alpha`` multiplies the error weights
 (:func:`scaled`: the balance of the performance block against the
 uncertainty channels), ``k1_fraction`` and ``box_fraction`` shrink (< 1) or
 widen (> 1) the box's ranges about their centres (:func:`searched_factors`),
@@ -56,7 +56,7 @@ from ..hinf import MixedSensitivitySpec
 from ..weights import WeightError, constant, high_pass
 
 __all__ = ["scaled", "HinfStart", "c2_start", "MU_PARAMETERS", "C1_PARAMS", "C2_PARAMS",
-           "searched_weights", "searched_factors", "mu_design_from"]
+           "searched_weights", "searched_factors"]
 
 
 def scaled(w: MixedSensitivitySpec, alpha: float) -> MixedSensitivitySpec:
@@ -148,7 +148,7 @@ def c2_start() -> HinfStart:
     return HinfStart("nom / k1=79.17", replace(_c2_base(63.21, 97.72), stiffness_radius=58.26))
 
 
-#: The coordinates of a searched mu spec (:func:`mu_design_from`), C2's box searches.
+#: The coordinates of a searched mu spec (:func:`.synthesis.mu_design_from`).
 MU_PARAMETERS = ("kp", "zero", "pole", "wu_dc", "wu_wc", "wu_hf", "shift", "wn", "wt_dc",
                  "wt_wc", "wt_hf", "wv", "alpha", "k1_fraction", "box_fraction", "gain",
                  "gamma_excess")
@@ -249,43 +249,3 @@ def searched_factors(bench, params: dict, set_name: str | None, base: float) -> 
         out.append((f.name, c - r, c + r))
     return tuple(out)
 
-
-def mu_design_from(params: dict, target: str, bench=None):
-    """The registered spec (a ``synthesis.MuDesign``) of searched numbers.
-
-    * C1: ``k1`` alone (the gear curve about its centre, ``k1_fraction`` of
-      its half-width) and the loop-gain block ``gain``; three D-K iterations
-      from unit scales with first-order scales; order 10;
-    * C2: the M2 box (:func:`searched_factors`) and ``gain``; one D-K
-      iteration from :func:`c2_start`'s loop with constant scales; order 8.
-
-    Examples
-    --------
-    >>> p = dict(kp=2.0, zero=30.0, pole=3.0, wu_dc=0.1, wu_wc=50.0, wu_hf=5.0, shift=1.5,
-    ...          wn=1e-4, wt_dc=0.1, wt_wc=60.0, wt_hf=50.0, wv=1.0, alpha=0.5,
-    ...          k1_fraction=0.5, box_fraction=0.5, gain=2.0, gamma_excess=0.02)
-    >>> d = mu_design_from(p, "C2")
-    >>> len(d.spec.factors), d.spec.gain, d.order, d.initial.member
-    (12, 2.0, 8, 'nom / k1=79.17')
-    >>> mu_design_from(p, "C3")
-    Traceback (most recent call last):
-    ...
-    robustdesign.design.weights.WeightError: target must be 'C1' or 'C2', got 'C3'
-    """
-    from ...benchmark.definition import load_benchmark
-    from .synthesis import DESIGN_SLOPE, MuDesign, MuSpec
-
-    if target not in ("C1", "C2"):
-        raise WeightError(f"target must be 'C1' or 'C2', got {target!r}")
-    missing = [k for k in MU_PARAMETERS if k not in params]
-    if missing:
-        raise WeightError(f"a searched mu spec needs {', '.join(missing)}")
-    bench = bench or load_benchmark()
-    w = searched_weights(params)
-    if target == "C1":
-        f = searched_factors(bench, params, None, DESIGN_SLOPE)
-        return MuDesign("C1", MuSpec(w, f, DESIGN_SLOPE, iterations=3, order=1, n_grid=60,
-                                     gain=float(params["gain"])), order=10)
-    f = searched_factors(bench, params, "M2", DESIGN_SLOPE)
-    return MuDesign("C2", MuSpec(w, f, DESIGN_SLOPE, iterations=1, order=0, n_grid=60,
-                                 gain=float(params["gain"])), order=8, initial=c2_start())

@@ -320,3 +320,39 @@ def test_cost_slack_keeps_the_reduced_cost_near_the_full_orders():
     breaks = (not e.met or e.nom.V > full.nom.V + 0.5
               or worst_ms(below, fam) > 1.1 * worst_ms(res.full, fam))
     assert breaks
+
+
+def test_hinfsyn_steps_gamma_up_when_sb10ad_finds_no_controller_at_its_optimum(monkeypatch):
+    """The static problem of ``hinfsyn``'s docstring (optimum 1/sqrt(2)), with SB10AD made
+    to fail below gamma = 0.8 as it does on ill-conditioned D-scaled plants: the
+    controller comes from the first level of the geometric steps towards the level
+    where one was found (g0 = 1), and it reaches the gamma it reports."""
+    import control
+    import slycot
+
+    from robustdesign.design.hinf import hinfsyn
+
+    real = slycot.sb10ad
+    tried = []
+
+    def flaky(n, m, p, ncon, nmeas, gamma, *args, job=1, **kw):
+        if job == 4:
+            tried.append(gamma)
+            if gamma < 0.8:
+                raise ValueError("A stabilizing controller cannot be found.")
+        return real(n, m, p, ncon, nmeas, gamma, *args, job=job, **kw)
+
+    monkeypatch.setattr(slycot, "sb10ad", flaky)
+    static = control.ss([[-1.0]], [[0.0, 1.0]], [[0.0], [0.0], [0.0]],
+                     [[1.0, 1.0], [0.0, 1.0], [1.0, 0.0]],
+                     inputs=["w", "u"], outputs=["z1", "z2", "y"])
+    P = GeneralizedPlant(static, ("u",), ("y",))
+    K, g_opt, g = hinfsyn(P, factor=1.0001)
+    assert abs(g_opt - 2 ** -0.5) < 1e-3
+    steps = [t for t in tried if 1.0001 * g_opt < t < 1.0]
+    assert 0.8 <= g < 1.0 and g == steps[-1] and all(t < 0.8 for t in steps[:-1])
+    # the loop it returns: at most gamma, checked on a grid by the closed loop itself
+    cl = closed_loop(P, K)
+    peak = max(np.linalg.svd(np.atleast_2d(control.evalfr(cl, 1j * w)), compute_uv=False)[0]
+               for w in np.logspace(-3, 3, 200))
+    assert peak <= g * (1 + 1e-6)

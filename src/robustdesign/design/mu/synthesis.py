@@ -155,8 +155,13 @@ class MuResult(DesignResult):
 
         Examples
         --------
-        >>> isinstance(MuResult.with_level, object)
-        True
+        The refined grid holds the design grid, so the level is at least the
+        iteration's figure, and it is what the result reports:
+
+        >>> from robustdesign.analysis.family import PlantFamily
+        >>> r = design_mu(PlantFamily.from_benchmark(sets=("nom",)), _quick())
+        >>> bool(r.level.peak >= r.dk.bound), r.bound.value == r.level.peak
+        (True, True)
         """
         from ...threads import one_blas_thread
         from .analysis import mu_analysis

@@ -167,9 +167,10 @@ C1_PARAMS = {
 #: earlier spec, which under one BLAS thread costs 156.6 (127.8 with more threads:
 #: the K-step of that spec was on a knife's edge, see ``hinf.hinfsyn``'s Notes),
 #: ended early by a flat generation at 115.5; then ``--start`` that point
-#: ``--sigma 0.15`` (300) -> 112.18, and three more runs around it (seeds 2-4, one with
-#: ``gamma_excess`` searched too) found nothing better; full precision, because
-#: four digits moved V1 by 2).
+#: ``--sigma 0.15`` (300) -> 112.18; five more runs (seeds 2-6: one from the earlier
+#: spec at step 0.4, four from this point at steps 0.05-0.25, one with ``gamma_excess``
+#: searched too) found nothing better; full precision, because four digits moved
+#: V1 by 2).
 C2_PARAMS = {
     "kp": 5.51231246372528, "zero": 13.132378029344087, "pole": 2.8450543416383782,
     "wu_dc": 0.13412447380941403, "wu_wc": 223.8366149155497, "wu_hf": 10.026354635365601,

@@ -1,27 +1,35 @@
 """What the weight searches (``hinf_weights.py``, ``mu_weights.py``) share.
 
-``share_of_v`` is a controller's share of the benchmark's cost (C1: ``V_nom``;
-C2: ``V1 + 0.3 V2``, BENCHMARK.md eq. 18-19), ``cma_search`` the CMA-ES loop
-(Hansen, "The CMA Evolution Strategy: A Tutorial", arXiv:1604.00772; the
-``cma`` package, population 10) that prints each improvement and writes the
-best point as JSON.
+``arguments`` is their command line, ``cma_search`` the CMA-ES loop (Hansen,
+"The CMA Evolution Strategy: A Tutorial", arXiv:1604.00772; the ``cma``
+package, population 10) that prints each improvement and writes the best
+point as JSON.  A candidate's share of the benchmark cost is
+:func:`robustdesign.design.reduction.evaluate_target`'s.
 """
 from __future__ import annotations
 
+import argparse
 import json
 import math
 
 import numpy as np
 
 
-def share_of_v(evaluator, target: str, c1, ctrl):
-    """``(V_nom or V1 + 0.3 V2, evaluation)``; the figure is None when a model is unstable."""
-    if target == "C1":
-        ev = evaluator.evaluate(ctrl, quick=True)
-        return ev.nom.V, ev
-    ev = evaluator.evaluate(c1, ctrl)
-    V1, V2 = ev.sets["M1"].V, ev.sets["M2"].V
-    return (None if V1 is None or V2 is None else V1 + 0.3 * V2), ev
+def arguments(doc: str, starts: dict, argv=None):
+    """``(args, start)``: the parsed command line and the start point (a key of
+    ``starts`` or a JSON file written by ``--out``, its ``cost`` dropped)."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("target", choices=("C1", "C2"))
+    ap.add_argument("--budget", type=int, default=400)
+    ap.add_argument("--sigma", type=float, default=0.3)
+    ap.add_argument("--start", default=None, help="C1, C2 (the START points) or a JSON file")
+    ap.add_argument("--out", default=None)
+    ap.add_argument("--seed", type=int, default=1)
+    a = ap.parse_args(argv)
+    key = a.start or a.target
+    start = dict(starts[key]) if key in starts else json.load(open(key))
+    start.pop("cost", None)
+    return a, start
 
 
 def cma_search(cost, x0, params_of, label: str, budget: int, sigma: float,

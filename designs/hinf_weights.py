@@ -39,7 +39,6 @@ Deterministic: fixed seed, no clock in the objective.
 """
 from __future__ import annotations
 
-import argparse
 import itertools
 import json
 import warnings
@@ -52,8 +51,9 @@ from robustdesign.analysis.family import PlantFamily
 from robustdesign.analysis.robust import BoxLoop
 from robustdesign.analysis.uncertainty import UncertaintyBox
 from robustdesign.design.hinf import WEIGHT_PARAMETERS, hinf_mixsyn, weights_from
+from robustdesign.design.reduction import evaluate_target
 from robustdesign.evaluation import Evaluator
-from _search import cma_search, share_of_v  # designs/_search.py, beside this script
+from _search import arguments, cma_search  # designs/_search.py, beside this script
 
 #: The starting points: C2's are the registered defaults before issue 12's
 #: search; C1's the end of a first CMA-ES run from the earlier C1 defaults
@@ -109,7 +109,7 @@ class Objective:
         params = dict(zip(WEIGHT_PARAMETERS, (10.0 ** np.asarray(x)).tolist()))
         try:
             c = self.controller(params)
-            V, ev = share_of_v(self.evaluator, self.target, self.c1, c)
+            ev, V = evaluate_target(self.evaluator, self.target, c, {"C1": self.c1})
         except Exception:               # weights the synthesis or the truncation rejects
             return 1e4
         if V is None:
@@ -121,24 +121,17 @@ class Objective:
         return V + penalty
 
 
-def search(target: str, start: dict, budget: int, sigma: float, out: str | None) -> dict:
+def search(target: str, start: dict, budget: int, sigma: float, out: str | None,
+           seed: int = 1) -> dict:
     x0 = np.log10([start[k] for k in WEIGHT_PARAMETERS])
     return cma_search(Objective(target), x0,
                       lambda x: dict(zip(WEIGHT_PARAMETERS, (10.0 ** np.asarray(x)).tolist())),
-                      target, budget, sigma, out)
+                      target, budget, sigma, out, seed)
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("target", choices=("C1", "C2"))
-    ap.add_argument("--budget", type=int, default=400)
-    ap.add_argument("--sigma", type=float, default=0.3)
-    ap.add_argument("--start", default=None, help="C1, C2 (the START points) or a JSON file")
-    ap.add_argument("--out", default=None)
-    a = ap.parse_args(argv)
-    key = a.start or a.target
-    start = START[key] if key in START else json.load(open(key))
-    best = search(a.target, start, a.budget, a.sigma, a.out)
+    a, start = arguments(__doc__, START, argv)
+    best = search(a.target, start, a.budget, a.sigma, a.out, a.seed)
     print(json.dumps(best, indent=1))
 
 

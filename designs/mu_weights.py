@@ -32,7 +32,6 @@ Deterministic: fixed seed, no clock in the objective.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import warnings
 
@@ -44,8 +43,9 @@ from robustdesign.analysis.robust import BoxLoop
 from robustdesign.analysis.uncertainty import UncertaintyBox
 from robustdesign.design.mu import weights as muw
 from robustdesign.design.mu.synthesis import mu_design_from, mu_synthesis
+from robustdesign.design.reduction import evaluate_target
 from robustdesign.evaluation import Evaluator
-from _search import cma_search, share_of_v  # designs/_search.py, beside this script
+from _search import arguments, cma_search  # designs/_search.py, beside this script
 
 #: Where the searches start: the mu specs shipped before the search (C2's
 #: constant Wp as a lag with zero = pole).
@@ -73,6 +73,7 @@ class Objective:
     def __init__(self, target: str, start: dict):
         self.bench = rd.load_benchmark()
         self.target, self.start = target, dict(start)
+        self.x0 = np.log10([self.start[k] for k in coordinates(target)])
         self.evaluator = Evaluator(self.bench, keep_signals=False)
         self.c1 = rd.load_controller("designs/controllers/mu_C1.json")
         self.faces = []
@@ -82,8 +83,7 @@ class Objective:
         self.initial = muw.c2_start().controller(self.bench) if target == "C2" else None
 
     def distance(self, x) -> float:
-        x0 = np.log10([self.start[k] for k in coordinates(self.target)])
-        return 100.0 * float(np.linalg.norm(np.asarray(x) - x0))
+        return 100.0 * float(np.linalg.norm(np.asarray(x) - self.x0))
 
     def params(self, x) -> dict:
         p = dict(self.start)
@@ -100,7 +100,7 @@ class Objective:
     def __call__(self, x) -> float:
         try:
             c = self.controller(self.params(x))
-            V, ev = share_of_v(self.evaluator, self.target, self.c1, c)
+            ev, V = evaluate_target(self.evaluator, self.target, c, {"C1": self.c1})
         except Exception:               # a spec the synthesis or the truncation rejects
             return 1e4 + self.distance(x)
         if V is None:
@@ -115,23 +115,12 @@ class Objective:
 def search(target: str, start: dict, budget: int, sigma: float, out: str | None,
            seed: int = 1) -> dict:
     f = Objective(target, start)
-    x0 = np.log10([start[k] for k in coordinates(target)])
-    return cma_search(f, x0, f.params, target, budget, sigma, out, seed,
+    return cma_search(f, f.x0, f.params, target, budget, sigma, out, seed,
                       tolflatfitness=budget)
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("target", choices=("C1", "C2"))
-    ap.add_argument("--budget", type=int, default=400)
-    ap.add_argument("--sigma", type=float, default=0.3)
-    ap.add_argument("--start", default=None, help="C1, C2 (the START points) or a JSON file")
-    ap.add_argument("--out", default=None)
-    ap.add_argument("--seed", type=int, default=1)
-    a = ap.parse_args(argv)
-    key = a.start or a.target
-    start = START[key] if key in START else json.load(open(key))
-    start.pop("cost", None)
+    a, start = arguments(__doc__, START, argv)
     start.setdefault("gamma_excess", 0.02)      # the JSONs written before it was searched
     best = search(a.target, start, a.budget, a.sigma, a.out, a.seed)
     print(json.dumps(best, indent=1))

@@ -295,7 +295,7 @@ def test_shipped_c2_holds_at_unseen_uniform_points_of_both_boxes():
 def test_cost_slack_keeps_the_reduced_cost_near_the_full_orders():
     """``cost_slack``: the chosen order's V_nom within the slack of the full order's.
 
-    Judged afresh on the evaluator (not through ``target_cost``); the order
+    Judged afresh on the evaluator (not through ``cost_acceptance``); the order
     just below the chosen one must break a promise (a requirement, Ms, or
     the cost), else the chosen order was not the lowest.
     """

@@ -39,8 +39,8 @@ from .zeros import transmission_zeros
 
 __all__ = ["as_statespace", "series", "parallel", "feedback", "loop", "c2d", "d2c",
            "tustin", "tustin_inverse", "tustin_polynomial", "tustin_alpha", "cascade",
-           "transmission_zeros", "balanced_truncation", "Reduction", "minimal_realization", "poles", "zeros",
-           "order", "freqresp", "fractional_delay"]
+           "transmission_zeros", "balanced_truncation", "Reduction", "minimal_realization",
+           "poles", "zeros", "order", "freqresp", "fractional_delay"]
 
 C2D_METHODS = ("tustin", "matched", "zoh")
 

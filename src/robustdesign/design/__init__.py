@@ -48,7 +48,8 @@ from .qft import (Bound, BoundSet, ControlEffort, InputDisturbance, LoopControll
                   automatic_loop_shaping, compute_bounds, gear_grid_family,
                   loop_against_bounds)
 from .qft.design import QFTDesign, design_qft
-from .reduction import lowest_order, reduce_to_requirements, requirements_met, worst_ms
+from .reduction import (cost_acceptance, evaluate_target, lowest_order, reduce_to_requirements,
+                        requirements_met, worst_ms)
 from .registry import METHODS, design_pair, get, names
 from .result import Check, DesignBound, DesignError, DesignResult, Verification
 from .sliding import (BoundaryLayerController, SlidingDesign, SlidingResult, SlidingSpec,
@@ -63,6 +64,7 @@ __all__ = [
     "Method", "METHODS", "design_pair", "get", "names",
     "DesignResult", "DesignBound", "DesignError", "Check", "Verification",
     "lowest_order", "reduce_to_requirements", "requirements_met", "worst_ms",
+    "evaluate_target", "cost_acceptance",
     "GeneralizedPlant",
     "HinfDesign", "design_hinf", "HinfError", "HinfResult", "MixedSensitivitySpec",
     "closed_loop", "generalized_plant", "hinf_mixsyn", "hinfsyn",

@@ -82,7 +82,7 @@ from .weights import WeightError, check_weight
 
 __all__ = ["HinfError", "MixedSensitivitySpec", "HinfResult", "hinf_mixsyn",
            "generalized_plant", "hinfsyn", "closed_loop", "w_plane", "HinfDesign", "BoxRound",
-           "design_hinf", "target_cost", "WEIGHT_PARAMETERS", "weights_from", "METHOD"]
+           "design_hinf", "WEIGHT_PARAMETERS", "weights_from", "METHOD"]
 
 
 class HinfError(DesignError):
@@ -408,10 +408,10 @@ def hinfsyn(P: GeneralizedPlant, factor: float = 1.02, gtol: float = 1e-4):
     if isinstance(out, Exception) and gamma < g0:
         # SB10AD's optimum can be a little optimistic on ill-conditioned plants;
         # step geometrically towards g0, where a controller was found
-        for k in range(1, 9):
-            out = solve(gamma * (g0 / gamma) ** (k / 8), 4)
+        for g in [gamma * (g0 / gamma) ** (k / 8) for k in range(1, 9)]:
+            out = solve(g, 4)
             if not isinstance(out, Exception):
-                gamma *= (g0 / gamma) ** (k / 8)
+                gamma = g
                 break
     if isinstance(out, Exception):
         raise HinfError(f"SB10AD failed at gamma = {gamma:.6g}: {out}")
@@ -659,8 +659,8 @@ class HinfDesign:
         Rounds of the adversarial loop at most.
     cost_slack : float or None
         With a number, a reduced order must also keep the target's share of
-        the benchmark cost (``V_nom`` for C1; ``V - 0.6 V_nom``, i.e.
-        ``V1 + 0.3 V2``, for C2) within ``cost_slack`` of the full order's:
+        the benchmark cost (``V_nom`` for C1, ``beta_1 V1 + beta_2 V2`` for
+        C2: ``design.reduction.cost_acceptance``) within ``cost_slack`` of the full order's:
         the reduction may not give more than that of the cost away.  None:
         the lowest order that keeps every other promise.
     """
@@ -695,61 +695,13 @@ def design_hinf(family, spec: HinfDesign, *, partner=None, bench=None,
     if spec.box is not None:
         res = _design_for_box(make, family, spec, partner, bench, progress)
         members = tuple(m.name for m in target_members(family, spec.target))
-    elif spec.reduce and spec.cost_slack is not None:
-        res = _reduce_within_cost(make, family, spec, partner, bench, progress)
-        members = tuple(m.name for m in target_members(family, spec.target))
     elif spec.reduce:
-        res = reduce_to_requirements(make, family, spec.target, partner, bench, progress)
+        res = reduce_to_requirements(make, family, spec.target, partner, bench, progress,
+                                     cost_slack=spec.cost_slack)
         members = tuple(m.name for m in target_members(family, spec.target))
     else:
         res, members = make(), (member.name,)
     return replace(res, designed_for=members)
-
-
-def target_cost(evaluator, target: str, ctrl: DiscreteController,
-                chosen: dict[str, DiscreteController]) -> tuple[bool, float]:
-    """Every requirement met, and the target's share of the benchmark cost V.
-
-    C1 alone on Mnom (``quick``): ``V_nom``; C2 with the chosen C1:
-    ``V - 0.6 V_nom = V1 + 0.3 V2`` (BENCHMARK.md, "Cost"; infinite when a
-    model is unstable and the cost undefined).
-
-    Examples
-    --------
-    >>> from robustdesign import Evaluator, reference_pid
-    >>> met, cost = target_cost(Evaluator(keep_signals=False), "C1", reference_pid(), {})
-    >>> met, round(cost, 2)          # the reference PID scores V_nom = 100 (to the reference's digits)
-    (False, 100.0)
-    """
-    if target == "C1":
-        ev = evaluator.evaluate(ctrl, quick=True)
-        cost = ev.nom.V
-    else:
-        ev = evaluator.evaluate(chosen["C1"], ctrl)
-        cost = None if ev.V is None else ev.V - evaluator.bench.cost.beta_nom * ev.nom.V
-    return ev.met, math.inf if cost is None else float(cost)
-
-
-def _reduce_within_cost(make, family, spec: HinfDesign, partner, bench, progress) -> HinfResult:
-    """The lowest order meeting every requirement within ``spec.cost_slack`` of the full cost."""
-    from ..evaluation import Evaluator
-    from .reduction import lowest_order
-
-    evaluator = Evaluator(bench, keep_signals=False)
-    chosen = {} if partner is None else {"C1": partner.controller}
-    full = make(None)
-    _, limit = target_cost(evaluator, spec.target, full.controller, chosen)
-    limit += spec.cost_slack
-
-    def accept(ctrl):
-        met, cost = target_cost(evaluator, spec.target, ctrl, chosen)
-        return met and cost <= limit
-
-    res = lowest_order(make, full, target_members(family, spec.target), accept)
-    if progress:
-        progress(f"{spec.target}: order {res.controller.order} (full {full.controller.order}, "
-                 f"cost within {spec.cost_slack} of the full order's)")
-    return res
 
 
 def _design_for_box(make, family, spec: HinfDesign, partner, bench, progress) -> HinfResult:
@@ -766,8 +718,8 @@ def _design_for_box(make, family, spec: HinfDesign, partner, bench, progress) ->
     sample, seed 1, and local optimization from the worst points) then looks
     for a worse point; if it finds one above the limit, that point joins
     the scenarios and the order is chosen again.  With ``spec.cost_slack``
-    the accepted order must also keep its cost (:func:`target_cost`) within
-    that of the full order's.  Deterministic: fixed seeds,
+    the accepted order must also keep its cost within that of the full
+    order's (:func:`robustdesign.design.reduction.cost_acceptance`).  Deterministic: fixed seeds,
     no clock.  Raises :class:`HinfError` when no order (the full one
     included) holds after ``box_rounds`` rounds: the weights must change.
     """
@@ -775,7 +727,7 @@ def _design_for_box(make, family, spec: HinfDesign, partner, bench, progress) ->
     from ..analysis.uncertainty import UncertaintyBox
     from ..benchmark import load_benchmark
     from ..evaluation import Evaluator
-    from .reduction import lowest_order, requirements_met
+    from .reduction import cost_acceptance, lowest_order
 
     bench = bench if bench is not None else load_benchmark()
     box = UncertaintyBox.from_benchmark(bench, spec.box)
@@ -793,15 +745,10 @@ def _design_for_box(make, family, spec: HinfDesign, partner, bench, progress) ->
         return float(r.max()) <= spec.box_radius
 
     full = make(None)
-    limit = math.inf
-    if spec.cost_slack is not None:
-        limit = target_cost(evaluator, spec.target, full.controller, chosen)[1] + spec.cost_slack
+    meets = cost_acceptance(evaluator, spec.target, full.controller, chosen, spec.cost_slack)
 
     def accept(ctrl):
-        if spec.cost_slack is None:
-            return requirements_met(evaluator, spec.target, ctrl, chosen) and holds(ctrl)
-        met, cost = target_cost(evaluator, spec.target, ctrl, chosen)
-        return met and cost <= limit and holds(ctrl)
+        return meets(ctrl) and holds(ctrl)
 
     if progress:
         progress(str(full))

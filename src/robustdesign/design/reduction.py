@@ -8,6 +8,7 @@ caller's test (typically the benchmark evaluator's verdict).
 """
 from __future__ import annotations
 
+import math
 from typing import Callable
 
 from ..analysis.family import PlantFamily
@@ -16,7 +17,8 @@ from ..controller import DiscreteController
 from .method import target_members
 from .result import DesignResult
 
-__all__ = ["worst_ms", "lowest_order", "requirements_met", "reduce_to_requirements"]
+__all__ = ["worst_ms", "lowest_order", "evaluate_target", "requirements_met", "cost_acceptance",
+           "reduce_to_requirements"]
 
 
 def worst_ms(ctrl: DiscreteController, members: PlantFamily) -> float:
@@ -81,6 +83,31 @@ def lowest_order(make: Callable[[int], DesignResult], full: DesignResult,
     return full
 
 
+def evaluate_target(evaluator, target: str, ctrl: DiscreteController,
+                    chosen: dict[str, DiscreteController]):
+    """``(evaluation, cost)``: C1 alone (``quick``), or C2 with the chosen C1.
+
+    ``cost`` is the target's share of V
+    (:func:`robustdesign.evaluation.requirements.target_cost`: ``V_nom``, or
+    ``beta_1 V1 + beta_2 V2``), None when a model of its sets is unstable.
+
+    Examples
+    --------
+    >>> from robustdesign import Evaluator, reference_pid
+    >>> ev, cost = evaluate_target(Evaluator(keep_signals=False), "C1", reference_pid(), {})
+    >>> ev.met, round(cost, 2)       # the reference PID scores V_nom = 100
+    (False, 100.0)
+    """
+    from ..evaluation.requirements import target_cost, target_sets
+
+    ev = (evaluator.evaluate(ctrl, quick=True) if target == "C1"
+          else evaluator.evaluate(chosen["C1"], ctrl))
+    V = {s: ev.sets[s].V for s in target_sets(target)}
+    if any(v is None for v in V.values()):
+        return ev, None
+    return ev, float(target_cost(evaluator.bench, target, V))
+
+
 def requirements_met(evaluator, target: str, ctrl: DiscreteController,
                      chosen: dict[str, DiscreteController]) -> bool:
     """Every requirement met: C1 alone (``quick``), or C2 with the chosen C1.
@@ -91,21 +118,46 @@ def requirements_met(evaluator, target: str, ctrl: DiscreteController,
     >>> requirements_met(Evaluator(keep_signals=False), "C1", reference_pid(), {})
     False
     """
-    if target == "C1":
-        return evaluator.evaluate(ctrl, quick=True).met
-    return evaluator.evaluate(chosen["C1"], ctrl).met
+    return evaluate_target(evaluator, target, ctrl, chosen)[0].met
+
+
+def cost_acceptance(evaluator, target: str, full: DiscreteController,
+                    chosen: dict[str, DiscreteController], cost_slack: float | None = None):
+    """``accept(ctrl)`` for :func:`lowest_order`: every requirement met and, with
+    ``cost_slack``, the target's cost (:func:`evaluate_target`) within
+    ``cost_slack`` of the full-order controller ``full``'s.
+
+    Examples
+    --------
+    >>> from robustdesign import Evaluator, reference_pid
+    >>> ok = cost_acceptance(Evaluator(keep_signals=False), "C1", reference_pid(), {}, 0.5)
+    >>> ok(reference_pid())          # within the slack, but not every requirement met
+    False
+    """
+    if cost_slack is None:
+        return lambda ctrl: requirements_met(evaluator, target, ctrl, chosen)
+    cost = evaluate_target(evaluator, target, full, chosen)[1]
+    limit = (math.inf if cost is None else cost) + cost_slack
+
+    def accept(ctrl):
+        ev, cost = evaluate_target(evaluator, target, ctrl, chosen)
+        return ev.met and cost is not None and cost <= limit
+
+    return accept
 
 
 def reduce_to_requirements(make: Callable[[int | None], DesignResult], family: PlantFamily,
                            target: str, partner: DesignResult | None = None, bench=None,
-                           progress: Callable[[str], None] | None = None) -> DesignResult:
+                           progress: Callable[[str], None] | None = None,
+                           cost_slack: float | None = None) -> DesignResult:
     """Design at full order, then the lowest order meeting every requirement.
 
     ``make(None)`` is the full-order design, ``make(n)`` its truncation to
     order ``n``; the reduction must stabilize the target's members of
     ``family`` (Mnom's for C1, all for C2), keep the worst Ms within 10 % and
     meet every requirement on the evaluator (C2 judged with ``partner``'s
-    controller as C1): :func:`lowest_order` with :func:`requirements_met`.
+    controller as C1), and with ``cost_slack`` keep the target's cost within
+    that of the full order's: :func:`lowest_order` with :func:`cost_acceptance`.
     """
     from ..evaluation import Evaluator
 
@@ -114,8 +166,9 @@ def reduce_to_requirements(make: Callable[[int | None], DesignResult], family: P
         progress(str(full))
     evaluator = Evaluator(bench, keep_signals=False)
     chosen = {} if partner is None else {"C1": partner.controller}
-    res = lowest_order(make, full, target_members(family, target),
-                       accept=lambda c: requirements_met(evaluator, target, c, chosen))
+    accept = cost_acceptance(evaluator, target, full.controller, chosen, cost_slack)
+    res = lowest_order(make, full, target_members(family, target), accept=accept)
     if progress:
-        progress(f"{target}: order {res.controller.order} (full {full.controller.order})")
+        slack = "" if cost_slack is None else f", cost within {cost_slack} of the full order's"
+        progress(f"{target}: order {res.controller.order} (full {full.controller.order}{slack})")
     return res

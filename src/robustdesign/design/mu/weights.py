@@ -202,15 +202,6 @@ def searched_weights(params: dict) -> MixedSensitivitySpec:
     return scaled(w, float(params["alpha"]))
 
 
-@dataclass(frozen=True)
-class _GearCurve:
-    """The gear curve's own slopes as a factor range (``lower = upper = 1``)."""
-
-    name: str
-    lower: float
-    upper: float
-
-
 def searched_factors(bench, params: dict, set_name: str | None, base: float) -> tuple:
     """The box ``set_name``'s factors, shrunk or widened about their centres.
 
@@ -240,14 +231,15 @@ def searched_factors(bench, params: dict, set_name: str | None, base: float) -> 
 
     lo, hi = min(bench.gear.slopes), max(bench.gear.slopes)
     kf, bf = float(params["k1_fraction"]), float(params["box_fraction"])
+    ranges = ([(f.name, f.lower, f.upper) for f in box_factors(bench, set_name)] if set_name
+              else [("k1", 1.0, 1.0)])
     out = []
-    factors = box_factors(bench, set_name) if set_name else [_GearCurve("k1", 1.0, 1.0)]
-    for f in factors:
-        if f.name == "k1":
-            a, b = lo * f.lower / base, hi * f.upper / base
+    for name, lower, upper in ranges:
+        if name == "k1":
+            a, b = lo * lower / base, hi * upper / base
             c, r = 0.5 * (a + b), 0.5 * (b - a) * kf
         else:
-            c, r = 0.5 * (f.lower + f.upper), 0.5 * (f.upper - f.lower) * bf
-        out.append((f.name, c - r, c + r))
+            c, r = 0.5 * (lower + upper), 0.5 * (upper - lower) * bf
+        out.append((name, c - r, c + r))
     return tuple(out)
 

@@ -15,17 +15,28 @@ import math
 import numpy as np
 
 
-def arguments(doc: str, starts: dict, argv=None):
+def arguments(doc: str, starts: dict, argv=None, fixable: tuple = ()):
     """``(args, start)``: the parsed command line and the start point (a key of
-    ``starts`` or a JSON file written by ``--out``, its ``cost`` dropped)."""
+    ``starts`` or a JSON file written by ``--out``, its ``cost`` dropped).
+
+    With ``fixable`` (coordinate names), ``--fix a,b`` keeps those coordinates
+    at the start's values (``args.fix``, a tuple; empty without the option)."""
     ap = argparse.ArgumentParser(description=doc.splitlines()[0])
     ap.add_argument("target", choices=("C1", "C2"))
     ap.add_argument("--budget", type=int, default=400)
     ap.add_argument("--sigma", type=float, default=0.3)
-    ap.add_argument("--start", default=None, help="C1, C2 (the START points) or a JSON file")
+    ap.add_argument("--start", default=None,
+                    help=f"{', '.join(starts)} (the START points) or a JSON file")
     ap.add_argument("--out", default=None)
     ap.add_argument("--seed", type=int, default=1)
+    if fixable:
+        ap.add_argument("--fix", default="", help="coordinates kept at the start's values "
+                        f"(comma-separated, of: {', '.join(fixable)})")
     a = ap.parse_args(argv)
+    a.fix = tuple(k for k in getattr(a, "fix", "").split(",") if k)
+    unknown = [k for k in a.fix if k not in fixable]
+    if unknown:
+        ap.error(f"--fix: no coordinate {', '.join(unknown)} (of: {', '.join(fixable)})")
     key = a.start or a.target
     start = dict(starts[key]) if key in starts else json.load(open(key))
     start.pop("cost", None)

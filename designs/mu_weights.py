@@ -3,7 +3,13 @@
 Run from the repository root (C1 ~1 s, C2 ~7 s an evaluation)::
 
     nice -n 10 .venv/bin/python designs/mu_weights.py C1 --budget 400
-    nice -n 10 .venv/bin/python designs/mu_weights.py C2 --budget 400
+    nice -n 10 .venv/bin/python designs/mu_weights.py C2 --start C2-box \
+        --fix k1_fraction,box_fraction,gain --sigma 0.15 --budget 250
+
+(the shipped C2's first run: the whole M2 box and the x2.5 gain block kept,
+the weights searched from the hinf method's C2 numbers; ``--fix`` keeps
+any coordinates at the start's values; the record of every run is at
+:data:`robustdesign.design.mu.weights.C2_PARAMS`).
 
 The coordinates are the numbers of :data:`robustdesign.design.mu.weights.MU_PARAMETERS`
 (C1 keeps ``alpha`` = 1 and ``gamma_excess`` = 0.02, the K-step's default,
@@ -41,6 +47,7 @@ import robustdesign as rd
 from hinf_weights import weakly_damped_face  # designs/hinf_weights.py, beside this script
 from robustdesign.analysis.robust import BoxLoop
 from robustdesign.analysis.uncertainty import UncertaintyBox
+from robustdesign.design.hinf import BOX_PARAMS
 from robustdesign.design.mu import weights as muw
 from robustdesign.design.mu.synthesis import mu_design_from, mu_synthesis
 from robustdesign.design.reduction import evaluate_target
@@ -59,21 +66,28 @@ START = {
            "wt_hf": 44.82, "wv": 1.0, "alpha": 0.05, "k1_fraction": 1.0, "box_fraction": 1.0,
            "gain": 2.5, "gamma_excess": 0.02},
 }
+#: ``--start C2-box``: the hinf method's C2 numbers (``hinf.BOX_PARAMS``, without its
+#: spring channel: the box is the uncertainty) on the whole M2 box and the x2.5 gain block.
+START["C2-box"] = dict({k: v for k, v in BOX_PARAMS["C2"].items()
+                        if k not in ("stiffness_radius", "wk")},
+                       alpha=1.0, k1_fraction=1.0, box_fraction=1.0, gain=2.5, gamma_excess=0.02)
 FIXED = {"C1": ("alpha", "box_fraction", "gamma_excess"), "C2": ()}
 RADIUS = 0.9996
 
 
-def coordinates(target: str) -> tuple:
-    return tuple(k for k in muw.MU_PARAMETERS if k not in FIXED[target])
+def coordinates(target: str, fix: tuple = ()) -> tuple:
+    """The searched coordinates: all but the target's :data:`FIXED` and ``fix``."""
+    return tuple(k for k in muw.MU_PARAMETERS if k not in FIXED[target] + tuple(fix))
 
 
 class Objective:
     """The search's cost of one point (log10 coordinates), see the module docstring."""
 
-    def __init__(self, target: str, start: dict):
+    def __init__(self, target: str, start: dict, fix: tuple = ()):
         self.bench = rd.load_benchmark()
         self.target, self.start = target, dict(start)
-        self.x0 = np.log10([self.start[k] for k in coordinates(target)])
+        self.names = coordinates(target, fix)
+        self.x0 = np.log10([self.start[k] for k in self.names])
         self.evaluator = Evaluator(self.bench, keep_signals=False)
         self.c1 = rd.load_controller("designs/controllers/mu_C1.json")
         self.faces = []
@@ -87,7 +101,7 @@ class Objective:
 
     def params(self, x) -> dict:
         p = dict(self.start)
-        p.update(zip(coordinates(self.target), (10.0 ** np.asarray(x)).tolist()))
+        p.update(zip(self.names, (10.0 ** np.asarray(x)).tolist()))
         return p
 
     def controller(self, p: dict):
@@ -113,16 +127,16 @@ class Objective:
 
 
 def search(target: str, start: dict, budget: int, sigma: float, out: str | None,
-           seed: int = 1) -> dict:
-    f = Objective(target, start)
+           seed: int = 1, fix: tuple = ()) -> dict:
+    f = Objective(target, start, fix)
     return cma_search(f, f.x0, f.params, target, budget, sigma, out, seed,
                       tolflatfitness=budget)
 
 
 def main(argv=None):
-    a, start = arguments(__doc__, START, argv)
+    a, start = arguments(__doc__, START, argv, fixable=muw.MU_PARAMETERS)
     start.setdefault("gamma_excess", 0.02)      # the JSONs written before it was searched
-    best = search(a.target, start, a.budget, a.sigma, a.out, a.seed)
+    best = search(a.target, start, a.budget, a.sigma, a.out, a.seed, a.fix)
     print(json.dumps(best, indent=1))
 
 

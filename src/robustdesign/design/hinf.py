@@ -860,6 +860,18 @@ def _defaults() -> dict:
     }
 
 
+#: The fourteen numbers (:func:`weights_from`) of the shipped designs, found by
+#: ``designs/hinf_weights.py`` (:func:`_box_defaults`).
+BOX_PARAMS = {
+    "C1": dict(kp=0.24241, zero=896.73, pole=3.2399, wu_dc=0.005245, wu_wc=176.58,
+               wu_hf=9.6266, shift=0.95071, stiffness_radius=20.222, wn=0.00032428,
+               wt_dc=0.22752, wt_wc=3822.1, wt_hf=2.7118, wv=0.048212, wk=0.096432),
+    "C2": dict(kp=8.9294, zero=23.229, pole=1.3818, wu_dc=0.35291, wu_wc=18.895, wu_hf=2.844,
+               shift=1.2557, stiffness_radius=15.746, wn=4.1253e-4, wt_dc=0.22468,
+               wt_wc=73.417, wt_hf=121.96, wv=3.5649, wk=0.21939),
+}
+
+
 def _box_defaults() -> dict:
     """The shipped designs' specs (the registered defaults).
 
@@ -885,12 +897,7 @@ def _box_defaults() -> dict:
     <= 0.9997).  Both keep their reduced order's cost within 0.5 of the
     full order's (``cost_slack``).
     """
-    C1 = dict(kp=0.24241, zero=896.73, pole=3.2399, wu_dc=0.005245, wu_wc=176.58,
-              wu_hf=9.6266, shift=0.95071, stiffness_radius=20.222, wn=0.00032428,
-              wt_dc=0.22752, wt_wc=3822.1, wt_hf=2.7118, wv=0.048212, wk=0.096432)
-    C2 = dict(kp=8.9294, zero=23.229, pole=1.3818, wu_dc=0.35291, wu_wc=18.895, wu_hf=2.844,
-              shift=1.2557, stiffness_radius=15.746, wn=4.1253e-4, wt_dc=0.22468,
-              wt_wc=73.417, wt_hf=121.96, wv=3.5649, wk=0.21939)
+    C1, C2 = BOX_PARAMS["C1"], BOX_PARAMS["C2"]
     return {
         "C1": HinfDesign("C1", "nom / k1=58.35", weights_from(C1, 0.1682), cost_slack=0.5),
         "C2": HinfDesign("C2", "nom / k1=79.17", weights_from(C2, 1.448), box="M2",

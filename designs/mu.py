@@ -17,14 +17,14 @@ searches of ``designs/mu_weights.py`` on the benchmark's cost):
   whole-curve stability and the x2.5 / 2 ms checks are met (evaluator,
   ``tests/test_mu_box.py``), not certified by mu; three D-K iterations with
   first-order scales; order 10;
-* C2: the twelve factors of the M2 box (BENCHMARK.md, "Uncertainty boxes";
-  the LFT of ``design.mu.four_mass``, fourteen real channels with ``fa``
-  repeated three times), k1 over the gear curve times M2's range, the
-  ranges scaled by the searched fractions (k1 x0.77, the others x1.09), and
-  the loop-gain block; the iteration starts from the scales of a full-order
-  H-infinity loop (``weights.c2_start``): one D-step, one K-step; order 8.
-  The search's constraint was the weakly damped faces of the M1 and M2
-  boxes (radius <= 0.9996).
+* C2: the whole M2 box (BENCHMARK.md, "Uncertainty boxes"; the LFT of
+  ``design.mu.four_mass``, fourteen real channels with ``fa`` repeated
+  three times: the twelve factors, k1 over the gear curve times M2's
+  range) and the x2.5 loop-gain block; the iteration starts from the
+  scales of a full-order H-infinity loop (``weights.c2_start``): one
+  D-step, one K-step; order 8.  The search moved the weights only (from
+  the hinf method's C2 numbers); its constraint was the weakly damped
+  faces of the M1 and M2 boxes (radius <= 0.9996).
 
 The D-K iterations treat the real blocks as complex.  The registered
 method reports each design's robust performance level on the design grid

@@ -369,8 +369,8 @@ def _defaults() -> dict:
       loop gain's; three D-K iterations from unit scales with first-order
       scales; order 10.
     * C2: the twelve factors of the M2 box (``k1``: the gear curve times
-      M2's range), shrunk or widened by the searched fractions, and the loop
-      gain; one D-K iteration: the D-step fits constant scales to
+      M2's range), the whole box (the searched fractions are 1), and the
+      x2.5 loop gain; one D-K iteration: the D-step fits constant scales to
       :func:`.weights.c2_start`'s loop, the K-step designs on them; order 8.
       (A second iteration lowers the complex-mu bound but softens the loop:
       the robust performance level of the weighted problem is not the

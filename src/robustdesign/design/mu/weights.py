@@ -29,22 +29,24 @@ the M1 and M2 boxes as a constraint):
   ``kp zero / pole`` ~ 5000) is what makes the loop stiff.  V_nom 64.15 ->
   52.85 (the earlier Nelder-Mead search of six of these numbers had
   stalled at 64.15; with the unshrunk blocks at 67.8).
-* C2: the M2 box's twelve factors and the gain block, the real blocks
-  treated as complex in the iteration, which makes the whole box too
-  conservative a design set (the design stays soft: V1 96.8, the x2.5 gain
-  block and the +-84 % k1 range as complex blocks dominating the bound);
-  the search moves the error weights, the box fractions and the gain block
-  until the loop is stiffer and still holds on the boxes (see
-  :data:`C2_PARAMS`): V1 + 0.3 V2 127.8 -> 112.2.  It ends at k1's range
-  x0.77, the other ranges x1.09 and a gain block of x14 (gains 0.52 ...
-  14), ``alpha`` 0.053, a lag ``Wp`` of low-frequency gain 25.  What the
-  whole box does is then checked, not promised by the design: the
-  worst-case search (``robustdesign robust``) and the mixed-mu bound of
-  ``four_mass.box_stability`` (0.89 over M2 on its default grid,
-  ``designs/mu.py``).  More performance weight does not stiffen it: at the
-  searched point, ``Wp`` x2 gives V1 86.7 and fails the x2.5 check, its zero
-  x4 an unstable M1; the motor-side errors e1-e4 stay about twice
-  loopshape's.
+* C2: the whole M2 box (its twelve factors over their ranges, k1 over the
+  gear curve times M2's range) and the x2.5 gain block, as in the
+  benchmark; the real blocks are treated as complex in the iteration.  The
+  search keeps the box and the gain block and moves the weights only,
+  from the hinf method's C2 numbers (see :data:`C2_PARAMS`): V1 + 0.3 V2
+  108.07 -> 99.98, with ``alpha`` 1.93 (the performance block counts
+  more than the box: the robust performance level is far above 1 and
+  promises no robust performance) and a lag ``Wp`` of low-frequency gain
+  ``kp zero / pole`` = 181 (before ``alpha``).  The box still shapes the
+  loop: the same weights on a box shrunk to 5 % (and a x1.1 gain block)
+  give 97.1, but a worst radius of 0.99981 on the weakly damped faces
+  against the full box's 0.99956.  The search
+  before this one, from the first mu spec with the box fractions and the
+  gain block searched too, had stalled at 112.18: the start's weights, not
+  the box, held it back.  What the whole box does is checked, not promised
+  by the design: the worst-case search (``robustdesign robust``) and the
+  mixed-mu bound of ``four_mass.box_stability`` (0.86 over M2 on its
+  default grid, ``designs/mu.py``).
 """
 from __future__ import annotations
 
@@ -163,21 +165,22 @@ C1_PARAMS = {
     "wt_hf": 8.021, "wv": 0.07229, "alpha": 1.0, "k1_fraction": 0.04032, "box_fraction": 1.0,
     "gain": 1.1, "gamma_excess": 0.02}
 
-#: C2's searched numbers (``designs/mu_weights.py C2``: 400 evaluations from the
-#: earlier spec, which under one BLAS thread costs 156.6 (127.8 with more threads:
-#: the K-step of that spec was on a knife's edge, see ``hinf.hinfsyn``'s Notes),
-#: ended early by a flat generation at 115.5; then ``--start`` that point
-#: ``--sigma 0.15`` (300) -> 112.18; five more runs (seeds 2-6: one from the earlier
-#: spec at step 0.4, four from this point at steps 0.05-0.25, one with ``gamma_excess``
-#: searched too) found nothing better; full precision, because four digits moved
-#: V1 by 2).
+#: C2's searched numbers (``designs/mu_weights.py C2 --start C2-box --fix
+#: k1_fraction,box_fraction,gain``: the whole M2 box and the x2.5 gain block kept,
+#: the weights searched from the hinf method's C2 numbers, where V1 + 0.3 V2 is
+#: 108.07; 250 evaluations at step 0.15 -> 103.09; ``--start`` that point 200 at step
+#: 0.08 -> 101.12 (seed 2 at step 0.2 found nothing better); from there 200 at step
+#: 0.05, seed 3 -> 99.98).  The search before, from the first mu spec with the box
+#: fractions and the gain block searched too, had stalled at 112.18 (k1's range
+#: x0.77, the others x1.09, gains 0.52 ... 14).  Full precision: four digits moved
+#: the earlier C2's V1 by 2.
 C2_PARAMS = {
-    "kp": 5.51231246372528, "zero": 13.132378029344087, "pole": 2.8450543416383782,
-    "wu_dc": 0.13412447380941403, "wu_wc": 223.8366149155497, "wu_hf": 10.026354635365601,
-    "shift": 1.1771371550093956, "wn": 0.0008303394645970878, "wt_dc": 0.09431429845488012,
-    "wt_wc": 2050.7486280948456, "wt_hf": 100.39661937813264, "wv": 1.690474497390728,
-    "alpha": 0.05319651977677262, "k1_fraction": 0.7702805343351194,
-    "box_fraction": 1.0891247971935476, "gain": 14.140158063389652, "gamma_excess": 0.02}
+    "kp": 2.459732126594114, "zero": 92.00479737134674, "pole": 1.2486680163991941,
+    "wu_dc": 0.3112467950486727, "wu_wc": 8.245434242362334, "wu_hf": 2.8493708985391355,
+    "shift": 1.2480569365650145, "wn": 0.0003809044232627557, "wt_dc": 0.20680153584032465,
+    "wt_wc": 69.1303499728662, "wt_hf": 179.92219143109426, "wv": 6.754324511852051,
+    "alpha": 1.9285020223818077, "k1_fraction": 1.0, "box_fraction": 1.0, "gain": 2.5,
+    "gamma_excess": 0.013254971316103535}
 
 
 def searched_weights(params: dict) -> MixedSensitivitySpec:

@@ -2,7 +2,8 @@
 
 Each pair must meet every requirement of the benchmark on the evaluator, and
 beat the reference PID where the issues ask it to: C1 on V_nom, C2 on V1 and
-V2 (the PID's figures are computed here, not typed in).
+V2 (the PID's figures are computed here, not typed in); and every pair at the
+cost issue 12 asks of it (V <= 135), ``tuned`` the lowest.
 """
 from __future__ import annotations
 
@@ -29,11 +30,37 @@ def pid_scores(evaluator):
     return {s: ev.sets[s].V for s in ("nom", "M1", "M2")}
 
 
+#: Issue 12: every shipped method's pair at V <= 135.
+V_LIMIT = 135.0
+
+
+@pytest.fixture(scope="module")
+def evaluations(evaluator):
+    out = {}
+    for name, paths in PAIRS:
+        assert set(paths) == {"C1", "C2"}, f"{name}: ship both C1 and C2"
+        out[name] = evaluator.evaluate(rd.load_controller(paths["C1"]),
+                                       rd.load_controller(paths["C2"]))
+    return out
+
+
 @pytest.mark.parametrize("name,paths", PAIRS, ids=[n for n, _ in PAIRS])
-def test_design_meets_requirements_and_beats_pid(name, paths, evaluator, pid_scores):
-    assert set(paths) == {"C1", "C2"}, f"{name}: ship both C1 and C2"
-    c1, c2 = rd.load_controller(paths["C1"]), rd.load_controller(paths["C2"])
-    ev = evaluator.evaluate(c1, c2)
+def test_design_meets_requirements_and_beats_pid(name, paths, evaluations, pid_scores):
+    ev = evaluations[name]
     assert ev.met, f"{name}: " + "; ".join(ev.failures)
     assert ev.sets["nom"].V < pid_scores["nom"]
     assert ev.sets["M1"].V < pid_scores["M1"] and ev.sets["M2"].V < pid_scores["M2"]
+
+
+@pytest.mark.parametrize("name", [n for n, _ in PAIRS])
+def test_design_costs_at_most_the_issue_limit(name, evaluations):
+    """V recomputed from the three sets' costs with the benchmark's betas (paper eq. 20)."""
+    ev, c = evaluations[name], rd.load_benchmark().cost
+    V = c.beta_nom * ev.sets["nom"].V + c.beta_1 * ev.sets["M1"].V + c.beta_2 * ev.sets["M2"].V
+    assert ev.V == pytest.approx(V, rel=1e-12)
+    assert ev.V <= V_LIMIT, f"{name}: V = {ev.V:.2f}"
+
+
+def test_tuned_is_the_lowest_cost(evaluations):
+    costs = {n: ev.V for n, ev in evaluations.items()}
+    assert "tuned" in costs and min(costs, key=costs.get) == "tuned", costs

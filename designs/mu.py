@@ -37,20 +37,21 @@ What mu says of the shipped C2 (robust stability: the mixed real mu upper
 bound of the sampled LFT with the twelve factors,
 ``four_mass.box_stability(c2, bench, box)``, at every gear slope; mixed
 bounds at every grid point): over the M2 box, on the default grid (150
-frequencies, refined at the loop's pole frequencies), 0.635, 0.678, 0.747,
-0.816 and 0.890 at k1 = 16.7, 37.5, 58.4, 79.2 and 100 Nm/rad (130-147
-rad/s): margin >= 1.12 on that grid; on 592 frequencies (the 150 plus
-0.25 rad/s steps over 100-180 rad/s and 1 rad/s steps over 380-500 rad/s)
-the peak is 0.903 at 133 rad/s (k1 = 100; the C2 shipped before: 0.987).
-Over the M1 box: at most 0.325 (margin >= 3.07).  Below 1 on the grid, so
-no point of the box destabilizes the sampled-LFT loop at those
-frequencies: a grid figure, not a certificate between grid points, and the
-LFT is the ZOH approximation of the uncertain channels.  That the whole box
-holds rests on the worst-case search as well (``robustdesign robust``:
-largest radius 0.999559 over M2, 0.999129 over M1, at seed 0 and at seed 1
-with 2048 samples).  With the mixed bound capped at 12 points per slope
-(as ``designs/mu_box.py`` did before), complex bounds stay at the peak and
-the figure is 2.4: valid, but no certificate.
+frequencies, refined at the loop's pole frequencies), 0.633, 0.649, 0.721,
+0.795 and 0.861 at k1 = 16.7, 37.5, 58.4, 79.2 and 100 Nm/rad (peaks at
+116 rad/s, 422 rad/s for the softest slope): margin >= 1.16 on that grid;
+on 422 frequencies (the 150 plus 0.25 rad/s steps over 95-145 rad/s and
+1 rad/s steps over 390-460 rad/s) the peak is 0.874 at 113.8 rad/s (k1 =
+100; margin >= 1.14; the C2 shipped before: 0.903).  Over the M1 box: at
+most 0.328 (margin >= 3.05).  Below 1 on the grid, so no point of the box
+destabilizes the sampled-LFT loop at those frequencies: a grid figure, not
+a certificate between grid points, and the LFT is the ZOH approximation of
+the uncertain channels.  That the whole box holds rests on the worst-case
+search as well (``robustdesign robust``: largest radius 0.999605 over M2,
+0.999231 over M1, at seed 0 and at seed 1 with 2048 samples).  The robust
+performance level (complex, the weighted loop) is 473: with these weights
+the performance block is not met over the box as complex blocks, and the
+benchmark's cost is the evaluator's.
 """
 from __future__ import annotations
 

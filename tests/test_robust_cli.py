@@ -130,3 +130,24 @@ def test_worst_case_performance_finds_the_divergent_model(bench):
     assert not wp.met and wp.runs == 1 + 1 + 2 + 2 * 12     # nominal, the point, samples, compass
     assert not wp.failures[0].stability.stable and seen and seen[-1][0] == wp.runs
     assert "FAIL" in wp.table()
+
+
+def test_robust_corners_simulates_every_corner_of_the_box(capsys, bench):
+    """``--corners``: each corner of a two-parameter box run by ``evaluate_model`` on its
+    own; the search's worst Ts4 and TNOISE are at least every corner's, and it made the
+    runs (nominal, the linear worst points, 4 corners, the compass steps)."""
+    ctrl = "designs/controllers/tuned_C2.json"
+    argv = ["robust", ctrl, "--set", "M1", "--box", "Ja3=0.1,d3=0.2", "--samples", "8",
+            "--runs", "0", "--json", "--no-progress"]
+    rc, out, _ = _run(capsys, *argv)
+    assert rc == 0 and json.loads(out)["nonlinear"] is None     # --runs 0: no nonlinear search
+    rc, out, _ = _run(capsys, *argv, "--corners")
+    nl = json.loads(out)["nonlinear"]
+    from robustdesign.controller import load_controller
+    c = load_controller(ctrl)
+    corners = [evaluate_model(c, {"Ja3": a, "d3": d}, set="M1", bench=bench)
+               for a in (0.9, 1.1) for d in (0.8, 1.2)]
+    assert all(v.met for v in corners) and rc == 0
+    for q in ("Ts4", "TNOISE"):
+        assert nl["worst"][q]["value"] >= max(v.metrics[q] for v in corners)
+    assert nl["runs"] >= 1 + 4

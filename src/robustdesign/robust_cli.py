@@ -6,7 +6,8 @@ bounds) and the nonlinear search
 (:func:`robustdesign.evaluation.worstcase.worst_case_performance`: settling,
 torque noise, limit cycles) over the box of ``--set`` (or a box of your own,
 ``--box``), judged by that set's requirements (BENCHMARK.md, "Uncertainty
-boxes").  Exit status: 0 when nothing found in the box violates a
+boxes"); ``--corners`` adds every corner of the box to the nonlinear
+search.  Exit status: 0 when nothing found in the box violates a
 requirement, 1 when something does, 2 for bad input.
 """
 from __future__ import annotations
@@ -42,6 +43,9 @@ def add_parser(sub, func) -> None:
     p.add_argument("--runs", type=_count, default=32,
                    help="space-filling points of the nonlinear search (default 32; 0: none)")
     p.add_argument("--seed", type=int, default=0, help="seed of the samples (default 0)")
+    p.add_argument("--corners", action="store_true",
+                   help="also simulate every corner of the box in the nonlinear search "
+                        "(2^n runs: 4096 for M1 or M2, about a minute)")
     p.add_argument("--backend", choices=("serial", "local", "dask"), default="serial",
                    help="where the nonlinear runs go (default serial)")
     p.add_argument("--workers", type=_count, default=None, help="workers of the backend")
@@ -133,8 +137,10 @@ def run_robust(args, load_controller, progress_cls) -> int:
         print(f"linear analysis over box {box.name} ...", file=sys.stderr, flush=True)
     lin = robust_stability(ctrl, box, samples=args.samples, seed=args.seed)
     nl = None
-    if args.runs:
+    if args.runs or args.corners:
         extra = [w.point for w in lin.worst.values()]
+        if args.corners:        # settling worst cases sit at corners the samples miss
+            extra += list(box.corners())
         nl = worst_case_performance(ctrl, box, set=args.set, samples=args.runs, seed=args.seed,
                                     points=extra, backend=args.backend, workers=args.workers,
                                     progress=progress_cls(show))

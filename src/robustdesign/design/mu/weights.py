@@ -215,9 +215,10 @@ def searched_factors(bench, params: dict, set_name: str | None, base: float) -> 
     ``k1_fraction``; every other factor ``1 +- r`` becomes
     ``1 +- r box_fraction``.  A fraction below 1 is the usual answer to the
     conservatism of treating real parameters as complex blocks in the D-K
-    iteration (the searched C2 shrinks k1's range, x0.77, and widens the
-    others, x1.09); either way what the whole box does is not promised by
-    the design but checked afterwards (the worst-case search, ``box_stability``).
+    iteration (C1 shrinks k1's range to a few per cent; the shipped C2 keeps
+    the whole box, both fractions 1); either way what the whole box does is
+    not promised by the design but checked afterwards (the worst-case
+    search, ``box_stability``).
 
     Examples
     --------

@@ -134,15 +134,18 @@ def test_worst_case_performance_finds_the_divergent_model(bench):
 
 def test_robust_corners_simulates_every_corner_of_the_box(capsys, bench):
     """``--corners``: each corner of a two-parameter box run by ``evaluate_model`` on its
-    own; the search's worst Ts4 and TNOISE are at least every corner's, and it made the
-    runs (nominal, the linear worst points, 4 corners, the compass steps)."""
+    own; the search's worst Ts4 and TNOISE are at least every corner's, and it made
+    exactly the four runs more than the same search without them."""
     ctrl = "designs/controllers/tuned_C2.json"
     argv = ["robust", ctrl, "--set", "M1", "--box", "Ja3=0.1,d3=0.2", "--samples", "8",
-            "--runs", "0", "--json", "--no-progress"]
-    rc, out, _ = _run(capsys, *argv)
+            "--json", "--no-progress"]
+    rc, out, _ = _run(capsys, *argv, "--runs", "0")
     assert rc == 0 and json.loads(out)["nonlinear"] is None     # --runs 0: no nonlinear search
-    rc, out, _ = _run(capsys, *argv, "--corners")
+    rc, out, _ = _run(capsys, *argv, "--runs", "1")
+    without = json.loads(out)["nonlinear"]["runs"]
+    rc, out, _ = _run(capsys, *argv, "--runs", "1", "--corners")
     nl = json.loads(out)["nonlinear"]
+    assert nl["runs"] == without + 4
     from robustdesign.controller import load_controller
     c = load_controller(ctrl)
     corners = [evaluate_model(c, {"Ja3": a, "d3": d}, set="M1", bench=bench)
@@ -150,4 +153,3 @@ def test_robust_corners_simulates_every_corner_of_the_box(capsys, bench):
     assert all(v.met for v in corners) and rc == 0
     for q in ("Ts4", "TNOISE"):
         assert nl["worst"][q]["value"] >= max(v.metrics[q] for v in corners)
-    assert nl["runs"] >= 1 + 4

@@ -153,3 +153,145 @@ def test_robust_corners_simulates_every_corner_of_the_box(capsys, bench):
     assert all(v.met for v in corners) and rc == 0
     for q in ("Ts4", "TNOISE"):
         assert nl["worst"][q]["value"] >= max(v.metrics[q] for v in corners)
+
+
+# -- verdicts that mean what they say ------------------------------------------------
+
+def _hot_c2(tmp_path, k=1.5):
+    """The tuned C2 with its gain x k: holds on a small box, fails the x2.5 and delay tests."""
+    from robustdesign import DiscreteController, load_controller
+
+    c = load_controller("designs/controllers/tuned_C2.json")
+    hot = DiscreteController(c.A, c.B, k * c.C, k * c.D, c.dt, f"tuned C2 x{k}")
+    path = tmp_path / "hot_C2.json"
+    hot.save(path)
+    return hot, str(path)
+
+
+def _poles_python_control(ctrl, member, gain, delay):
+    """Closed-loop poles of ``u = -gain C(z) y`` with ``delay`` samples, by python-control."""
+    import control
+    import numpy as np
+
+    G = member.discrete[0, 0]                       # u -> y, the benchmark's one-sample delay
+    extra = control.tf([1], [1] + [0] * (delay - member.delay), member.h)
+    C = control.ss(ctrl.A, ctrl.B, ctrl.C, ctrl.D, ctrl.dt)
+    return np.asarray(control.poles(control.feedback(gain * C * G * extra, 1)))
+
+
+def test_robust_runs_the_evaluators_stability_tests(capsys, tmp_path, bench, evaluator):
+    """A C2 that holds on the box but is unstable with the loop gain x2.5 and with 4
+    samples of delay on Mnom: ``evaluate`` rejects it, so ``robust`` exits 1 too, and
+    its pole moduli are python-control's closed-loop poles."""
+    import numpy as np
+    from robustdesign.analysis.family import PlantFamily
+
+    hot, path = _hot_c2(tmp_path)
+    ev = evaluator.evaluate(hot, quick=True)
+    assert {f.requirement for f in ev.failures} >= {"gain_C1", "delay_C1"}
+    rc, out, err = _run(capsys, "robust", path, "--set", "M1", "--box", "k1=0.02",
+                        "--samples", "8", "--runs", "1", "--json", "--no-progress")
+    assert rc == 1, err
+    doc = json.loads(out)
+    assert doc["stable"] is True                     # the box itself is not the problem
+    fails = doc["requirements"]["failures"]
+    assert any("loop gain x2.5" in f for f in fails) and any("delay 4 samples" in f for f in fails)
+    nom = PlantFamily.from_benchmark(bench, sets=("nom",))
+    for test, gain, delay in (("gain", 2.5, 1), ("delay", 1.0, 4)):
+        ref = max(np.abs(_poles_python_control(hot, m, gain, delay)).max() for m in nom)
+        assert ref > 1 and doc["requirements"]["stability_tests"][test]["radius"] == \
+            pytest.approx(ref, rel=1e-7)
+    rc, out, _ = _run(capsys, "robust", path, "--set", "M1", "--box", "k1=0.02",
+                      "--samples", "8", "--runs", "1", "--no-progress")
+    checked = next(line for line in out.splitlines() if line.startswith("checked: "))
+    for words in ("linearized loop stable", "nonlinear runs", "Ts1..Ts4 < 3 s",
+                  "TNOISE < 5 Nm", "loop gain x2.5", "delay 4 samples"):
+        assert words in checked
+    assert "violation(s)" in out and "no violation found" not in out
+
+
+def test_robust_verdict_says_what_it_left_out(capsys):
+    rc, out, _ = _run(capsys, "robust", "designs/controllers/tuned_C2.json", "--set", "M1",
+                      "--box", "k1=0.02", "--samples", "8", "--runs", "0", "--no-progress")
+    assert rc == 0 and "NOT checked: settling, torque noise, limit cycles" in out
+
+
+def _nominal_margins_python_control(ctrl, bench):
+    """Smallest PM (deg) and upper GM (dB) of the loop on Mnom over the gear slopes.
+
+    ``L = C G`` evaluated by python-control on 40000 points of the unit circle; the
+    crossings by linear interpolation (the phase margin: the angle between ``L`` and -1
+    at ``|L| = 1``; the gain margin: ``-1 / Re L`` where ``L`` crosses the negative real
+    axis, above 1).
+    """
+    import control
+    import numpy as np
+    from robustdesign.analysis.family import PlantFamily
+
+    C = control.ss(ctrl.A, ctrl.B, ctrl.C, ctrl.D, ctrl.dt)
+    w = np.logspace(0, np.log10(np.pi / bench.h), 40000)[:-1]
+    pm, gm = np.inf, np.inf
+    for m in PlantFamily.from_benchmark(bench, sets=("nom",)):
+        L = np.asarray((C * m.discrete[0, 0])(np.exp(1j * w * bench.h))).ravel()
+        lm = np.log(np.abs(L))
+        for i in np.flatnonzero(lm[:-1] * lm[1:] < 0):
+            t = lm[i] / (lm[i] - lm[i + 1])
+            x = L[i] + t * (L[i + 1] - L[i])
+            pm = min(pm, abs(np.degrees(np.angle(-x))))
+        for i in np.flatnonzero((L.imag[:-1] * L.imag[1:] < 0)):
+            t = L.imag[i] / (L.imag[i] - L.imag[i + 1])
+            re = L.real[i] + t * (L.real[i + 1] - L.real[i])
+            if re < 0 and -1 / re > 1:
+                gm = min(gm, 20 * np.log10(-1 / re))
+    return float(pm), float(gm)
+
+
+def test_robust_margin_requirements_set_the_exit_status(capsys, bench):
+    """``--min-pm`` / ``--min-gm`` / ``--min-dm`` / ``--min-disk``: a requirement above
+    the nominal loop's own margin (python-control) cannot hold over a box containing the
+    nominal, so the status is 1; small requirements hold, status 0."""
+    from robustdesign import load_controller
+
+    path = "designs/controllers/tuned_C2.json"
+    pm, gm = _nominal_margins_python_control(load_controller(path), bench)
+    base = ["robust", path, "--set", "M1", "--box", "k1=0.02", "--samples", "8", "--runs",
+            "0", "--json", "--no-progress"]
+    rc, out, _ = _run(capsys, *base, "--min-pm", "5", "--min-gm", "1", "--min-dm", "0.1",
+                      "--min-disk", "0.05")
+    doc = json.loads(out)
+    assert rc == 0 and all(m["met"] for m in doc["requirements"]["margins"].values())
+    assert doc["requirements"]["margins"]["min_pm"]["worst"] <= pm + 1e-6
+    for opt, value, words in (("--min-pm", pm + 0.5, "phase margin >= "),
+                              ("--min-gm", gm + 0.5, "gain margins >= ")):
+        rc, out, _ = _run(capsys, *base, opt, f"{value:.4f}")
+        doc = json.loads(out)
+        assert rc == 1 and any(f.startswith("margin: " + words)
+                               for f in doc["requirements"]["failures"])
+    for bad in ("-1", "0", "nan", "x"):
+        with pytest.raises(SystemExit) as exc:
+            main(["robust", path, "--min-pm", bad])
+        assert exc.value.code == 2 and "--min-pm" in capsys.readouterr().err
+
+
+def test_rows_without_a_limit_have_no_verdict_and_the_limit_cycle_shows_its_rule():
+    """The nonlinear table: no "ok" on a row without a limit; a decaying ring above the
+    limit-cycle amplitude reads "decays" (the rule is decay), a sustained one FAIL; a
+    settling time at the window's length reads "never"."""
+    from robustdesign.evaluation.checks import Stability
+    from robustdesign.evaluation.worstcase import ModelVerdict, WorstPerformance
+
+    def verdict(lc_pp, sustained):
+        st = Stability(None, lc_pp if sustained else None, 0.9, 16.7)
+        return ModelVerdict("m", {"Jm": 1.0}, "M1", {}, st, lc_pp, [])
+
+    for sustained, word in ((False, "decays"), (True, "FAIL")):
+        v = verdict(27.21e-6, sustained)
+        wp = WorstPerformance("c", "M1", "M1", {"e1": (0.5, v), "Ts1": (5.0, v),
+                                                "limit_cycle": (27.21e-6, v)},
+                              [], v, 1, 0.1, {"Ts1": 3.0, "limit_cycle": 1e-5},
+                              {"Ts1": 5.0}, 0.5)
+        rows = {line.split()[0]: line.split() for line in wp.table().splitlines()[2:5]}
+        assert rows["e1"] == ["e1", "[mm]", "0.5", "nominal"]          # no limit, no verdict
+        assert rows["Ts1"][2:5] == ["never", "3", "FAIL"]
+        assert rows["limit_cycle"][2:5] == ["27.21", "10*", word]
+        assert "not decaying" in wp.table()

@@ -7,8 +7,13 @@ bounds) and the nonlinear search
 torque noise, limit cycles) over the box of ``--set`` (or a box of your own,
 ``--box``), judged by that set's requirements (BENCHMARK.md, "Uncertainty
 boxes"); ``--corners`` adds every corner of the box to the nonlinear
-search.  Exit status: 0 when nothing found in the box violates a
-requirement, 1 when something does, 2 for bad input.
+search.  The evaluator's stability tests of C2 on Mnom (loop gain x2.5,
+4 samples of delay: BENCHMARK.md, "Requirements") are run too, and margin
+requirements of the user's (``--min-gm``, ``--min-pm``, ``--min-dm``,
+``--min-disk``) are judged on the worst margins found over the box.  The
+verdict line names every rule checked and every rule left out.  Exit
+status: 0 when nothing found violates a checked requirement, 1 when
+something does, 2 for bad input.
 """
 from __future__ import annotations
 
@@ -16,7 +21,8 @@ import argparse
 import json
 import math
 
-__all__ = ["add_parser", "parse_box", "run_robust"]
+__all__ = ["add_parser", "parse_box", "run_robust", "stability_tests", "margin_checks",
+           "rules_checked"]
 
 
 def _count(text: str) -> int:
@@ -27,6 +33,16 @@ def _count(text: str) -> int:
     if n < 0:
         raise argparse.ArgumentTypeError(f"must be >= 0, got {n}")
     return n
+
+
+def _positive(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not (math.isfinite(x) and x > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive finite number, got {text!r}")
+    return x
 
 
 def add_parser(sub, func) -> None:
@@ -49,6 +65,16 @@ def add_parser(sub, func) -> None:
     p.add_argument("--backend", choices=("serial", "local", "dask"), default="serial",
                    help="where the nonlinear runs go (default serial)")
     p.add_argument("--workers", type=_count, default=None, help="workers of the backend")
+    p.add_argument("--min-gm", type=_positive, metavar="DB",
+                   help="require both gain margins at least DB dB over the box (upper "
+                        ">= DB, lower <= -DB)")
+    p.add_argument("--min-pm", type=_positive, metavar="DEG",
+                   help="require a phase margin of at least DEG deg (computed at the nominal "
+                        "and at the worst point of every searched margin)")
+    p.add_argument("--min-dm", type=_positive, metavar="MS",
+                   help="require a delay margin of at least MS ms over the box")
+    p.add_argument("--min-disk", type=_positive, metavar="ALPHA",
+                   help="require a symmetric disk margin alpha of at least ALPHA over the box")
     p.add_argument("--json", action="store_true", help="print the JSON document")
     p.add_argument("--definition", help="a benchmark.toml (default: the shipped one)")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
@@ -115,6 +141,139 @@ def _num(x):
     return None if x is None or not math.isfinite(x) else float(x)
 
 
+def stability_tests(ctrl, bench) -> dict:
+    """The evaluator's stability tests of ``ctrl`` on Mnom, as the evaluator runs them.
+
+    Loop gain x``gain_factor`` and ``delay_test_samples`` samples of delay
+    (BENCHMARK.md, "Requirements"): the nonlinear run of the benchmark's
+    sequence and the linearized loop at every gear slope
+    (:func:`robustdesign.evaluation.checks.stability_of`).
+
+    Returns
+    -------
+    dict
+        Test name (``"gain"``, ``"delay"``) -> ``{"what", "stable", "reason",
+        "radius"}``.
+    """
+    from .evaluation.checks import stability_of
+    from .evaluation.requirements import stability_tests as tests
+    from .simulate import Simulator
+
+    sim, req, out = Simulator(bench, workers=1), bench.requirements, {}
+    for test, (gain, delay) in tests(bench).items():
+        st = stability_of(sim.run("nom", ctrl, gain=gain, delay=delay), sim.plant("nom"), bench)
+        what = (f"loop gain x{req.gain_factor:g}" if test == "gain"
+                else f"delay {req.delay_test_samples} samples")
+        out[test] = {"what": what, "stable": st.stable, "reason": st.reason(),
+                     "radius": st.radius}
+    return out
+
+
+#: Margin requirements: option -> (worst-case quantity, unit, the requirement's text).
+MARGIN_RULES = {"min_gm": ("gain", "dB", "gain margins >= {:g} dB"),
+                "min_pm": ("pm", "deg", "phase margin >= {:g} deg"),
+                "min_dm": ("delay", "ms", "delay margin >= {:g} ms"),
+                "min_disk": ("disk", "", "disk margin alpha >= {:g}")}
+
+
+def _phase_margin(lin):
+    """Smallest phase margin (deg) at the nominal and at every worst point found."""
+    from .analysis.margins import loop_margins
+
+    import numpy as np
+
+    loop, best = lin.loop, None
+    cands = [(np.zeros(loop.box.dim), s) for s in range(loop.slopes.size)]
+    cands += [(w.point, w.segment) for w in lin.worst.values()]
+    for point, seg in cands:
+        lm = loop_margins(loop.ctrl, loop.box.members(point, loop.delay)[seg], check=False)
+        if lm.stable and (best is None or lm.pm < best[0]):
+            best = (float(lm.pm), loop.box.factors(point), float(lm.pm_omega))
+    return best
+
+
+def margin_checks(lin, args) -> dict:
+    """The margin requirements asked for, judged on the worst margins of ``lin``.
+
+    Gain margins in dB (``20 log10``; the lower one as its distance below
+    0 dB), the delay margin in ms, the disk margin as alpha (Seiler, Packard
+    and Gahinet, "An introduction to disk margins", IEEE CSM 40(5), 2020),
+    the phase margin in deg at the nominal and the worst points
+    (:func:`_phase_margin`).  Returns option -> ``{"rule", "worst", "unit",
+    "limit", "met", "parameters"}``.
+    """
+    out = {}
+    for opt, (q, unit, text) in MARGIN_RULES.items():
+        limit = getattr(args, opt, None)
+        if limit is None:
+            continue
+        worst, where = None, None
+        if q == "gain":
+            vals = []
+            if "gain_upper" in lin.worst:
+                w = lin.worst["gain_upper"]
+                vals.append((20 * math.log10(w.value) if w.value > 0 else -math.inf, w.factors))
+            if "gain_lower" in lin.worst:
+                w = lin.worst["gain_lower"]
+                vals.append((-20 * math.log10(w.value) if w.value > 0 else math.inf, w.factors))
+            if vals:
+                worst, where = min(vals, key=lambda v: v[0])
+        elif q == "pm":
+            found = _phase_margin(lin)
+            if found is not None:
+                worst, where = found[0], found[1]
+        elif q in lin.worst:
+            w = lin.worst[q]
+            worst, where = (1e3 * w.value if q == "delay" else w.value), w.factors
+        out[opt] = {"rule": text.format(limit), "worst": _num(worst), "unit": unit,
+                    "limit": limit, "met": worst is not None and worst >= limit,
+                    "parameters": None if where is None else
+                    {k: round(v, 6) for k, v in where.items()}}
+    return out
+
+
+#: Units of the JSON document's numbers (``"units"`` in ``robust --json``).
+UNITS = {"worst.radius": "1 (closed-loop pole modulus)", "worst.k1": "Nm/rad",
+         "worst.parameters": "factor on the nominal", "margin": "factor k on the box size",
+         "linear.worst_margins.gain_upper/gain_lower": "x (loop gain factor)",
+         "linear.worst_margins.delay": "s", "linear.worst_margins.disk": "alpha",
+         "linear.*.omega": "rad/s", "nonlinear.worst.e1..e8": "mm",
+         "nonlinear.worst.Ts1..Ts4": "s", "nonlinear.worst.TNOISE/TMAX/TRMS": "Nm",
+         "nonlinear.worst.limit_cycle": "m (peak-to-peak, late window)",
+         "requirements.margins.worst/limit": "the margin's unit (dB, deg, ms or alpha)"}
+
+
+def _extra_failures(tests: dict, margins: dict) -> list[str]:
+    out = [f"unstable: C2 on model Mnom with {t['what']}, {t['reason']}"
+           for t in tests.values() if not t["stable"]]
+    for m in margins.values():
+        if not m["met"]:
+            shown = "none (no stable point)" if m["worst"] is None else (
+                f"{m['worst']:.4g}{' ' + m['unit'] if m['unit'] else ''}")
+            where = ", ".join(f"{k}={v:.4g}" for k, v in (m["parameters"] or {}).items()
+                              if abs(v - 1) > 1e-9)
+            out.append(f"margin: {m['rule']} not met, worst {shown} at {where or 'nominal'}")
+    return out
+
+
+def rules_checked(lin, nl, bench, set_name: str, tests: dict, margins: dict) -> list[str]:
+    """What the verdict rests on, one phrase per rule (and the rules left out)."""
+    from .evaluation.worstcase import set_rule
+
+    band, limit = set_rule(bench, set_name)
+    settle = [e.settle for e in bench.sequence.events if e.settle]
+    out = [f"linearized loop stable at every gear slope ({lin.evaluations} points searched)"]
+    if nl is None:
+        out.append("NOT checked: settling, torque noise, limit cycles (no nonlinear runs)")
+    else:
+        out.append(f"{nl.runs} nonlinear runs (rule of {set_name}): no divergence or "
+                   f"sustained limit cycle, {settle[0]}..{settle[-1]} < {limit:g} s in a "
+                   f"{1e3 * band:g} mm band, TNOISE < {bench.requirements.tnoise_max:g} Nm")
+    out.append("on Mnom: stable with " + " and with ".join(t["what"] for t in tests.values()))
+    out += [m["rule"] for m in margins.values()]
+    return out
+
+
 def run_robust(args, load_controller, progress_cls) -> int:
     """Run the ``robust`` command (see the module docstring)."""
     import sys
@@ -144,13 +303,18 @@ def run_robust(args, load_controller, progress_cls) -> int:
         nl = worst_case_performance(ctrl, box, set=args.set, samples=args.runs, seed=args.seed,
                                     points=extra, backend=args.backend, workers=args.workers,
                                     progress=progress_cls(show))
-    failures = _failures(lin, nl)
+    tests = stability_tests(ctrl, bench)
+    margins = margin_checks(lin, args)
+    failures = _failures(lin, nl) + _extra_failures(tests, margins)
+    rules = rules_checked(lin, nl, bench, args.set, tests, margins)
     w = lin.worst["radius"]
     doc = {"set": args.set, "box": box.name, "controller": ctrl.name, "stable": lin.stable,
            "worst": {"radius": w.value, "k1": w.k1,
                      "parameters": {k: round(v, 6) for k, v in w.factors.items()}},
            "margin": {"lower": _num(lin.margin_lower), "upper": _num(lin.margin_upper)},
-           "requirements": {"met": not failures, "failures": failures},
+           "requirements": {"met": not failures, "failures": failures, "checked": rules,
+                            "stability_tests": tests, "margins": margins},
+           "units": UNITS,
            "linear": lin.to_dict(), "nonlinear": None if nl is None else nl.to_dict()}
     if args.json:
         print(json.dumps(doc, indent=1, allow_nan=False))
@@ -160,6 +324,7 @@ def run_robust(args, load_controller, progress_cls) -> int:
             print()
             print(nl.table())
         print()
+        print("checked: " + "; ".join(rules))
         print("requirements over the box: " + ("no violation found" if not failures
                                                 else f"{len(failures)} violation(s)"))
         for f in failures:

@@ -334,7 +334,7 @@ class RobustStability:
         lines = [f"robust stability of {self.controller!r} over box {self.box!r} "
                  f"({self.evaluations} points x every gear slope, {self.seconds:.1f} s)",
                  f"{'quantity':<28} {'worst':>10} {'k1 Nm/rad':>10} {'w rad/s':>9} "
-                 f"{'check':>6}  where"]
+                 f"{'confirmed':>9}  where"]
         for q, (text, unit, _) in QUANTITIES.items():
             if q not in self.worst:
                 lines.append(f"{text:<28} {'-':>10}")
@@ -345,7 +345,7 @@ class RobustStability:
             where = " ".join(f"{k}={x:.3f}" for k, x in w.factors.items()
                              if abs(x - 1) > 1e-12)
             lines.append(f"{text + (' (' + unit + ')' if unit else ''):<28} {vs:>10} "
-                         f"{w.k1:10.4g} {w.omega:9.1f} {'ok' if w.confirmed else 'FAIL':>6}  "
+                         f"{w.k1:10.4g} {w.omega:9.1f} {'yes' if w.confirmed else 'NO':>9}  "
                          f"{where or 'nominal'}")
         lo = "none certified" if self.margin_lower is None else f"{self.margin_lower:.4g}"
         up = (f"none found up to x{self.searched_scale:.3g}" if self.margin_upper is None

@@ -284,6 +284,12 @@ class WorstPerformance:
     seconds : float
     limits : dict
         Quantity -> its requirement limit (settling, TNOISE, limit cycle).
+    windows : dict
+        Settling metric -> its event window's length (s): the value of a
+        run that never settled (:func:`~robustdesign.evaluation.metrics.settling_time`).
+    decay : float or None
+        The limit-cycle rule's decay ratio (a late ring at least this times
+        the earlier one is sustained).
     """
 
     controller: str
@@ -295,6 +301,8 @@ class WorstPerformance:
     runs: int
     seconds: float
     limits: dict
+    windows: dict = field(default_factory=dict)
+    decay: float | None = None
 
     @property
     def met(self) -> bool:
@@ -302,18 +310,39 @@ class WorstPerformance:
         return not self.failures
 
     def table(self) -> str:
-        """Worst value per quantity, where, and its verdict."""
+        """Worst value per quantity with its unit, limit and verdict, and where.
+
+        Quantities without a limit have no verdict.  The limit cycle's rule
+        is not its amplitude alone: a late ring of at least the limit that
+        is also not decaying (BENCHMARK.md, "Requirements"); a larger ring
+        that decays reads "decays".
+        """
+        from .metrics import unit
+
+        bench_decay = self.decay
         lines = [f"nonlinear worst case of {self.controller!r} over box {self.box!r} "
                  f"(rule of {self.set}; {self.runs} runs, {self.seconds:.1f} s)",
-                 f"{'quantity':<12} {'worst':>10} {'limit':>8} {'verdict':>8}  where"]
+                 f"{'quantity':<17} {'worst':>10} {'limit':>8} {'verdict':>8}  where"]
         for q, (v, who) in self.worst.items():
             lim = self.limits.get(q)
-            shown, ls = (v * 1e6, f"{lim * 1e6:g}um") if q == "limit_cycle" else (v, f"{lim:g}" if lim else "")
-            verdict = "" if lim is None else ("ok" if v < lim else "FAIL")
-            if q == "limit_cycle":  # a requirement only when sustained (not decaying)
-                verdict = "FAIL" if who.stability.limit_cycle_pp is not None else "ok"
+            if q == "limit_cycle":
+                label, shown, ls = "limit_cycle [um]", f"{v * 1e6:10.4g}", f"{lim * 1e6:g}*"
+                verdict = ("FAIL" if who.stability.limit_cycle_pp is not None
+                           else "ok" if v < lim else "decays")
+            else:
+                label, shown = f"{q} [{unit(q)}]", f"{v:10.4g}"
+                if q.startswith("Ts") and self.windows.get(q) is not None \
+                        and v >= self.windows[q] - 1e-9:
+                    shown = f"{'never':>10}"
+                ls = "" if lim is None else f"{lim:g}"
+                verdict = "" if lim is None else ("ok" if v < lim else "FAIL")
             where = " ".join(f"{k}={x:.3f}" for k, x in who.factors.items() if abs(x - 1) > 1e-9)
-            lines.append(f"{q:<12} {shown:10.4g} {ls:>8} {verdict:>8}  {where or 'nominal'}")
+            lines.append(f"{label:<17} {shown} {ls:>8} {verdict:>8}  {where or 'nominal'}")
+        if any(line.split()[2] == "never" for line in lines[2:]):
+            lines.append("never: not settled within the event's window")
+        lines.append("* limit cycle: a late ring of at least the limit peak-to-peak that is "
+                     "not decaying" + (f" (at least {bench_decay:g} x the earlier window's ring)"
+                                       if bench_decay else "") + "; a decaying ring is allowed")
         if self.failures:
             lines.append(f"{len(self.failures)} model(s) violate a requirement; worst: "
                          f"{self.failures[0].failures[0]}")
@@ -436,6 +465,8 @@ def _summarize(ctrl, box, set, verdicts, seconds) -> WorstPerformance:
     limits = {e.settle: limit for e in bench.sequence.events if e.settle}
     limits["TNOISE"] = bench.requirements.tnoise_max
     limits["limit_cycle"] = bench.metrics.limit_cycle_max
+    windows = {e.settle: (e.stop - e.start) * bench.h for e in bench.sequence.events
+               if e.settle}
     finite = [v for v in verdicts if v.metrics is not None]
     worst = {}
     for q in _quantities(bench):
@@ -445,4 +476,5 @@ def _summarize(ctrl, box, set, verdicts, seconds) -> WorstPerformance:
     failures = sorted((v for v in verdicts if not v.met), key=lambda v: -v.ratio(bench))
     top = max(verdicts, key=lambda v: v.ratio(bench))
     return WorstPerformance(getattr(ctrl, "name", type(ctrl).__name__), box.name, set, worst,
-                            failures, top, len(verdicts), seconds, limits)
+                            failures, top, len(verdicts), seconds, limits, windows,
+                            bench.metrics.limit_cycle_decay)

@@ -111,7 +111,10 @@ def test_requirement_verdicts_recomputed_from_the_metrics(bench, pid_evaluation)
             continue
         limit = 4.0 if name.startswith("M2") else 3.0            # paper, section 7
         for ts in ("Ts1", "Ts2", "Ts3", "Ts4"):
-            if m.metrics[ts] >= limit:
+            if m.metrics[ts] == 5.0:                  # the window's length: never settled
+                expected.add(f"settling: {ts} never settled within its 5 s window (limit "
+                             f"{limit:g} s) on model {pretty}")
+            elif m.metrics[ts] >= limit:
                 expected.add(f"settling: {ts} = {m.metrics[ts]:.3f} s >= {limit:g} s on "
                              f"model {pretty}")
         assert m.metrics["TNOISE"] < 5.0
@@ -119,7 +122,8 @@ def test_requirement_verdicts_recomputed_from_the_metrics(bench, pid_evaluation)
     assert found == expected
     # on Mnom: Ts1, Ts2 and Ts4 never settle (5 s in [cost].reference), Ts3 = 2.549 s does
     assert {f for f in found if f.endswith("model Mnom")} == {
-        f"settling: Ts{i} = 5.000 s >= 3 s on model Mnom" for i in (1, 2, 4)}
+        f"settling: Ts{i} never settled within its 5 s window (limit 3 s) on model Mnom"
+        for i in (1, 2, 4)}
     assert all(c.stable for c in ev.checks.values())
     assert not ev.met
 
@@ -210,7 +214,10 @@ def test_two_evaluations_are_bit_identical(bench, pid, pid_evaluation):
 def test_to_dict_has_the_documented_shape(bench, pid_evaluation):
     doc = json.loads(pid_evaluation.to_json())
     assert list(doc) == ["definition", "V", "nom", "M1", "M2", "models", "checks",
-                         "requirements"]
+                         "requirements", "units"]
+    assert doc["units"]["metrics"] == {**{f"e{i}": "mm" for i in range(1, 9)},
+                                       **{f"Ts{i}": "s" for i in range(1, 5)},
+                                       "TNOISE": "Nm", "TMAX": "Nm", "TRMS": "Nm"}
     assert doc["definition"] == bench.definition and isinstance(doc["V"], float)
     for s in ("nom", "M1", "M2"):
         assert set(doc[s]) == {"V", "metrics"} and list(doc[s]["metrics"]) == list(

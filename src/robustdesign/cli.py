@@ -3,8 +3,9 @@
 ``robustdesign --help`` lists the commands, ``robustdesign COMMAND --help``
 their options.  Exit status: 0 when every requirement is met, 1 when some is
 not, 2 for bad input or any failure of the tool, printed as one line
-``robustdesign: error: <file>: <problem>`` (never a traceback: a crash must
-not read as a verdict).
+``robustdesign: error: <file or option>: <problem>`` (never a traceback: a
+crash must not read as a verdict).  Options are checked before any work
+starts.
 """
 from __future__ import annotations
 
@@ -24,6 +25,60 @@ BUILTIN = {"pid": reference_pid, "reference": reference_pid}
 
 class _Failure(Exception):
     """An error already phrased for the user (``robustdesign: error: <text>``)."""
+
+
+def _usage_problem(message: str) -> str:
+    """argparse's message as ``<option>: <problem>``.
+
+    Examples
+    --------
+    >>> _usage_problem("argument --seed: must be >= 0, got -1")
+    '--seed: must be >= 0, got -1'
+    >>> _usage_problem("the following arguments are required: controller")
+    'controller: missing (required)'
+    """
+    import re
+
+    m = re.match(r"argument ([^:]+): (.*)", message, flags=re.S)
+    if m:
+        return f"{m[1].split('/')[-1]}: {m[2]}"
+    m = re.match(r"the following arguments are required: (.*)", message)
+    if m:
+        return f"{m[1]}: missing (required)"
+    m = re.match(r"unrecognized arguments: (.*)", message)
+    if m:
+        return f"{m[1]}: unrecognized argument"
+    return message
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse whose usage errors are one line, ``robustdesign: error: <option>: <problem>``."""
+
+    def error(self, message):
+        self.exit(2, f"robustdesign: error: {printable(_usage_problem(message), 500)} "
+                     f"(see {self.prog} --help)\n")
+
+
+def _check_controller_file(spec: str | None) -> None:
+    """A controller argument checked before any work: a builtin name or an existing file."""
+    if spec is None:
+        return
+    path = Path(spec)
+    if spec.lower() in BUILTIN and not path.exists():
+        return
+    if path.is_dir():
+        raise _Failure(f"{spec}: is a folder, not a controller file (.json or .mat, or 'pid')")
+    if not path.is_file():
+        raise _Failure(f"{spec}: no such controller file (looked for {path.resolve()}; "
+                       "or give 'pid')")
+
+
+def _set_name(text: str) -> str:
+    """``--set`` of ``evaluate --model``: nom, M1 or M2, in any case."""
+    names = {"nom": "nom", "mnom": "nom", "m1": "M1", "m2": "M2"}
+    if text.strip().lower() not in names:
+        raise argparse.ArgumentTypeError(f"unknown set {text!r}; the sets are nom, M1, M2")
+    return names[text.strip().lower()]
 
 
 def _controller(spec: str, bench):
@@ -73,6 +128,8 @@ def _evaluate(args) -> int:
     from .evaluation import Evaluator
     from .simulate import Simulator
 
+    _check_controller_file(args.c1)
+    _check_controller_file(args.c2)
     bench = load_benchmark(args.definition)
     c1 = _controller(args.c1, bench)
     c2 = _controller(args.c2, bench) if args.c2 else c1
@@ -111,7 +168,19 @@ def _evaluate_model(args, bench, ctrl) -> int:
 def _robust(args) -> int:
     from .robust_cli import run_robust
 
+    _check_controller_file(args.controller)
     return run_robust(args, _controller, _Progress)
+
+
+def _whole(text: str) -> int:
+    """A whole number >= 0 (argparse type)."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {n}")
+    return n
 
 
 #: Default budget of the report's search over the boxes (``report --box-samples``).
@@ -132,20 +201,21 @@ def _report(args) -> int:
         raise _Failure(f"{designs}: no such designs folder (looked for <name>_C1.json / "
                        f"<name>_C2.json in {designs.resolve()}); run from the repository "
                        "root or give --designs DIR")
+    from .report.collect import discover_designs
+
+    if not discover_designs(designs):
+        raise _Failure(f"--designs {designs}: no <name>_C1.json / <name>_C2.json in "
+                       f"{designs.resolve()}; the report compares designs with the "
+                       "reference PID, so it needs at least one")
     print(f"designs: {designs.resolve()}", file=sys.stderr, flush=True)
     bench = load_benchmark(args.definition)
     from .report.robustness import BoxSettings
 
-    if args.box_samples < 0:
-        raise _Failure(f"--box-samples must be >= 0, got {args.box_samples}")
     robust = None if args.box_samples == 0 else BoxSettings(samples=args.box_samples)
     index = build_report(args.out, designs, bench, progress, robust)
     import json
 
     skipped = json.loads((index.parent / "results.json").read_text())["skipped"]
-    if not any(designs.glob("*_C[12].*")):
-        print(f"robustdesign: warning: no <name>_C1.json / <name>_C2.json in {designs}: the "
-              "report shows the reference PID only", file=sys.stderr)
     for name, s in skipped.items():
         print(f"robustdesign: error: {printable(' '.join(s['error'].split()), 500)} "
               f"(design {printable(name)!r} left out of the report)", file=sys.stderr)
@@ -166,12 +236,16 @@ def _design(args) -> int:
 
     t0 = time.perf_counter()
     method = registry.get(args.method)
+    _check_out(Path(args.out), method.name, args.force)
     bench = load_benchmark(args.definition)
-    specs = registry.load_specs(method, args.spec) if args.spec else None
+    try:
+        specs = registry.load_specs(method, args.spec) if args.spec else None
+    except ValueError as exc:
+        raise _Failure(str(exc)) from None
     try:
         results = registry.design_pair(method.name, specs, bench, progress=progress)
     except (DesignError, SolverError) as exc:
-        raise ValueError(str(exc)) from None
+        raise _Failure(f"design {method.name}: {exc}") from None
     paths = registry.save_pair(method.name, results, args.out)
     from .analysis.family import PlantFamily
 
@@ -195,6 +269,16 @@ def _design(args) -> int:
     return 0 if ev.met else 1
 
 
+def _check_out(out: Path, name: str, force: bool) -> None:
+    """``design --out``: a folder (made if missing), existing designs kept without --force."""
+    if out.exists() and not out.is_dir():
+        raise _Failure(f"--out {out}: is a file, not a folder")
+    taken = [out / f"{name}_{k}.json" for k in ("C1", "C2") if (out / f"{name}_{k}.json").exists()]
+    if taken and not force:
+        raise _Failure(f"--out {out}: {', '.join(p.name for p in taken)} exist(s); give "
+                       "--force to overwrite them, or another folder")
+
+
 def _design_epilog() -> str:
     from .design import registry
 
@@ -209,7 +293,7 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     The design registry (which imports every design method) is read only when
     ``argv`` asks for ``design`` (or is None), so that ``evaluate`` starts fast.
     """
-    parser = argparse.ArgumentParser(prog="robustdesign", description=__doc__.split("\n")[0])
+    parser = _Parser(prog="robustdesign", description=__doc__.split("\n")[0])
     parser.add_argument("--version", action=_VersionAction)
     sub = parser.add_subparsers(dest="command", required=True)
     ev = sub.add_parser("evaluate", help="evaluate a controller pair on the benchmark")
@@ -226,7 +310,7 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     ev.add_argument("--model", metavar="FACTORS",
                     help="evaluate C2 (or C1) on one model of your own factors, e.g. "
                          "Jm=1.05,k1=0.9 (others 1)")
-    ev.add_argument("--set", choices=("nom", "M1", "M2"),
+    ev.add_argument("--set", type=_set_name,
                     help="with --model: whose band and settling limit judge it (default: "
                          "M1 if the model is in the M1 box, M2 if in the M2 box)")
     ev.set_defaults(func=_evaluate)
@@ -239,7 +323,7 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
                      help="folder of <name>_C1.json / <name>_C2.json files (default: "
                           "designs/controllers, relative to the current folder)")
     rep.add_argument("--definition", help="a benchmark.toml (default: the shipped one)")
-    rep.add_argument("--box-samples", type=int, default=BOX_SAMPLES, metavar="N",
+    rep.add_argument("--box-samples", type=_whole, default=BOX_SAMPLES, metavar="N",
                      help="Sobol' points of the search over the uncertainty boxes per design "
                           f"and box (default: {BOX_SAMPLES}; 0 leaves the section out)")
     rep.set_defaults(func=_report)
@@ -254,8 +338,11 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     des.add_argument("method", choices=registry.names() if methods else None, metavar="METHOD",
                      help="one of: " + ", ".join(registry.names()) if methods else
                      "a registered design method")
-    des.add_argument("--out", default="designs/controllers",
-                     help="output folder (default: designs/controllers)")
+    des.add_argument("--out", required=True,
+                     help="output folder (required; METHOD_C1.json and METHOD_C2.json there "
+                          "are not overwritten without --force)")
+    des.add_argument("--force", action="store_true",
+                     help="overwrite METHOD_C1.json / METHOD_C2.json in --out")
     des.add_argument("--spec", help="a Python file defining SPECS = {'C1': spec, 'C2': spec} "
                      "(default: the method's shipped specs)")
     des.add_argument("--definition", help="a benchmark.toml (default: the shipped one)")
@@ -287,14 +374,31 @@ def _version() -> str:
         return __version__
 
 
-def _message(exc: BaseException) -> str:
-    """One printable line for an exception (the file is named by the message)."""
-    if isinstance(exc, (_Failure, ControllerError)) or type(exc).__name__ == "DefinitionError":
+def _where(args) -> str | None:
+    """The input a command works on, named in an error that names none."""
+    for key in ("controller", "c1", "method"):
+        if getattr(args, key, None):
+            return str(getattr(args, key))
+    return getattr(args, "designs", None)
+
+
+def _message(exc: BaseException, where: str | None = None) -> str:
+    """One printable line ``<file or option>: <problem>`` for an exception.
+
+    Errors phrased for the user name their file or option themselves; any
+    other is prefixed with ``where`` (the command's input) and its type.
+    """
+    from .robust_cli import OptionError
+
+    if isinstance(exc, (_Failure, ControllerError, OptionError)) \
+            or type(exc).__name__ == "DefinitionError":
         text = str(exc)
     elif isinstance(exc, OSError) and exc.filename is not None:
-        text = f"{exc.filename}: {exc.strerror or exc}"
+        where = Path(os.fsdecode(exc.filename))
+        text = f"{where}: {exc.strerror or exc}" + (
+            "" if where.is_absolute() else f" (looked for {where.resolve()})")
     else:
-        text = f"{type(exc).__name__}: {exc}"
+        text = (f"{where}: " if where else "") + f"{type(exc).__name__}: {exc}"
     return printable(" ".join(text.split()), limit=500)
 
 
@@ -318,7 +422,7 @@ def main(argv: list[str] | None = None) -> int:
         print("robustdesign: interrupted", file=sys.stderr)
         return 130
     except Exception as exc:  # every failure: one line, exit 2, never a traceback
-        print(f"robustdesign: error: {_message(exc)}", file=sys.stderr)
+        print(f"robustdesign: error: {_message(exc, _where(args))}", file=sys.stderr)
         return 2
 
 

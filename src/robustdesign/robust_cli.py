@@ -25,6 +25,10 @@ __all__ = ["add_parser", "parse_box", "run_robust", "stability_tests", "margin_c
            "rules_checked"]
 
 
+class OptionError(Exception):
+    """Bad input phrased as ``<option>: <problem>`` (printed as is, exit 2)."""
+
+
 def _count(text: str) -> int:
     try:
         n = int(text)
@@ -32,6 +36,13 @@ def _count(text: str) -> int:
         raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
     if n < 0:
         raise argparse.ArgumentTypeError(f"must be >= 0, got {n}")
+    return n
+
+
+def _workers(text: str) -> int:
+    n = _count(text)
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {n}")
     return n
 
 
@@ -50,7 +61,7 @@ def add_parser(sub, func) -> None:
     p = sub.add_parser("robust", help="worst case of a C2 over an uncertainty box (M1, M2)")
     p.add_argument("controller", help="a .json or .mat controller file, or 'pid'")
     p.add_argument("--set", default="M2",
-                   help="the box and the requirements' rule: M1 or M2 (default M2)")
+                   help="the box and the requirements' rule: M1 or M2, any case (default M2)")
     p.add_argument("--box", metavar="RANGES",
                    help="a box of your own instead of the set's: name=r (factor in [1-r, 1+r]) "
                         "or name=lower:upper, comma-separated, e.g. k1=0.3,Jm=0.9:1.2")
@@ -58,13 +69,13 @@ def add_parser(sub, func) -> None:
                    help="space-filling points of the linear search (default 1024)")
     p.add_argument("--runs", type=_count, default=32,
                    help="space-filling points of the nonlinear search (default 32; 0: none)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the samples (default 0)")
+    p.add_argument("--seed", type=_count, default=0, help="seed of the samples (default 0)")
     p.add_argument("--corners", action="store_true",
                    help="also simulate every corner of the box in the nonlinear search "
                         "(2^n runs: 4096 for M1 or M2, about a minute)")
     p.add_argument("--backend", choices=("serial", "local", "dask"), default="serial",
                    help="where the nonlinear runs go (default serial)")
-    p.add_argument("--workers", type=_count, default=None, help="workers of the backend")
+    p.add_argument("--workers", type=_workers, default=None, help="workers of the backend")
     p.add_argument("--min-gm", type=_positive, metavar="DB",
                    help="require both gain margins at least DB dB over the box (upper "
                         ">= DB, lower <= -DB)")
@@ -100,7 +111,7 @@ def parse_box(text: str, bench, name: str):
         if not eq:
             raise UncertaintyError(f"box range {item!r} must read name=r or name=lower:upper")
         if key in ranges:
-            raise UncertaintyError(f"parameter {key} is given twice in --box")
+            raise UncertaintyError(f"parameter {key} is given twice")
         try:
             parts = [float(v) for v in value.split(":")]
         except ValueError:
@@ -109,7 +120,7 @@ def parse_box(text: str, bench, name: str):
             raise UncertaintyError(f"range of {key} must be r or lower:upper, got {value!r}")
         ranges[key] = parts[0] if len(parts) == 1 else tuple(parts)
     if not ranges:
-        raise UncertaintyError("--box names no parameter")
+        raise UncertaintyError("names no parameter (want e.g. k1=0.3,Jm=0.9:1.2)")
     return UncertaintyBox.from_ranges(ranges, bench, name)
 
 
@@ -274,6 +285,22 @@ def rules_checked(lin, nl, bench, set_name: str, tests: dict, margins: dict) -> 
     return out
 
 
+def _set_of(text: str, bench, own_box: bool) -> str:
+    """``--set`` matched to the definition's names in any case ("m2" -> "M2")."""
+    from .evaluation.worstcase import set_rule
+
+    names = list(bench.uncertainty) + ([] if not own_box else ["nom"])
+    match = [n for n in names if n.lower() == text.strip().lower()]
+    if not match:
+        raise OptionError(f"--set: unknown set {text!r}; the definition's boxes are "
+                          f"{', '.join(bench.uncertainty) or 'none'}")
+    try:
+        set_rule(bench, match[0])
+    except Exception as exc:
+        raise OptionError(f"--set: {exc}") from None
+    return match[0]
+
+
 def run_robust(args, load_controller, progress_cls) -> int:
     """Run the ``robust`` command (see the module docstring)."""
     import sys
@@ -284,13 +311,13 @@ def run_robust(args, load_controller, progress_cls) -> int:
     from .evaluation.worstcase import set_rule, worst_case_performance
 
     bench = load_benchmark(args.definition)
-    if args.box is None and args.set not in bench.uncertainty:
-        raise UncertaintyError(f"unknown set {args.set!r}; the definition's boxes are "
-                               f"{', '.join(bench.uncertainty) or 'none'}")
-    set_rule(bench, args.set)
+    args.set = _set_of(args.set, bench, args.box is not None)
+    try:
+        box = (parse_box(args.box, bench, "custom") if args.box is not None
+               else UncertaintyBox.from_benchmark(bench, args.set))
+    except UncertaintyError as exc:
+        raise OptionError(f"--box: {exc}") from None
     ctrl = load_controller(args.controller, bench)
-    box = (parse_box(args.box, bench, "custom") if args.box
-           else UncertaintyBox.from_benchmark(bench, args.set))
     show = sys.stderr.isatty() if args.progress is None else args.progress
     if show:
         print(f"linear analysis over box {box.name} ...", file=sys.stderr, flush=True)

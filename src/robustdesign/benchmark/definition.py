@@ -412,6 +412,16 @@ def _window(r: _Reader, key: str) -> tuple[int, int]:
     return (value[0], value[1])
 
 
+def _sets_path(toml: Path, name: str) -> Path:
+    """The ``[model_sets] file`` of ``toml``, read from the toml's folder; it must exist."""
+    path = toml.parent / name
+    if not path.is_file():
+        raise DefinitionError(f"{toml}: its [model_sets] file {name!r} is not there (looked "
+                              f"for {path.resolve()}); copy it beside the toml or change "
+                              "file = ...")
+    return path
+
+
 def _model_sets(path: Path) -> dict[str, tuple[ModelFactors, ...]]:
     sets: dict[str, list[ModelFactors]] = {}
     with open(path, newline="") as fh:
@@ -528,7 +538,7 @@ def load_benchmark(path: str | Path | None = None) -> Benchmark:
         reference_controller=ReferenceControllerSpec(
             ref.number("Kp"), ref.number("Ki"), ref.number("Kd"), ref.number("Tf"),
             ref.numbers("num_z"), ref.numbers("den_z")),
-        model_sets=_model_sets(path.parent / sets_file),
+        model_sets=_model_sets(_sets_path(path, sets_file)),
         uncertainty=_uncertainty(data, path.name),
     )
     _check_consistency(bench, path.name)

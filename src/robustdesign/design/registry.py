@@ -82,7 +82,11 @@ def load_specs(method: Method, path) -> dict:
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"{path}: no such spec file")
-    ns = runpy.run_path(str(path))
+    try:
+        ns = runpy.run_path(str(path))
+    except Exception as exc:  # the user's file: name it, whatever it raised
+        raise ValueError(f"{path}: the spec file failed ({type(exc).__name__}: "
+                         f"{' '.join(str(exc).split())})") from exc
     specs = ns.get("SPECS")
     if not isinstance(specs, dict) or not set(specs) <= set(TARGETS) or not specs:
         raise ValueError(f"{path.name}: the file must define SPECS = {{'C1': spec, 'C2': spec}}")

@@ -21,7 +21,9 @@ from ..threads import one_blas_thread
 from .checks import Stability, linearized_radii, stability_of
 from .metrics import (UNITS, compute_metrics, cost_formula, set_cost, total_cost,  # noqa: F401
                       unit, worst_metrics)
-from .requirements import settle_band, settle_limit, settle_names, stability_tests
+from .metrics import unit
+from .requirements import (settle_band, settle_limit, settle_names, settle_text,
+                           settle_windows, stability_tests)
 
 __all__ = ["MAX_ORDER", "check_order", "Failure", "ModelEvaluation", "SetEvaluation", "Evaluation", "Evaluator",
            "evaluate"]
@@ -109,6 +111,9 @@ class Evaluation:
         ``min(evaluations)`` is the best and never raises.
     formula : str
         The text of the cost formula, from the definition's weights.
+    windows : dict
+        Settling metric -> its event window's length (s): the value of a run
+        that never settled, shown as "never" in the table.
 
     Examples
     --------
@@ -130,6 +135,7 @@ class Evaluation:
     failures: list[Failure]
     V: float | None
     formula: str = ""
+    windows: dict = field(default_factory=dict)
 
     @property
     def score(self) -> float:
@@ -167,6 +173,9 @@ class Evaluation:
                          for k, m in self.models.items()}
         doc["checks"] = {k: {"stable": c.stable} for k, c in self.checks.items()}
         doc["requirements"] = {"met": self.met, "failures": [str(f) for f in self.failures]}
+        doc["units"] = {"V": "1 (the cost; the reference PID's V_nom is 100)",
+                        "metrics": {k: unit(k) for k in _metric_names(self)},
+                        "never settled": "a settling time equal to its event window's length"}
         return doc
 
     def to_json(self, indent: int | None = 1) -> str:
@@ -275,7 +284,8 @@ class Evaluator:
                                           self.bench)
         failures = self._failures(sets, models, checks, c1, c2, quick)
         return Evaluation(self.bench.definition, _label(c1), _label(c2), quick, sets,
-                          models, checks, failures, V, cost_formula(self.bench))
+                          models, checks, failures, V, cost_formula(self.bench),
+                          settle_windows(self.bench))
 
     # -- internals -----------------------------------------------------------
     def _band(self, model: str) -> float:
@@ -309,10 +319,12 @@ class Evaluator:
                 continue
             limit = settle_limit(self.bench, name)
             band = self._band(name) * 1e3
+            windows = settle_windows(self.bench)
             for ts in settle_names(self.bench):
                 if m.metrics[ts] >= limit:
-                    out.append(Failure(f"settling: {ts} = {m.metrics[ts]:.3f} s >= {limit:g} s "
-                                       f"on model {who} (band {band:g} mm)", "settling", who))
+                    text = settle_text(ts, m.metrics[ts], windows.get(ts), limit)
+                    out.append(Failure(f"settling: {text} on model {who} (band {band:g} mm)",
+                                       "settling", who))
             if m.metrics["TNOISE"] >= req.tnoise_max:
                 out.append(Failure(f"torque noise: TNOISE = {m.metrics['TNOISE']:.3f} Nm >= "
                                    f"{req.tnoise_max:g} Nm on model {who}", "tnoise", who))
@@ -333,6 +345,11 @@ class Evaluator:
                                    f"k1 = {k1:.4g} Nm/rad (pole modulus {r:.7g})", "stable",
                                    "Mnom"))
         return out
+
+
+def _metric_names(ev) -> list[str]:
+    first = next((m.metrics for m in ev.models.values() if m.metrics), None)
+    return list(first) if first else []
 
 
 def _pretty(name: str) -> str:
@@ -382,6 +399,6 @@ def evaluate(c1, c2=None, quick: bool = False, bench: Benchmark | None = None,
     >>> from robustdesign import reference_pid
     >>> ev = evaluate(reference_pid(), quick=True)
     >>> ev.met, ev.failures[0]
-    (False, 'settling: Ts1 = 5.000 s >= 3 s on model Mnom (band 0.1 mm)')
+    (False, 'settling: Ts1 never settled within its 5 s window (limit 3 s) on model Mnom (band 0.1 mm)')
     """
     return Evaluator(bench).evaluate(c1, c2, quick=quick, progress=progress)

@@ -6,8 +6,15 @@ from .metrics import unit
 __all__ = ["evaluation_table"]
 
 
-def _fmt(x: float | None, width: int = 9) -> str:
+def _fmt(x, width: int = 9) -> str:
+    if isinstance(x, str):
+        return f"{x:>{width}}"
     return f"{'-':>{width}}" if x is None else f"{x:>{width}.4g}"
+
+
+def _windows(ev) -> dict:
+    """Settling metric -> its window's length (s) (the value of "never settled")."""
+    return getattr(ev, "windows", None) or {}
 
 
 def _cost(x: float | None, width: int) -> str:
@@ -31,15 +38,22 @@ def evaluation_table(ev) -> str:
     order = next(iter(ev.models.values())).metrics
     names = list(order) if order else ["e1", "e2", "e3", "e4", "e5", "e6", "e7", "e8",
                                        "Ts1", "Ts2", "Ts3", "Ts4", "TNOISE", "TMAX", "TRMS"]
+    windows = _windows(ev)
+    never = False
     for k in names:
         row = f"{k + ' [' + unit(k) + ']':<12}"
         for s in sets:
             se = ev.sets[s]
             val = None if se.metrics is None else se.metrics[k]
+            if val is not None and k in windows and val >= windows[k] - 1e-9:
+                val, never = "never", True
             who = "" if s == "nom" or se.worst_model is None else f" ({se.worst_model[k]})"
             row += f"{_fmt(val, 12) + who:>24}"
         lines.append(row)
     lines.append("-" * len(head))
+    if never:
+        lines.append("never: not settled within the event's window (the metric is the "
+                     "window's length)")
     lines.append(f"{'V_set':<12}" + "".join(f"{_cost(ev.sets[s].V, 12):>24}" for s in sets))
     if not ev.quick:
         lines.append(f"{'V':<12}{_cost(ev.V, 12):>24}   ({_formula(ev)})")

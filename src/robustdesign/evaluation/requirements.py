@@ -21,7 +21,8 @@ from typing import Mapping
 
 from ..benchmark import Benchmark
 
-__all__ = ["settle_limit", "settle_band", "settle_names", "stability_tests", "violation",
+__all__ = ["settle_limit", "settle_band", "settle_names", "settle_windows", "settle_text",
+           "stability_tests", "violation",
            "target_cost", "target_sets"]
 
 
@@ -66,6 +67,36 @@ def settle_names(bench: Benchmark) -> list[str]:
     ['Ts1', 'Ts2', 'Ts3', 'Ts4']
     """
     return [e.settle for e in bench.sequence.events if e.settle]
+
+
+def settle_windows(bench: Benchmark) -> dict[str, float]:
+    """Each settling metric's window length (s): the value of a run that never settled.
+
+    Examples
+    --------
+    >>> from robustdesign.benchmark import load_benchmark
+    >>> settle_windows(load_benchmark())["Ts1"]
+    5.0
+    """
+    return {e.settle: (e.stop - e.start) * bench.h for e in bench.sequence.events if e.settle}
+
+
+def settle_text(name: str, value: float, window: float | None, limit: float) -> str:
+    """A settling time against its limit: ``"Ts2 = 3.210 s >= 3 s"``, or "never settled".
+
+    :func:`~robustdesign.evaluation.metrics.settling_time` gives the window's
+    length to a run that is still outside the band at the window's end.
+
+    Examples
+    --------
+    >>> settle_text("Ts2", 3.2099, 5.0, 3.0)
+    'Ts2 = 3.210 s >= 3 s'
+    >>> settle_text("Ts1", 5.0, 5.0, 3.0)
+    'Ts1 never settled within its 5 s window (limit 3 s)'
+    """
+    if window is not None and value >= window - 1e-9:
+        return f"{name} never settled within its {window:g} s window (limit {limit:g} s)"
+    return f"{name} = {value:.3f} s >= {limit:g} s"
 
 
 def stability_tests(bench: Benchmark) -> dict[str, tuple[float, int | None]]:

@@ -29,9 +29,10 @@ from ..analysis.uncertainty import UncertaintyBox, UncertaintyError
 from ..benchmark import Benchmark, load_benchmark
 from ..benchmark.definition import FACTOR_FIELDS
 from ..plant import Plant
-from ..simulate import Simulator
+from ..simulate import Run, Simulator
 from .checks import Stability, stability_of
 from .metrics import compute_metrics, peak_to_peak
+from .requirements import settle_text
 
 __all__ = ["set_rule", "ModelVerdict", "evaluate_model", "WorstPerformance",
            "worst_case_performance", "parse_factors"]
@@ -158,9 +159,45 @@ class ModelVerdict:
 def judge(bench: Benchmark, sim: Simulator, plant: Plant, ctrl, set: str,
           point=None) -> ModelVerdict:
     """Simulate ``ctrl`` on ``plant`` and judge the run by ``set``'s requirements."""
-    band, limit = set_rule(bench, set)
     name = sim.register(plant)
-    result = sim.run(name, ctrl)
+    return verdict_of(bench, sim, plant, sim.run(name, ctrl), set, point)
+
+
+def judge_many(bench: Benchmark, sim: Simulator, plants: list, ctrl, set: str,
+               points=None) -> list[ModelVerdict]:
+    """:func:`judge` of several plants, simulated as batches of the compiled kernel.
+
+    The same verdicts as one :func:`judge` each (the simulator's numbers do
+    not depend on the batching).  Plants of one name go to separate batches;
+    every plant registered here is dropped from ``sim`` afterwards.
+    """
+    points = [None] * len(plants) if points is None else list(points)
+    groups: list[dict] = []
+    for i, plant in enumerate(plants):       # a batch names each plant once
+        g = next((g for g in groups if plant.name not in g), None)
+        if g is None:
+            groups.append(g := {})
+        g[plant.name] = i
+    out: list = [None] * len(plants)
+    for g in groups:
+        idx = list(g.values())
+        for i in idx:
+            sim.register(plants[i])
+        runs = [Run(plants[i].name, ctrl) for i in idx]
+        verdicts = sim.map_runs(runs, lambda r: verdict_of(
+            bench, sim, sim.plant(r.run.model), r, set, points[g[r.run.model]]))
+        for i, v in zip(idx, verdicts):
+            out[i] = v
+        for name in g:
+            sim._plants.pop(name, None)
+            sim._registered.discard(name)
+    return out
+
+
+def verdict_of(bench: Benchmark, sim: Simulator, plant: Plant, result, set: str,
+               point=None) -> ModelVerdict:
+    """Judge a finished run of ``plant`` by ``set``'s requirements."""
+    band, limit = set_rule(bench, set)
     stab = stability_of(result, plant, bench)
     metrics, lc = None, math.inf
     if not result.diverged:
@@ -172,8 +209,9 @@ def judge(bench: Benchmark, sim: Simulator, plant: Plant, ctrl, set: str,
     elif metrics is not None:
         for e in bench.sequence.events:
             if e.settle and metrics[e.settle] >= limit:
-                fails.append(f"settling: {e.settle} = {metrics[e.settle]:.3f} s >= {limit:g} s "
-                             f"(band {1e3 * band:g} mm)")
+                text = settle_text(e.settle, metrics[e.settle], (e.stop - e.start) * bench.h,
+                                   limit)
+                fails.append(f"settling: {text} (band {1e3 * band:g} mm)")
         if metrics["TNOISE"] >= bench.requirements.tnoise_max:
             fails.append(f"torque noise: TNOISE = {metrics['TNOISE']:.3f} Nm >= "
                          f"{bench.requirements.tnoise_max:g} Nm")
@@ -243,22 +281,25 @@ _SIMULATORS: dict = {}
 
 
 class _PointJob:
-    """Picklable task: judge ``ctrl`` at a normalized point of a box (one worker each)."""
+    """Picklable task: judge ``ctrl`` at a list of normalized points of a box.
 
-    def __init__(self, box: UncertaintyBox, ctrl, set: str):
+    ``threads`` simulate the points' runs in parallel in one process (the
+    compiled kernel's threads; 1 on a worker of a process pool).
+    """
+
+    def __init__(self, box: UncertaintyBox, ctrl, set: str, threads: int = 1):
         self.params, self.bench, self.ctrl, self.set = box.parameters, box.bench, ctrl, set
-        self.box_name = box.name
+        self.box_name, self.threads = box.name, threads
 
-    def __call__(self, point) -> ModelVerdict:
-        key = hash(self.bench)
+    def __call__(self, points) -> list[ModelVerdict]:
+        key = (hash(self.bench), self.threads)
         if key not in _SIMULATORS:
             _SIMULATORS.clear()
-            _SIMULATORS[key] = Simulator(self.bench, workers=1)
+            _SIMULATORS[key] = Simulator(self.bench, workers=self.threads)
         sim = _SIMULATORS[key]
         box = UncertaintyBox(self.params, self.bench, self.box_name)
-        v = judge(self.bench, sim, box.plant(point), self.ctrl, self.set, point)
-        sim._plants.pop(v.name, None)
-        return v
+        return judge_many(self.bench, sim, [box.plant(p) for p in points], self.ctrl,
+                          self.set, points)
 
 
 #: Searched quantities: metric names, then the limit-cycle amplitude.
@@ -415,47 +456,64 @@ def worst_case_performance(ctrl, box: UncertaintyBox, set: str | None = None,
     t0 = time.perf_counter()
     set = set if set is not None else box.name
     set_rule(box.bench, set)
-    job = _PointJob(box, ctrl, set)
+    own = not hasattr(backend, "map")
+    be = get_backend(backend, workers)
+    job = _PointJob(box, ctrl, set, _threads(be))
     pts = [np.zeros(box.dim)] + [np.asarray(p, dtype=float) for p in points]
     pts += list(box.sample(samples, seed, method)) if samples else []
     total = len(pts) + starts * iterations * 2 * box.dim
     verdicts: list[ModelVerdict] = []
-    own = not hasattr(backend, "map")
-    be = get_backend(backend, workers)
     try:
-        verdicts += be.map(job, pts)
+        verdicts += be.map_batches(job, pts)
         if progress:
             progress(len(verdicts), total)
         ratios = [v.ratio(box.bench) for v in verdicts]
         order = np.argsort(-np.array(ratios), kind="stable")[:starts]
-        for i in order:
-            base = len(verdicts)
-            verdicts += _compass(be, job, box, verdicts[i], iterations, step,
-                                 lambda n: progress(base + n, total) if progress else None)
+        base = len(verdicts)
+        for found in _compass(be, job, box, [verdicts[i] for i in order], iterations, step,
+                              lambda n: progress(base + n, total) if progress else None):
+            verdicts += found
     finally:
         if own:
             be.close()
     return _summarize(ctrl, box, set, verdicts, time.perf_counter() - t0)
 
 
-def _compass(be, job, box, start: ModelVerdict, iterations, step, tick):
-    """Compass search maximizing the requirement ratio from ``start``."""
-    out, best, s = [], start, step
+def _threads(backend) -> int:
+    """Kernel threads of one job: the cores when the backend runs in this process."""
+    import os
+
+    return (os.cpu_count() or 1) if backend.kind == "serial" else 1
+
+
+def _compass(be, job, box, starts: list, iterations, step, tick) -> list[list]:
+    """Compass searches maximizing the requirement ratio, one from each of ``starts``.
+
+    The searches advance together (one batch of trial points per round); each
+    moves on its own results only.  Returns the verdicts of each search.
+    """
+    bench = box.bench
+    out = [[] for _ in starts]
+    best, s = list(starts), [step] * len(starts)
     for _ in range(iterations):
         trial = []
-        for j in range(box.dim):
-            for sign in (1.0, -1.0):
-                p = best.point.copy()
-                p[j] = np.clip(p[j] + sign * s, -1.0, 1.0)
-                trial.append(p)
-        res = be.map(job, trial)
-        out += res
-        tick(len(out))
-        top = max(res, key=lambda v: v.ratio(box.bench))
-        if top.ratio(box.bench) > best.ratio(box.bench):
-            best = top
-        else:
-            s /= 2
+        for b, sk in zip(best, s):
+            for j in range(box.dim):
+                for sign in (1.0, -1.0):
+                    p = b.point.copy()
+                    p[j] = np.clip(p[j] + sign * sk, -1.0, 1.0)
+                    trial.append(p)
+        res = be.map_batches(job, trial)
+        n = 2 * box.dim
+        for k in range(len(starts)):
+            mine = res[k * n:(k + 1) * n]
+            out[k] += mine
+            top = max(mine, key=lambda v: v.ratio(bench))
+            if top.ratio(bench) > best[k].ratio(bench):
+                best[k] = top
+            else:
+                s[k] /= 2
+        tick(sum(len(o) for o in out))
     return out
 
 

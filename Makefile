@@ -3,17 +3,23 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+# the tested versions (constraints.txt, refreshed by `make lock`); CONSTRAINTS= for the open
+# ranges of pyproject.toml alone
+CONSTRAINTS ?= constraints.txt
+PIP_C  := $(if $(CONSTRAINTS),-c $(CONSTRAINTS),)
+# test workers (pytest-xdist): one per core
+TEST_WORKERS ?= auto
 
 # small matrices everywhere: one BLAS thread each (the simulator runs its own threads)
 export OPENBLAS_NUM_THREADS ?= 1
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: setup kernel test report bench designs clean
+.PHONY: setup kernel test report bench designs reproduce lock clean
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml $(CONSTRAINTS)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[test]"
+	$(BIN)/python -m pip install --quiet $(PIP_C) -e ".[test]"
 	touch $(STAMP)
 
 setup: $(STAMP) kernel
@@ -24,20 +30,37 @@ kernel: $(STAMP)
 	$(BIN)/python -m robustdesign.simulate.aot || echo "robustdesign: no ahead-of-time kernel (the JIT one will run)"
 
 test: $(STAMP) kernel
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadgroup
 
 report: $(STAMP) kernel
 	$(BIN)/robustdesign report --out reports
 
 bench: $(STAMP) kernel
+	$(BIN)/python -m robustdesign.environment
 	$(BIN)/python benchmarks/bench.py
 	$(BIN)/python benchmarks/bench_tune.py
 	$(BIN)/python benchmarks/bench_robust.py
 	$(BIN)/python benchmarks/bench_cli.py
 
-# run every design from scratch (rewrites designs/controllers/*.json; tens of minutes)
-designs: $(STAMP)
-	for s in hinf loopshape qft sliding lmi tuned; do $(BIN)/python designs/$$s.py || exit 1; done
+# run every registered design from scratch (rewrites designs/controllers/*.json; an hour or more)
+designs: $(STAMP) kernel
+	for s in $$($(BIN)/python -c "from robustdesign.design import registry; print(*registry.names())"); do \
+		$(BIN)/python designs/$$s.py || exit 1; done
+
+# redesign every registered method and compare with the shipped pairs, by each method's tolerance
+reproduce: $(STAMP) kernel
+	$(BIN)/python designs/reproduce.py
+
+# refresh constraints.txt from a fresh environment with the newest versions the ranges allow
+lock:
+	rm -rf .venv-lock
+	$(PYTHON) -m venv .venv-lock
+	.venv-lock/bin/python -m pip install --quiet --upgrade pip
+	.venv-lock/bin/python -m pip install --quiet -e ".[test]"
+	{ sed -n '1,3p' constraints.txt; .venv-lock/bin/python -m pip freeze --exclude-editable \
+		| grep -v -e '^robustdesign' -e '^setuptools==' -e '^-e'; } > constraints.new
+	mv constraints.new constraints.txt
+	rm -rf .venv-lock
 
 clean:
 	rm -rf $(VENV) build src/*.egg-info

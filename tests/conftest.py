@@ -1,7 +1,14 @@
-"""Shared fixtures: the definition, the reference PID and one full evaluation.
+"""Shared fixtures: the definition, the reference PID, one full evaluation, the redesigns.
 
 The expensive objects are session-scoped so that the whole suite simulates
-the reference PID's 25 runs once.
+the reference PID's 25 runs once per worker, and designs each method of
+:data:`REDESIGNED` once in all (``redesigned_<method>``: the registry's
+``design_pair`` from the shipped specs).  The suite runs on every core
+(pytest-xdist, ``--dist loadgroup``): :func:`pytest_collection_modifyitems`
+puts the tests of one file in one group, so that a module's fixtures are
+built once, and every test that uses a method's redesign (by its fixture, or
+the mark ``redesigns(name)``) in that method's group, so that the redesign
+is made once.
 """
 from __future__ import annotations
 
@@ -18,9 +25,36 @@ except ModuleNotFoundError:  # pragma: no cover
     import tomli as tomllib
 
 from robustdesign import DiscreteController, load_benchmark, reference_pid
+from robustdesign.analysis.family import PlantFamily
+from robustdesign.design import registry
 from robustdesign.evaluation import Evaluator
 
 DATA = Path(__file__).parent / "data"
+
+#: The methods whose shipped pairs the suite designs again (each once).
+REDESIGNED = ("sliding", "loopshape", "mu")
+
+
+def _redesign_group(item) -> str | None:
+    for name in REDESIGNED:
+        if f"redesigned_{name}" in getattr(item, "fixturenames", ()):
+            return f"redesign-{name}"
+    mark = item.get_closest_marker("redesigns")
+    return f"redesign-{mark.args[0]}" if mark else None
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "redesigns(name): the test designs the shipped pair "
+                            "of method `name` again (grouped with its other users)")
+
+
+def pytest_collection_modifyitems(config, items):
+    """One xdist group per file, and one per redesigned method (see the module docstring)."""
+    for item in items:
+        if item.get_closest_marker("xdist_group"):
+            continue
+        group = _redesign_group(item) or item.nodeid.split("::")[0]
+        item.add_marker(pytest.mark.xdist_group(group))
 
 
 def shipped_data_dir() -> Path:
@@ -44,6 +78,34 @@ def flipped_pid(bench):
     ref = bench.reference_controller
     return DiscreteController.from_tf(-np.array(ref.num_z), ref.den_z, bench.h,
                                       "flipped PID")
+
+
+@pytest.fixture(scope="session")
+def benchmark_family(bench):
+    """Every model of the definition at every gear slope."""
+    return PlantFamily.from_benchmark(bench)
+
+
+def _redesigned(name, bench, family):
+    return registry.design_pair(name, bench=bench, family=family)
+
+
+@pytest.fixture(scope="session")
+def redesigned_sliding(bench, benchmark_family):
+    """``{"C1": result, "C2": result}`` of the sliding method from its shipped specs."""
+    return _redesigned("sliding", bench, benchmark_family)
+
+
+@pytest.fixture(scope="session")
+def redesigned_loopshape(bench, benchmark_family):
+    """``{"C1": result, "C2": result}`` of loopshape from its shipped specs."""
+    return _redesigned("loopshape", bench, benchmark_family)
+
+
+@pytest.fixture(scope="session")
+def redesigned_mu(bench, benchmark_family):
+    """``{"C1": result, "C2": result}`` of mu-synthesis from its shipped specs."""
+    return _redesigned("mu", bench, benchmark_family)
 
 
 @pytest.fixture(scope="session")

@@ -10,13 +10,12 @@ delay), a stated bound, and a ``verify()`` that holds.  A result corrupted so
 that its promise is false (a bound that lies, or a controller that is not
 the one designed) must fail ``verify()``.
 
-The shipped controllers are reproduced bit for bit through the registry (the
-fast methods here; every method in the report of issue 13).
+The command line's ``design`` writes a pair that reproduces the shipped one to
+the method's stated tolerance (``tests/test_reproduction.py`` for the rest).
 """
 from __future__ import annotations
 
 import dataclasses
-import filecmp
 from pathlib import Path
 
 import control
@@ -25,8 +24,9 @@ import pytest
 
 from robustdesign.analysis.family import PlantFamily
 from robustdesign.cli import main
-from robustdesign.controller import DiscreteController
+from robustdesign.controller import DiscreteController, load_controller
 from robustdesign.design import registry
+from robustdesign.design.reproduce import comparison_error
 from robustdesign.design.result import DesignBound, DesignResult
 
 SHIPPED = Path(__file__).resolve().parent.parent / "designs" / "controllers"
@@ -135,21 +135,21 @@ def test_verify_catches_a_destabilizing_controller(name, results, small):
                for f in v.failures), v.table()
 
 
-def test_sliding_pair_reproduces_the_shipped_files(tmp_path, bench):
-    res = registry.design_pair("sliding", bench=bench)
-    for path in registry.save_pair("sliding", res, tmp_path):
-        assert filecmp.cmp(path, SHIPPED / path.name, shallow=False), path.name
-
-
-def test_cli_design_reproduces_the_shipped_loopshape(tmp_path, capsys):
-    rc = main(["design", "loopshape", "--out", str(tmp_path)])
+def test_cli_design_writes_a_pair_that_reproduces_the_shipped_one(tmp_path, capsys):
+    """``robustdesign design sliding --out DIR``: the files it writes are the shipped
+    designs to the method's stated tolerance (``tests/test_reproduction.py`` judges
+    every property; here the command's files, output and progress)."""
+    rc = main(["design", "sliding", "--out", str(tmp_path)])
     out = capsys.readouterr()
     assert rc == 0, out.err
+    tol = registry.get("sliding").reproducibility.freqresp_rtol
     for key in ("C1", "C2"):
-        name = f"loopshape_{key}.json"
-        assert (tmp_path / name).read_bytes() == (SHIPPED / name).read_bytes()
-    assert "loopshape verification: holds" in out.out
-    assert "loopshape C1: designing" in out.err           # progress on stderr
+        name = f"sliding_{key}.json"
+        fresh, shipped = load_controller(tmp_path / name), load_controller(SHIPPED / name)
+        assert fresh.order == shipped.order
+        assert comparison_error(fresh, shipped) <= tol, name
+    assert "sliding verification: holds" in out.out
+    assert "sliding C1: designing" in out.err           # progress on stderr
 
 
 def test_cli_design_spec_file(tmp_path, capsys):

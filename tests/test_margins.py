@@ -13,6 +13,7 @@ at 6.87 samples and is stable again at 7.
 from __future__ import annotations
 
 import math
+import warnings
 
 import control
 import numpy as np
@@ -119,21 +120,24 @@ def test_benchmark_delay_test_agrees_with_the_delay_margin(pid, nominal, results
         assert np.abs(member.closed_loop_poles(pid, delay=4)).max() < 1
 
 
-def test_python_control_default_margins_are_wrong_here(pid, nominal, results):
-    """python-control's ``stability_margins`` on the PID loop at k1_high reports a
-    gain margin of 0.886 at 26.6 rad/s and a phase margin of 2.2 deg; neither is a
-    crossing: L(26.6) is not real and |L(27.2)| is not 1, and the closed loop at
-    0.886 (1 +- 1 %) is stable on both sides.  Ours: 0.214 and 4.77, 14.6 deg."""
+def test_python_control_default_margins_differ_and_ours_are_the_crossings(pid, nominal,
+                                                                         results):
+    """python-control's ``stability_margins`` on the PID loop at k1_high reports a gain margin (0.886 at 26.6 rad/s here) that is no
+    stability boundary: the closed loop is stable at that gain +- 1 %.  Ours (0.214 and
+    4.77) are boundaries, and our phase margin is the phase at a unity-gain crossover.
+
+    Only the qualitative difference is asserted (its gain is not a boundary, ours
+    are): how far off its figures are moves with its numerics and with the BLAS."""
     member = nominal[-1]
     L = loop(pid, member)
-    with pytest.warns(UserWarning, match="Falling back"):
-        gm, pm, _, wpc, wgc, _ = control.stability_margins(L)
-    Lpc, Lgc = freqresp(L, [wpc, wgc])
-    assert abs(np.angle(Lpc, deg=True)) < 179 or abs(abs(Lgc) - 1) > 0.01
+    with warnings.catch_warnings():      # "Falling back to frequency response" (or not)
+        warnings.simplefilter("ignore", UserWarning)
+        gm, *_ = control.stability_margins(L)
     assert _unstable(member, pid, gm * (1 - TOL)) == _unstable(member, pid, gm * (1 + TOL)) == 0
     ours = results["pid-high"]
+    for k in (ours.gm_lower, ours.gm_upper):
+        assert _unstable(member, pid, k * (1 - TOL)) != _unstable(member, pid, k * (1 + TOL))
     assert not (abs(gm / ours.gm_lower - 1) < TOL or abs(gm / ours.gm_upper - 1) < TOL)
-    assert abs(pm - ours.pm) > 5
     xo = min(ours.crossovers, key=lambda c: abs(c.value))
     Lx = freqresp(L, [xo.omega])[0]
     assert abs(abs(Lx) - 1) < 1e-9 and np.isclose(180 + np.angle(Lx, deg=True), ours.pm)

@@ -312,3 +312,22 @@ def test_template_ships_as_package_data_and_jinja2_is_a_dependency():
     assert "templates/*.j2" in data
     html = (Path(__file__).parents[1] / "src/robustdesign/report/html.py").read_text()
     assert "html.escape" not in html and "autoescape=True" in html
+
+
+def test_report_records_what_it_was_computed_with(report_dir):
+    """results.json and the page name the libraries, the BLAS kernel and the CPU flags,
+    as numpy and threadpoolctl report them in this process."""
+    from threadpoolctl import threadpool_info
+
+    env = json.loads((report_dir / "results.json").read_text())["environment"]
+    assert env["packages"]["numpy"] == np.__version__
+    import scipy
+
+    assert env["packages"]["scipy"] == scipy.__version__
+    kernels = {i.get("architecture") for i in threadpool_info() if i.get("architecture")}
+    assert kernels and kernels <= {b.get("architecture") for b in env["blas"]}
+    flags = open("/proc/cpuinfo").read().split() if Path("/proc/cpuinfo").exists() else []
+    assert ("avx2" in env["cpu"]["flags"]) == ("avx2" in flags)
+    page = (report_dir / "index.html").read_text()
+    assert "Computed with" in page and f"numpy {np.__version__}" in page
+    assert all(f"kernel {k}" in page for k in kernels)

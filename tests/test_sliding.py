@@ -97,16 +97,19 @@ def test_surface_of_a_double_integrator_by_hand():
 
 
 def test_committed_controllers_are_the_registered_designs(bench):
+    """The registered specs, designed and truncated here, give the committed files to
+    the method's stated tolerance (the last digits move with the BLAS kernels)."""
     from robustdesign.design.registry import get
+    from robustdesign.design.reproduce import comparison_error
 
     fam = PlantFamily.from_benchmark(bench, sets=("nom",))
+    tol = get("sliding").reproducibility.freqresp_rtol
     for key, spec in get("sliding").defaults().items():
         fresh = sliding_mode(fam[spec.member], spec.weights, bench)
         reduced = balanced_truncation(fresh.controller, spec.order).controller
         shipped = rd.load_controller(ROOT / "designs" / "controllers" / f"sliding_{key}.json")
-        assert shipped.order == spec.order
-        for k in "ABCD":
-            assert np.array_equal(getattr(reduced, k), getattr(shipped, k)), (key, k)
+        assert shipped.order == reduced.order == spec.order
+        assert comparison_error(reduced, shipped) <= tol, key
 
 
 @pytest.mark.parametrize("kwargs,word", [({"reaching": 1.0}, "reaching"),

@@ -15,8 +15,10 @@ designed (C2 is judged with it, and some methods start from it);
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
+
+from .reproduce import Reproducibility
 
 __all__ = ["Method", "TARGETS", "target_members"]
 
@@ -57,6 +59,9 @@ class Method:
         ``defaults() -> {"C1": spec, "C2": spec}``: the shipped designs.
     quick : callable
         ``quick() -> spec``: a C1 spec that runs in seconds, for the contract test.
+    reproducibility : Reproducibility
+        How closely a redesign from ``defaults()`` reproduces the shipped pair on
+        another machine (:mod:`.reproduce`).
 
     Examples
     --------
@@ -72,3 +77,4 @@ class Method:
     design: Callable
     defaults: Callable[[], dict]
     quick: Callable[[], object]
+    reproducibility: Reproducibility = field(default_factory=Reproducibility)

@@ -18,6 +18,8 @@ from pathlib import Path
 import numpy as np
 from markupsafe import Markup
 
+from ..environment import describe, summary
+
 __all__ = ["Cell", "Table", "Section", "requirement_columns", "requirement_matrix",
            "report_tables", "render_html", "write_report"]
 
@@ -290,7 +292,7 @@ def render_html(data, figures: dict[str, str], sections: list[Section] = (),
     return _environment().get_template(template).render(
         intro=intro, tables=report_tables(data, box), skipped=_skipped(data),
         paper=data.published["source"]["paper"], sections=list(sections), figures=figs,
-        design_figures=design_figs)
+        design_figures=design_figs, computed_with=summary().splitlines())
 
 
 def _save_figure(fig, out: Path, stem: str) -> None:
@@ -357,6 +359,7 @@ def write_report(data, figures: dict[str, object], out: str | Path,
     results = data.results()
     if box:
         results["box"] = _box_results(box)
+    results["environment"] = describe()
     (out / "results.json").write_text(json.dumps(results, indent=1, allow_nan=False) + "\n")
     index = out / "index.html"
     index.write_text(render_html(data, captions, sections, box=box))

@@ -19,7 +19,8 @@ _WHERE = {
     "balanced_truncation": "analysis", "c2d": "analysis", "d2c": "analysis",
     "fractional_delay": "analysis", "margins": "analysis",
     "UncertainParameter": "analysis", "UncertaintyBox": "analysis",
-    "robust_stability": "analysis",
+    "robust_stability": "analysis", "plant_member": "analysis", "as_family": "analysis",
+    "PlantError": "analysis",
     "Evaluation": "evaluation", "Evaluator": "evaluation", "evaluate": "evaluation",
 }
 

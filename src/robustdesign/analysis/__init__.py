@@ -7,6 +7,8 @@
                        ``balanced_truncation``, ``minimal_realization``,
                        ``fractional_delay``, ``poles``, ``zeros``, ``freqresp``
 ``margins``            ``margins`` -> ``MarginReport`` of ``LoopMargins``
+``models``             ``plant_member``, ``as_family``: the user's plant (python-control
+                       model or A, B, C, D) as a member / family
 ``discrete``           ``zoh``, ``closed_loop_matrix``, ``spectral_radius`` (the evaluator's)
 ``uncertainty``        ``UncertainParameter``, ``UncertaintyBox``: the M1 / M2 boxes, points,
                        corners, samples, plants and family members of a box
@@ -21,6 +23,7 @@ from .convert import (Reduction, balanced_truncation, c2d, d2c, feedback, fracti
 from .discrete import closed_loop_matrix, spectral_radius, zoh
 from .family import FamilyMember, FamilyResponse, PlantFamily
 from .margins import LoopMargins, MarginReport, loop_margins, margins
+from .models import PlantError, as_family, plant_member
 from .uncertainty import UncertainParameter, UncertaintyBox, UncertaintyError
 from .robust import RobustStability, WorstCase, robust_stability
 from .certify import Certificate, certified_margin, certify_box
@@ -30,6 +33,7 @@ __all__ = ["closed_loop_matrix", "spectral_radius", "zoh",
            "Reduction", "balanced_truncation", "c2d", "d2c", "feedback", "fractional_delay",
            "loop", "minimal_realization", "parallel", "series",
            "LoopMargins", "MarginReport", "loop_margins", "margins",
+           "PlantError", "as_family", "plant_member",
            "UncertainParameter", "UncertaintyBox", "UncertaintyError",
            "RobustStability", "WorstCase", "robust_stability",
            "Certificate", "certified_margin", "certify_box"]

@@ -592,21 +592,34 @@ def loop_margins(ctrl: DiscreteController, member: FamilyMember, omega=None,
                        member.model, member.segment)
 
 
-def margins(ctrl: DiscreteController, family, omega=None, check: bool = True) -> MarginReport:
-    """Margins of ``ctrl`` on every member of ``family`` (a family or one member).
+def margins(ctrl: DiscreteController, family, omega=None, check: bool = True,
+            delay: int | None = None) -> MarginReport:
+    """Margins of ``ctrl`` on every member of ``family`` (a family, a member, or a plant).
 
     Parameters
     ----------
     ctrl : DiscreteController
-    family : PlantFamily or FamilyMember
+    family : PlantFamily, FamilyMember, python-control model, (A, B, C, D) or list
+        A plant that is not a family or member is made one by
+        :func:`robustdesign.analysis.models.as_family`: a continuous model
+        sampled by ZOH at ``ctrl.dt``, a discrete one at ``ctrl.dt`` used as
+        given, each with ``delay`` samples of measurement delay.
     omega : array_like, optional
         Base grid passed to :func:`loop_margins`.
     check : bool
         Run the closed-loop pole cross-checks.
+    delay : int, optional
+        Measurement delay (samples) of a plant given as a model (default 0);
+        members and families keep their own.
 
     Returns
     -------
     MarginReport
+
+    Raises
+    ------
+    PlantError
+        A plant that cannot be used, with what to pass instead.
 
     Examples
     --------
@@ -616,6 +629,13 @@ def margins(ctrl: DiscreteController, family, omega=None, check: bool = True) ->
     >>> print(rep.table().splitlines()[0])
     margins of 'reference PID' (L = C G z^-d, 1 loop)
     """
+    if not isinstance(family, (FamilyMember, PlantFamily)):
+        from .models import as_family
+
+        family = as_family(family, ctrl.dt, delay)
+    elif delay is not None:
+        raise ValueError("delay= applies to a plant given as a model; a family or member "
+                         "keeps its own delay")
     members = [family] if isinstance(family, FamilyMember) else list(family)
     if not members:
         raise ValueError("the family is empty")

@@ -3,8 +3,10 @@
 Every ```python block of README.md is written to a file and run by a fresh
 interpreter in an empty folder, the way a new user pastes it into a script:
 no ``if __name__ == "__main__":`` guard, figures with the Agg backend.  The
-one long example, the tuner, runs with ``budget=3000`` replaced by a small
-budget (the only change made to any block; the test checks it was there).
+two long examples run with smaller budgets, the only change made to any
+block (the test checks the replaced text was there): the tuner with
+``budget=3000`` -> 12, the robust tuner with every budget cut (it then ends
+in the ``DesignError`` the block catches, or in a result).
 """
 from __future__ import annotations
 
@@ -28,10 +30,18 @@ def _run(args, cwd, timeout=900):
                           timeout=timeout)
 
 
-def test_the_readme_has_its_four_examples():
-    assert len(BLOCKS) == 4
+#: The robust tuner's budgets in the README -> the test's.
+ROBUST_TUNE_CUTS = {"samples=1024, runs=16": "samples=16, runs=1", "rounds=6": "rounds=1",
+                    "budget=2000": "budget=8", "round_budget=800": "round_budget=8",
+                    "polish=(2500, 0.07)": "polish=None"}
+
+
+def test_the_readme_has_its_examples():
+    assert len(BLOCKS) == 6
     assert sum("tune(" in b and "budget=3000" in b for b in BLOCKS) == 1
+    assert sum("tune_robust(" in b for b in BLOCKS) == 1
     assert any("registry.design_pair(" in b for b in BLOCKS)
+    assert any("robust_stability(" in b for b in BLOCKS)
 
 
 @pytest.mark.parametrize("i", range(len(BLOCKS)))
@@ -40,6 +50,10 @@ def test_readme_python_block_runs_as_a_script(tmp_path, i):
     if "budget=3000" in code:
         assert code.count("budget=3000") == 1
         code = code.replace("budget=3000", "budget=12")
+    if "tune_robust(" in code:
+        for old, new in ROBUST_TUNE_CUTS.items():
+            assert code.count(old) == 1, old
+            code = code.replace(old, new)
     script = tmp_path / f"example_{i}.py"
     script.write_text(code)
     proc = _run([sys.executable, str(script)], tmp_path)
@@ -53,6 +67,14 @@ def test_readme_python_block_runs_as_a_script(tmp_path, i):
         assert "True" in proc.stdout                 # the design's verify() holds
     if "evaluate(" in code:
         assert "requirements:" in proc.stdout and (tmp_path / "C1.mat").is_file()
+    if "tune_robust(" in code:
+        assert ("robust tuning failed: robust tuning:" in proc.stdout
+                or "robust tuning," in proc.stdout)
+    if "robust_stability(" in code:
+        assert "robust stability of 'reference PID' over box 'M2'" in proc.stdout
+        assert "nonlinear worst case" in proc.stdout and (tmp_path / "radius_map.png").is_file()
+    for figure in re.findall(r'savefig\("([^"]+)"\)', code):
+        assert (tmp_path / figure).is_file(), figure
 
 
 def test_readme_tune_block_runs_without_a_script_file(tmp_path):

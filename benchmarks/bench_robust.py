@@ -1,61 +1,197 @@
-"""Speed of the box analysis (``make bench``): one C2 over the M2 box, linear and nonlinear.
+"""Speed of the box analysis (``make bench``): a profile of one ``robustdesign robust`` run.
 
-Prints the wall and CPU time of a full ``robustdesign robust`` analysis of a
-shipped C2 (default ``tuned``) over the M2 box: the linear search (nominal,
-4096 corners, 1024 Sobol' points, local optimization, margins, the margin's
-upper bound and the certified lower bound) and the nonlinear search (32 Sobol'
-points plus the linear worst points, compass refinement) on the local process
-pool; then writes the figure of where the worst case lies.  Asserts nothing.
+Runs the analysis of ``robustdesign robust designs/controllers/<design>_C2.json
+--set M2`` with the command's defaults (1024 Sobol' points, 32 nonlinear runs,
+seed 0, serial backend unless ``--backend``/``--workers`` say otherwise) in this
+process and prints
 
-Run: ``.venv/bin/python benchmarks/bench_robust.py [--design tuned] [--workers 2]``.
+* the wall and CPU time of each phase: the linear search (nominal, corners,
+  samples, local maximization of the radius, its confirmation), the margin
+  searches, the upper-margin bisection, the certification and the nonlinear
+  runs;
+* per hot function: calls, total and per-call wall time (inclusive, so nested
+  functions are counted in their callers too);
+* the load average before and after (the machine is shared: a figure taken
+  under load is between the CPU time and a few times it).
+
+With ``--cli`` it also times the command itself in a new process (start and
+import included).  Asserts nothing.
+
+Run: ``.venv/bin/python benchmarks/bench_robust.py [--design tuned] [--set M2]
+[--cli] [--backend local --workers 2]``.
 """
 from __future__ import annotations
 
 import argparse
+import functools
+import importlib
+import os
+import subprocess
+import sys
+import threading
 import time
+from collections import defaultdict
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-
-from robustdesign import load_benchmark, load_controller  # noqa: E402
-from robustdesign.analysis.robust import robust_stability  # noqa: E402
-from robustdesign.analysis.uncertainty import UncertaintyBox  # noqa: E402
-from robustdesign.evaluation.worstcase import worst_case_performance  # noqa: E402
-from robustdesign.parallel import ProcessBackend  # noqa: E402
-
 ROOT = Path(__file__).resolve().parents[1]
+CLI = str(Path(sys.executable).with_name("robustdesign"))
+
+#: Phases of one analysis: (module, function, phase); a call counts for its phase when
+#: no other phase is active on its thread (``_search_radius`` also runs inside
+#: ``_upper_margin``).
+PHASES = [("robustdesign.analysis.robust", "_search_radius", "radius search + confirmation"),
+          ("robustdesign.analysis.robust", "_confirm_radius", "radius search + confirmation"),
+          ("robustdesign.analysis.robust", "_search_margins", "margin searches"),
+          ("robustdesign.analysis.robust", "_upper_margin", "upper-margin bisection"),
+          ("robustdesign.analysis.certify", "certified_margin", "certification")]
+
+#: Hot functions: (module, attribute path); those a version lacks are skipped.
+HOT = [("robustdesign.analysis.robust", "BoxLoop.radii"),
+       ("robustdesign.analysis.robust", "BoxLoop.margins"),
+       ("robustdesign.analysis.robust", "_local"),
+       ("robustdesign.analysis.robust", "_exact_margins"),
+       ("robustdesign.analysis.robust", "_ray_scale"),
+       ("robustdesign.analysis.robust", "_ray_scales"),
+       ("robustdesign.analysis.certify", "certify_box"),
+       ("robustdesign.analysis.certify", "subbox_test"),
+       ("robustdesign.analysis.certify", "_small_gain"),
+       ("robustdesign.analysis.certify", "_split_dim"),
+       ("robustdesign.evaluation.worstcase", "judge"),
+       ("robustdesign.evaluation.worstcase", "judge_many")]
+
+
+class Profile:
+    """Inclusive wall time and calls of wrapped functions, and the wall time of each phase.
+
+    Phases may overlap in time when they run on different threads; the
+    screen is the time from the candidates' construction to the radius search.
+    """
+
+    def __init__(self):
+        self.calls = defaultdict(int)
+        self.wall = defaultdict(float)
+        self.phase_wall = defaultdict(float)
+        self.marks = {}
+        self.local = threading.local()     # the active phases, per thread
+        self.lock = threading.Lock()
+        self.undo = []
+
+    def _wrap(self, owner, attr: str, label: str, phase: str | None):
+        fn = getattr(owner, attr)
+
+        @functools.wraps(fn)
+        def timed(*a, **k):
+            active = self.local.__dict__.setdefault("active", [])
+            top = phase is not None and not active
+            if phase is not None:
+                active.append(phase)
+            w0 = time.perf_counter()
+            if label == "_search_radius" and top:
+                self.marks.setdefault("screen_end", w0)
+            try:
+                return fn(*a, **k)
+            finally:
+                w1 = time.perf_counter()
+                with self.lock:
+                    self.calls[label] += 1
+                    self.wall[label] += w1 - w0
+                    if label == "_candidates":
+                        self.marks.setdefault("screen_start", w1)
+                    if phase is not None:
+                        active.pop()
+                        if top:
+                            self.phase_wall[phase] += w1 - w0
+
+        setattr(owner, attr, timed)
+        self.undo.append((owner, attr, fn))
+
+    def install(self):
+        robust = importlib.import_module("robustdesign.analysis.robust")
+        self._wrap(robust, "_candidates", "_candidates", None)
+        for mod, name, phase in PHASES:
+            self._wrap(importlib.import_module(mod), name, name, phase)
+        for mod, path in HOT:
+            owner = importlib.import_module(mod)
+            *parents, attr = path.split(".")
+            for p in parents:
+                owner = getattr(owner, p)
+            if hasattr(owner, attr):   # older or newer versions lack some
+                self._wrap(owner, attr, path, None)
+        return self
+
+    def remove(self):
+        for owner, attr, fn in reversed(self.undo):
+            setattr(owner, attr, fn)
+
+
+def profile(design: str, set_: str, backend: str, workers: int | None) -> None:
+    from robustdesign import load_benchmark, load_controller
+    from robustdesign.analysis.robust import robust_stability
+    from robustdesign.analysis.uncertainty import UncertaintyBox
+    from robustdesign.evaluation.worstcase import worst_case_performance
+
+    bench = load_benchmark()
+    ctrl = load_controller(ROOT / "designs" / "controllers" / f"{design}_C2.json")
+    box = UncertaintyBox.from_benchmark(bench, set_)
+    prof = Profile().install()
+    try:
+        w0, c0 = time.perf_counter(), time.process_time()
+        lin = robust_stability(ctrl, box, samples=1024, seed=0)
+        w1, c1 = time.perf_counter(), time.process_time()
+        nl = worst_case_performance(ctrl, box, set=set_, samples=32, seed=0,
+                                    points=[w.point for w in lin.worst.values()],
+                                    backend=backend, workers=workers)
+        w2, c2 = time.perf_counter(), time.process_time()
+    finally:
+        prof.remove()
+    m = prof.marks
+    rows = [("screen (nominal, corners, samples)", m["screen_end"] - m["screen_start"])]
+    rows += [(ph, prof.phase_wall[ph]) for ph in dict.fromkeys(p[2] for p in PHASES)]
+    rows += [("linear analysis, all of it", w1 - w0),
+             (f"nonlinear runs ({nl.runs}, {backend})", w2 - w1)]
+    print(f"\n{design} C2 over the {set_} box ({lin.evaluations} points x 5 slopes; "
+          f"worst radius {lin.worst['radius'].value:.7f}, nonlinear met {nl.met})")
+    print(f"{'phase (wall; phases on two threads overlap)':<44} {'wall s':>8}")
+    for name, w in rows:
+        print(f"{name:<44} {w:8.2f}")
+    print(f"{'total':<44} {w2 - w0:8.2f}   ({c2 - c0:.2f} s CPU, all threads)")
+    print(f"\n{'function (inclusive wall)':<34} {'calls':>7} {'wall s':>8} {'per call ms':>12}")
+    for name in sorted(prof.calls, key=lambda k: -prof.wall[k]):
+        n = prof.calls[name]
+        print(f"{name:<34} {n:7d} {prof.wall[name]:8.2f} {1e3 * prof.wall[name] / n:12.2f}")
+
+
+def time_cli(design: str, set_: str) -> None:
+    import resource
+
+    cmd = [CLI, "robust", f"designs/controllers/{design}_C2.json", "--set", set_, "--json"]
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, check=False)
+    wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+    print(f"\n$ {' '.join(cmd[1:])}: {wall:.1f} s wall, {cpu:.1f} s CPU, exit {proc.returncode}"
+          f" (load {_load()})")
+
+
+def _load() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--design", default="tuned")
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--out", default=str(ROOT / "reports" / "bench_robust_radius_map.png"))
+    ap.add_argument("--set", default="M2")
+    ap.add_argument("--backend", default="serial", choices=("serial", "local"))
+    ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--cli", action="store_true", help="also time the command in a new process")
     args = ap.parse_args()
-    bench = load_benchmark()
-    ctrl = load_controller(ROOT / "designs" / "controllers" / f"{args.design}_C2.json")
-    box = UncertaintyBox.from_benchmark(bench, "M2")
-    with ProcessBackend(workers=args.workers) as pool:      # start-up not counted
-        pool.map(abs, [1] * args.workers)
-        w0, c0 = time.perf_counter(), time.process_time()
-        lin = robust_stability(ctrl, box, samples=1024, seed=0)
-        w1, c1 = time.perf_counter(), time.process_time()
-        nl = worst_case_performance(ctrl, box, samples=32, seed=0,
-                                    points=[w.point for w in lin.worst.values()], backend=pool)
-        w2, c2 = time.perf_counter(), time.process_time()
-    print(lin.table())
-    print()
-    print(nl.table())
-    print()
-    print(f"{args.design} C2 over the M2 box: linear {w1 - w0:.1f} s wall ({c1 - c0:.1f} s CPU, "
-          f"{lin.evaluations} points x 5 slopes), nonlinear {w2 - w1:.1f} s wall "
-          f"({nl.runs} runs on {args.workers} workers), total {w2 - w0:.1f} s")
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    lin.plot().savefig(out, dpi=110)
-    print(f"figure (radius over the two most influential parameters): {out}")
+    print(f"load average before: {_load()}")
+    profile(args.design, args.set, args.backend, args.workers)
+    if args.cli:
+        time_cli(args.design, args.set)
+    print(f"\nload average after: {_load()}")
 
 
 if __name__ == "__main__":

@@ -305,10 +305,9 @@ def run_robust(args, load_controller, progress_cls) -> int:
     """Run the ``robust`` command (see the module docstring)."""
     import sys
 
-    from .analysis.robust import robust_stability
     from .analysis.uncertainty import UncertaintyBox, UncertaintyError
     from .benchmark import load_benchmark
-    from .evaluation.worstcase import set_rule, worst_case_performance
+    from .evaluation.boxcheck import search_box
 
     bench = load_benchmark(args.definition)
     args.set = _set_of(args.set, bench, args.box is not None)
@@ -321,15 +320,12 @@ def run_robust(args, load_controller, progress_cls) -> int:
     show = sys.stderr.isatty() if args.progress is None else args.progress
     if show:
         print(f"linear analysis over box {box.name} ...", file=sys.stderr, flush=True)
-    lin = robust_stability(ctrl, box, samples=args.samples, seed=args.seed)
-    nl = None
-    if args.runs or args.corners:
-        extra = [w.point for w in lin.worst.values()]
-        if args.corners:        # settling worst cases sit at corners the samples miss
-            extra += list(box.corners())
-        nl = worst_case_performance(ctrl, box, set=args.set, samples=args.runs, seed=args.seed,
-                                    points=extra, backend=args.backend, workers=args.workers,
-                                    progress=progress_cls(show))
+    # settling worst cases sit at corners the samples miss: --corners adds them
+    lin, nl = search_box(ctrl, box, args.set, samples=args.samples, runs=args.runs,
+                         seed=args.seed, nonlinear=bool(args.runs or args.corners),
+                         points=list(box.corners()) if args.corners else [],
+                         backend=args.backend, workers=args.workers,
+                         progress=progress_cls(show))
     tests = stability_tests(ctrl, bench)
     margins = margin_checks(lin, args)
     failures = _failures(lin, nl) + _extra_failures(tests, margins)

@@ -11,6 +11,8 @@ and the loop's frequency response.  Shapes: ``P`` points, ``S`` slopes,
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from ..benchmark import Benchmark
@@ -19,7 +21,7 @@ from ..controller import DiscreteController
 from .discrete import closed_loop_matrix
 
 __all__ = ["physical", "continuous_stack", "zoh_stack", "LoopStructure", "radii",
-           "loop_response"]
+           "loop_response", "thread_map"]
 
 _IDX = {f: i for i, f in enumerate(FACTOR_FIELDS)}
 
@@ -159,3 +161,21 @@ def loop_response(poles: np.ndarray, residues: np.ndarray, ctrl_resp: np.ndarray
     """
     G = np.einsum("...k,...kf->...f", residues, 1.0 / (zgrid - poles[..., None]))
     return ctrl_resp * G * zgrid ** (-delay)
+
+
+@lru_cache(maxsize=None)
+def _executor(threads: int):
+    from concurrent.futures import ThreadPoolExecutor
+
+    return ThreadPoolExecutor(threads, thread_name_prefix="robustdesign-box")
+
+
+def thread_map(fn, parts: list, threads: int = 1) -> list:
+    """``[fn(p) for p in parts]``, on a shared pool of ``threads`` threads when there are several.
+
+    For batches of numpy's linear algebra and array arithmetic, which run
+    without the GIL; each part is computed alike wherever it runs.
+    """
+    if len(parts) > 1 and threads > 1:
+        return list(_executor(threads).map(fn, parts))
+    return [fn(p) for p in parts]

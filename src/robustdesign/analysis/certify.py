@@ -174,35 +174,59 @@ def _block_gain(n11, n12, n21, n22):
     return 0.5 * (n11 + n22) + np.sqrt(0.25 * (n11 - n22) ** 2 + m ** 2)
 
 
-def _small_gain(M0T, F, E, n0: int = 128, depth: int = 12, max_points: int = 8000):
+def _norm2(X: np.ndarray) -> np.ndarray:
+    """Spectral norms of a stack of matrices ``(..., m, n)``.
+
+    The largest eigenvalue of the smaller Gram matrix (``X X^H`` or
+    ``X^H X``, LAPACK's Hermitian solver), the vector norm when ``m`` or
+    ``n`` is 1.  The Gram matrix's rounding moves its largest eigenvalue by
+    a relative ``n^2`` ulp at most, far inside :data:`SAFETY`.
+    """
+    m, n = X.shape[-2:]
+    if min(m, n) == 1:
+        return np.sqrt(np.sum(X.real ** 2 + X.imag ** 2, axis=(-2, -1)))
+    XH = np.conj(np.swapaxes(X, -1, -2))
+    G = X @ XH if m <= n else XH @ X
+    return np.sqrt(np.maximum(np.linalg.eigvalsh(G)[..., -1], 0.0))
+
+
+def _circle_norms(M0T, F, E, theta):
+    """Block norms ``n``, row norms ``a``, column norms ``b`` and ``||R||`` at ``e^{j theta}``."""
+    N = M0T.shape[0]
+    z = np.exp(1j * theta)
+    R = np.linalg.inv(z[:, None, None] * np.eye(N) - M0T)
+    FR = [Fi @ R for Fi in F]
+    RE = [R @ Ej for Ej in E]
+    n = [[_norm2(FR[i] @ E[j]) for j in range(2)] for i in range(2)]
+    return n, [_norm2(X) for X in FR], [_norm2(X) for X in RE], _norm2(R)
+
+
+def _small_gain(M0T, F, E, n0: int = 128, depth: int = 12, max_points: int = 8000,
+                chunk: int = 512, threads: int = 1):
     """Rigorous upper bound of the D-scaled ``max_{|z|=1} ||F (zI - M0T)^-1 E||`` (step 4).
 
     ``F = (F1, F2)`` and ``E = (E1, E2)``: the rows and columns of the two
     blocks of ``Delta``; at each frequency the block gains are scaled by the
     best ``d`` (:func:`_block_gain`), which the small-gain argument allows
     frequency by frequency (the perturbation commutes with ``diag(d1 I, d2 I)``).
+    The frequencies of a refinement level are computed in chunks of
+    ``chunk`` on ``threads`` threads (the same numbers whatever the threads).
     Returns ``(bound, theta)`` with the angle of the largest sampled value;
     ``bound`` is ``inf`` once a sampled value reaches 1 (the test fails).
     """
-    N = M0T.shape[0]
-    eye = np.eye(N)
     theta = (np.arange(n0) + 0.5) * math.pi / n0
     eps = np.full(n0, 0.5 * math.pi / n0)
     best, best_theta, worst_bound, used = 0.0, 0.0, 0.0, 0
 
-    def nrm(X):
-        return np.linalg.norm(X, 2, axis=(1, 2))
-
     for _ in range(depth + 1):
-        z = np.exp(1j * theta)
-        R = np.linalg.inv(z[:, None, None] * eye - M0T)
+        parts = bl.thread_map(lambda th: _circle_norms(M0T, F, E, th),
+                              [theta[i:i + chunk] for i in range(0, len(theta), chunk)],
+                              threads)
+        n = [[np.concatenate([p[0][i][j] for p in parts]) for j in range(2)] for i in range(2)]
+        a = [np.concatenate([p[1][i] for p in parts]) for i in range(2)]
+        b = [np.concatenate([p[2][j] for p in parts]) for j in range(2)]
+        r = np.concatenate([p[3] for p in parts])
         used += len(theta)
-        FR = [Fi @ R for Fi in F]
-        RE = [R @ Ej for Ej in E]
-        n = [[nrm(FR[i] @ E[j]) for j in range(2)] for i in range(2)]
-        a = [nrm(X) for X in FR]
-        b = [nrm(X) for X in RE]
-        r = nrm(R)
         g = _block_gain(n[0][0], n[0][1], n[1][0], n[1][1])
         i = int(np.argmax(g))
         if g[i] > best:
@@ -262,7 +286,8 @@ def subbox_test(loop, lo: np.ndarray, hi: np.ndarray, segment: int):
     F1 = np.zeros((n, N))
     F1[:, :n] = np.eye(n)
     F2 = (loop.structure.u_row * s)[None, :]
-    g, th = _small_gain(M0T, (F1, F2), (dA * Ecol, dB * Ecol))
+    g, th = _small_gain(M0T, (F1, F2), (dA * Ecol, dB * Ecol),
+                        threads=getattr(loop, "threads", 1))
     status = "certified" if g < 1.0 - SAFETY else "failed"
     return status, g, th / loop.h, (dA, dB)
 

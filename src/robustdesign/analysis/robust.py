@@ -36,8 +36,11 @@ frequency is the angle of the critical closed-loop pole over ``h``.
 from __future__ import annotations
 
 import math
+import os
+import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import Callable
 
 import numpy as np
 
@@ -46,7 +49,9 @@ from . import _box_loops as bl
 from .uncertainty import UncertaintyBox, UncertaintyError
 
 __all__ = ["WorstCase", "RobustStability", "RadiusMap", "BoxLoop", "robust_stability",
-           "QUANTITIES"]
+           "certify_result", "QUANTITIES"]
+
+_COUNTING = threading.Lock()
 
 #: Searched quantities -> (description, unit, True if larger is worse).
 QUANTITIES = {"radius": ("closed-loop spectral radius", "", True),
@@ -67,6 +72,11 @@ class BoxLoop:
         Measurement delay in samples (default: the benchmark's).
     n_omega : int
         Points of the log frequency grid (1 rad/s to ``pi/h``) of the margins.
+    chunk : int
+        Points per batch of the eigenvalue and frequency-response arrays.
+    threads : int, optional
+        Threads computing the batches (default: 2 or the cores if fewer);
+        the results do not depend on it.
 
     Examples
     --------
@@ -79,7 +89,7 @@ class BoxLoop:
     """
 
     def __init__(self, ctrl: DiscreteController, box: UncertaintyBox, delay: int | None = None,
-                 n_omega: int = 300, chunk: int = 256):
+                 n_omega: int = 300, chunk: int = 256, threads: int | None = None):
         if not isinstance(ctrl, DiscreteController):
             raise TypeError(f"robust stability needs a DiscreteController, got "
                             f"{type(ctrl).__name__}")
@@ -93,6 +103,7 @@ class BoxLoop:
         self.zgrid = np.exp(1j * self.omega * self.h)
         self.ctrl_resp = ctrl.freqresp(self.omega)
         self.chunk = chunk
+        self.threads = min(2, os.cpu_count() or 1) if threads is None else max(1, int(threads))
         self.evaluations = 0
 
     def _sampled(self, points, modal: bool = False, segment: int | None = None):
@@ -101,40 +112,63 @@ class BoxLoop:
         A, B = bl.continuous_stack(self.bench, F, slopes)
         return bl.zoh_stack(A, B, self.h, modal)
 
+    def _count(self, n: int) -> None:
+        with _COUNTING:              # searches on two threads share the counter
+            self.evaluations += n
+
+    def _chunks(self, fn, pts) -> list:
+        """``fn`` of each run of ``chunk`` consecutive points, in order, on the loop's threads.
+
+        The chunks do not depend on the number of threads, and each is
+        computed alike wherever it runs: the same numbers bit for bit.
+        """
+        return bl.thread_map(fn, [pts[i:i + self.chunk] for i in range(0, len(pts), self.chunk)],
+                             self.threads)
+
     def radii(self, points, segment: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Spectral radius ``(P, S)`` and critical pole of each point at each slope.
 
         With ``segment``, that gear segment only (shape ``(P, 1)``).
         """
         pts = np.atleast_2d(np.asarray(points, dtype=float))
-        r = np.empty((len(pts), self.slopes.size if segment is None else 1))
-        crit = np.empty_like(r, dtype=complex)
-        for i in range(0, len(pts), self.chunk):
-            Ad, Bd = self._sampled(pts[i:i + self.chunk], segment=segment)
-            r[i:i + self.chunk], crit[i:i + self.chunk] = bl.radii(
-                self.structure.matrices(Ad, Bd))
-        self.evaluations += len(pts)
-        return r, crit
+        shape = (len(pts), self.slopes.size if segment is None else 1)
+
+        def one(part):
+            Ad, Bd = self._sampled(part, segment=segment)
+            return bl.radii(self.structure.matrices(Ad, Bd))
+
+        parts = self._chunks(one, pts)
+        self._count(len(pts))
+        if not parts:
+            return np.empty(shape), np.empty(shape, dtype=complex)
+        return (np.concatenate([r for r, _ in parts]),
+                np.concatenate([c for _, c in parts]))
 
     def margins(self, points, segment: int | None = None) -> dict[str, np.ndarray]:
-        """Grid margins ``(P, S)`` per quantity (NaN where the loop is unstable)."""
+        """Grid margins ``(P, S)`` per quantity (NaN where the loop is unstable).
+
+        ``"radius"`` is the spectral radius, the same numbers as :meth:`radii`.
+        """
         pts = np.atleast_2d(np.asarray(points, dtype=float))
-        out = {q: np.empty((len(pts), self.slopes.size if segment is None else 1))
-               for q in QUANTITIES}
-        for i in range(0, len(pts), self.chunk):
-            Ad, Bd, poles, res = self._sampled(pts[i:i + self.chunk], modal=True,
-                                               segment=segment)
+        shape = (len(pts), self.slopes.size if segment is None else 1)
+
+        def one(part):
+            Ad, Bd, poles, res = self._sampled(part, modal=True, segment=segment)
             ev = np.linalg.eigvals(self.structure.matrices(Ad, Bd))
             r = np.abs(ev).max(axis=-1)
             L = bl.loop_response(poles, res, self.ctrl_resp, self.zgrid, self.delay)
             g = grid_margins(L, self.omega)
             g["disk"] = np.minimum(g["disk"], self._disk_at_poles(ev, poles, res))
-            out["radius"][i:i + self.chunk] = r
+            out = {"radius": r}
             for q in ("disk", "gain_upper", "gain_lower", "delay"):
-                out[q][i:i + self.chunk] = np.where(r < 1, g[q], np.nan)
-        self.evaluations += len(pts)
-        return out
+                out[q] = np.where(r < 1, g[q], np.nan)
+            return out
 
+        parts = self._chunks(one, pts)
+        self._count(len(pts))
+        if not parts:
+            return {q: np.empty(shape) for q in QUANTITIES}
+        return {q: np.concatenate([p[q] for p in parts]) for q in QUANTITIES}
 
     def _disk_at_poles(self, ev, poles, res, n: int = 8) -> np.ndarray:
         """Disk margin from ``|S - 1/2|`` at the angles of the slowest-decaying poles.
@@ -394,12 +428,23 @@ def _candidates(box: UncertaintyBox, samples: int, seed: int, method: str,
 
 
 def _local(fun, x0, bound: float, maxiter: int):
-    """Minimize ``fun`` over ``[-bound, bound]^n`` from ``x0`` (L-BFGS-B, FD gradients)."""
+    """Minimize ``fun`` over ``[-bound, bound]^n`` from ``x0`` (L-BFGS-B, FD gradients).
+
+    ``fun`` maps points ``(m, n)`` to values ``(m,)``.  The ``n`` points of
+    each forward-difference gradient are evaluated in one call of ``fun``
+    (scipy's ``workers`` hook), the same points and values as one at a time.
+    """
     import scipy.optimize   # here: an evaluation imports this package, not the optimizer
 
-    res = scipy.optimize.minimize(fun, np.clip(x0, -bound, bound), method="L-BFGS-B",
+    def one(x):
+        return float(fun(np.asarray(x, dtype=float)[None])[0])
+
+    def batch(_, xs):
+        return list(fun(np.array(list(xs), dtype=float)))
+
+    res = scipy.optimize.minimize(one, np.clip(x0, -bound, bound), method="L-BFGS-B",
                                   bounds=[(-bound, bound)] * len(x0),
-                                  options={"maxiter": maxiter, "eps": 1e-7})
+                                  options={"maxiter": maxiter, "eps": 1e-7, "workers": batch})
     return res.x, float(res.fun)
 
 
@@ -423,7 +468,7 @@ def _search_radius(loop: BoxLoop, pts, r, starts: int, bound: float, maxiter: in
     """Local maximization of each slope's radius from the worst starts."""
     best = None
     for i, s in _distinct_starts(r, pts, starts, True):
-        x, f = _local(lambda t: -loop.radii(t, s)[0][0, 0], pts[i], bound, maxiter)
+        x, f = _local(lambda t, s=s: -loop.radii(t, s)[0][:, 0], pts[i], bound, maxiter)
         cand = (-f, x, s) if -f >= r[i, s] else (r[i, s], pts[i], s)
         if best is None or cand[0] > best[0]:
             best = cand
@@ -466,13 +511,15 @@ def _as_worst(loop, q, point, segment, member, lm) -> WorstCase:
                      float(getattr(lm, omega_f)), bool(ok))
 
 
-def _search_margins(loop: BoxLoop, pts, starts: int, maxiter: int) -> dict:
+def _search_margins(loop: BoxLoop, pts, starts: int, maxiter: int, g: dict | None = None
+                    ) -> dict:
     """Worst disk / gain / delay margins over the stable points, locally refined.
 
-    The grid screen ranks the points; each start and its local optimum are
-    then recomputed exactly (``loop_margins``) and the exact worst is kept.
+    The grid screen ``g`` (:meth:`BoxLoop.margins` of ``pts``, computed when
+    not given) ranks the points; each start and its local optimum are then
+    recomputed exactly (``loop_margins``) and the exact worst is kept.
     """
-    g = loop.margins(pts)
+    g = loop.margins(pts) if g is None else g
     out, exact = {}, {}
     for q in ("disk", "gain_upper", "gain_lower", "delay"):
         larger_worse = QUANTITIES[q][2]
@@ -480,8 +527,8 @@ def _search_margins(loop: BoxLoop, pts, starts: int, maxiter: int) -> dict:
         cands = []
         for i, s in _distinct_starts(g[q], pts, starts, larger_worse):
             def fun(t, s=s, q=q):
-                v = loop.margins(t, s)[q][0, 0]
-                return sign * v if np.isfinite(v) else 1e6
+                v = loop.margins(t, s)[q][:, 0]
+                return np.where(np.isfinite(v), sign * v, 1e6)
             x, _ = _local(fun, pts[i], 1.0, maxiter)
             cands += [(pts[i], s), (x, s)]
         best = None
@@ -500,16 +547,19 @@ def _search_margins(loop: BoxLoop, pts, starts: int, maxiter: int) -> dict:
     return out
 
 
-def _ray_scale(loop: BoxLoop, point, iters: int = 40) -> tuple[float, np.ndarray]:
-    """Smallest ``s`` in (0, 1] with ``radius(s t) >= 1`` (bisection; t unstable)."""
-    lo, hi = 0.0, 1.0
+def _ray_scales(loop: BoxLoop, points, iters: int = 40) -> np.ndarray:
+    """Smallest ``s`` in (0, 1] with ``radius(s t) >= 1`` for each unstable ``t`` (bisection).
+
+    The bisections of all the points advance together, one batched radius
+    call per step.
+    """
+    points = np.atleast_2d(np.asarray(points, dtype=float))
+    lo, hi = np.zeros(len(points)), np.ones(len(points))
     for _ in range(iters):
         mid = 0.5 * (lo + hi)
-        if loop.radii(mid * point)[0].max() >= 1.0:
-            hi = mid
-        else:
-            lo = mid
-    return hi, hi * np.asarray(point)
+        bad = loop.radii(mid[:, None] * points)[0].max(axis=1) >= 1.0
+        hi, lo = np.where(bad, mid, hi), np.where(bad, lo, mid)
+    return hi
 
 
 def _upper_margin(loop: BoxLoop, unit_pts, found, starts, maxiter, k_search, rounds=2):
@@ -524,8 +574,8 @@ def _upper_margin(loop: BoxLoop, unit_pts, found, starts, maxiter, k_search, rou
     def shrink(cands):
         nonlocal box_k, best_pt
         cands = sorted(cands, key=lambda p: np.abs(p).max())[:3]
-        for p in cands:
-            _, pt = _ray_scale(loop, p)
+        for p, sc in zip(cands, _ray_scales(loop, cands)):
+            pt = sc * np.asarray(p)
             kk = float(np.abs(pt).max())
             if box_k is None or kk < box_k:
                 box_k, best_pt = kk, pt
@@ -556,7 +606,8 @@ def robust_stability(ctrl: DiscreteController, box: UncertaintyBox, samples: int
                      maxiter: int = 30, max_corners: int = 4096, margins: bool = True,
                      certify: bool = True, certify_budget: int = 2,
                      certify_seconds: float | None = None,
-                     delay: int | None = None) -> RobustStability:
+                     delay: int | None = None,
+                     progress: Callable[[str, float], None] | None = None) -> RobustStability:
     """Worst-case stability and margins of ``ctrl`` over ``box`` (module docstring).
 
     Parameters
@@ -586,6 +637,9 @@ def robust_stability(ctrl: DiscreteController, box: UncertaintyBox, samples: int
         the default is none (the budget alone bounds the work).
     delay : int, optional
         Measurement delay in samples (default: the benchmark's).
+    progress : callable, optional
+        ``progress(stage, fraction)`` as each stage starts: ``"screen"``,
+        ``"searches"``, ``"upper bound"``, ``"certification"``.
 
     Returns
     -------
@@ -602,17 +656,24 @@ def robust_stability(ctrl: DiscreteController, box: UncertaintyBox, samples: int
     t0 = time.perf_counter()
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 0:
         raise UncertaintyError(f"samples must be an integer >= 0, got {samples!r}")
+    tick = progress or (lambda stage, fraction=0.0: None)
+    _prefetch("scipy.optimize", "control")    # imported while the screen computes
+    tick("screen", 0.0)
     loop = BoxLoop(ctrl, box, delay)
     pts = _candidates(box, int(samples), seed, method, max_corners)
-    r, _ = loop.radii(pts)
+    screen = loop.margins(pts) if margins else None      # its radius: that of loop.radii
+    r = screen["radius"] if margins else loop.radii(pts)[0]
+    tick("searches", 0.0)
+    # the margin searches do not depend on the radius' search: beside it, on a thread
+    side = (_start(loop.threads, _search_margins, loop, pts, starts, maxiter, screen)
+            if margins else None)
     top = _search_radius(loop, pts, r, starts, 1.0, maxiter)
     worst = {"radius": _confirm_radius(loop, top[1], top[2])}
     unstable = [pts[i] for i in np.flatnonzero(r.max(axis=1) >= 1)]
     if worst["radius"].value >= 1:
         unstable.append(top[1])
-    if margins:
-        worst.update(_search_margins(loop, pts, starts, maxiter))
     k_search = min(4.0, box.max_scale * (1 - 1e-3))
+    tick("upper bound", 0.0)
     # the worst points of the unit box, scaled, are the likeliest to destabilize a scaled box
     order = np.argsort(-r.max(axis=1), kind="stable")[:max(64, min(len(pts), 512))]
     upper, crit_pt = _upper_margin(loop, pts[order], unstable, starts, maxiter, k_search)
@@ -622,19 +683,64 @@ def robust_stability(ctrl: DiscreteController, box: UncertaintyBox, samples: int
         critical = float(abs(np.angle(cc[0, int(np.argmax(rr[0]))])) / loop.h)
     else:
         critical = worst["radius"].omega
-    lower, cert = None, None
-    if certify:
-        from .certify import certified_margin
-
-        lower, cert = certified_margin(loop, upper if upper is not None else k_search,
-                                       budget=certify_budget, seconds=certify_seconds)
-        if lower is not None and upper is not None and lower > upper:
-            raise RuntimeError(f"internal error: certified margin {lower:g} exceeds the "
-                               f"destabilizing scale {upper:g}")
+    if side is not None:
+        worst.update(side.result())
     influence = _influence(pts, r[:, worst["radius"].segment], box.names)
-    return RobustStability(ctrl.name, box.name, bool(worst["radius"].value < 1 and not unstable),
-                           worst, lower, upper, critical, k_search, loop.evaluations,
-                           time.perf_counter() - t0, cert, influence, loop, (pts, r))
+    res = RobustStability(ctrl.name, box.name, bool(worst["radius"].value < 1 and not unstable),
+                          worst, None, upper, critical, k_search, loop.evaluations,
+                          time.perf_counter() - t0, None, influence, loop, (pts, r))
+    if certify:
+        tick("certification", 0.0)
+        res = certify_result(res, certify_budget, certify_seconds)
+    return res
+
+
+def certify_result(res: RobustStability, budget: int = 2,
+                   seconds: float | None = None) -> RobustStability:
+    """``res`` with the certified lower bound on the margin (``margin_lower``, ``certificate``).
+
+    :func:`~robustdesign.analysis.certify.certified_margin` up to the
+    destabilizing scale found (or the searched scale when none was found);
+    ``budget`` and ``seconds`` as ``certify_budget`` and ``certify_seconds``
+    of :func:`robust_stability`, whose ``certify=True`` is this step.
+    """
+    from .certify import certified_margin
+
+    t0 = time.perf_counter()
+    upper = res.margin_upper
+    lower, cert = certified_margin(res.loop, upper if upper is not None else res.searched_scale,
+                                   budget=budget, seconds=seconds)
+    if lower is not None and upper is not None and lower > upper:
+        raise RuntimeError(f"internal error: certified margin {lower:g} exceeds the "
+                           f"destabilizing scale {upper:g}")
+    return replace(res, margin_lower=lower, certificate=cert,
+                   seconds=res.seconds + time.perf_counter() - t0)
+
+
+def _start(threads: int, fn, *args):
+    """``fn(*args)`` on a thread of its own when ``threads > 1``; a future of its result."""
+    from concurrent.futures import Future, ThreadPoolExecutor
+
+    if threads > 1:
+        pool = ThreadPoolExecutor(1, thread_name_prefix="robustdesign-side")
+        fut = pool.submit(fn, *args)
+        pool.shutdown(wait=False)
+        return fut
+    fut = Future()
+    fut.set_result(fn(*args))
+    return fut
+
+
+def _prefetch(*modules: str) -> None:
+    """Import ``modules`` on a background thread (numpy's batches run without the GIL)."""
+    import importlib
+    import sys
+    import threading
+
+    todo = [m for m in modules if m not in sys.modules]
+    if todo:
+        threading.Thread(target=lambda: [importlib.import_module(m) for m in todo],
+                         name="robustdesign-import", daemon=True).start()
 
 
 def _influence(pts, r, names) -> dict:

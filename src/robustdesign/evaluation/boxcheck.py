@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["BoxSettings", "BoxResult", "Offender", "check_box"]
+__all__ = ["BoxSettings", "BoxResult", "Offender", "check_box", "search_box"]
 
 
 @dataclass(frozen=True)
@@ -81,6 +81,8 @@ class BoxResult:
     ``linear`` is a :class:`~robustdesign.analysis.robust.RobustStability`,
     ``nonlinear`` a :class:`~robustdesign.evaluation.worstcase.WorstPerformance`;
     ``error`` says why the analysis could not be made (both None then).
+    ``cached`` is True when the result was read back from the report's cache
+    (:mod:`robustdesign.report.cache`) rather than computed.
     """
 
     design: str
@@ -90,6 +92,7 @@ class BoxResult:
     error: str | None = None
     settings: BoxSettings | None = None
     linear_offenders: tuple = ()
+    cached: bool = False
 
     @property
     def holds(self) -> bool:
@@ -205,15 +208,69 @@ def check_box(ctrl, box, set: str | None = None, settings: BoxSettings = BoxSett
     >>> res.box, res.holds, res.worst_radius < 1
     ('M1', False, True)
     """
-    from ..analysis.robust import robust_stability
-    from .worstcase import worst_case_performance
-
-    set = set if set is not None else box.name
-    lin = robust_stability(ctrl, box, samples=settings.samples, seed=settings.seed,
-                           max_corners=settings.max_corners, margins=settings.margins,
-                           certify=settings.certify)
-    nl = worst_case_performance(ctrl, box, set=set, samples=settings.runs, seed=settings.seed,
-                                points=[w.point for w in lin.worst.values()])
+    lin, nl = search_box(ctrl, box, set, samples=settings.samples, runs=settings.runs,
+                         seed=settings.seed, max_corners=settings.max_corners,
+                         margins=settings.margins, certify=settings.certify)
     extra = _sampled_offenders(lin, box, settings, offenders) if offenders else ()
     return BoxResult(name or ctrl.name, box.name, lin, nl, settings=settings,
                      linear_offenders=extra)
+
+
+def search_box(ctrl, box, set: str | None = None, *, samples: int = 1024, runs: int = 32,
+               seed: int = 0, max_corners: int = 4096, margins: bool = True,
+               certify: bool = True, nonlinear: bool = True, points=(), backend="serial",
+               workers: int | None = None, progress=None):
+    """The linear search over ``box``, then the nonlinear one with the certification beside it.
+
+    :func:`~robustdesign.analysis.robust.robust_stability` without the
+    certification; then the certified lower bound
+    (:func:`~robustdesign.analysis.robust.certify_result`, numpy's linear
+    algebra: it runs without the GIL) on a thread while
+    :func:`~robustdesign.evaluation.worstcase.worst_case_performance`
+    simulates from the linear worst points plus ``points``.  The same
+    results as one after the other.
+
+    Parameters
+    ----------
+    ctrl : DiscreteController
+    box : UncertaintyBox
+    set : str, optional
+        Whose band and settling rule apply (default: the box's name).
+    samples, seed, max_corners, margins, certify
+        As for :func:`~robustdesign.analysis.robust.robust_stability`.
+    runs, backend, workers
+        As ``samples``, ``backend`` and ``workers`` of
+        :func:`~robustdesign.evaluation.worstcase.worst_case_performance`.
+    progress : callable, optional
+        ``progress(stage, fraction)``: the stages of ``robust_stability``, then
+        ``"nonlinear runs"`` (fraction of the runs done), then
+        ``"certification"`` if it is still running.
+    nonlinear : bool
+        Run the nonlinear search at all.
+    points : sequence
+        Normalized points the nonlinear search evaluates besides the linear
+        worst points (e.g. the box's corners).
+
+    Returns
+    -------
+    (RobustStability, WorstPerformance or None)
+    """
+    from ..analysis.robust import _start, certify_result, robust_stability
+    from .worstcase import worst_case_performance
+
+    set = set if set is not None else box.name
+    tick = progress or (lambda stage, fraction=0.0: None)
+    lin = robust_stability(ctrl, box, samples=samples, seed=seed, max_corners=max_corners,
+                           margins=margins, certify=False, progress=progress)
+    cert = _start(lin.loop.threads, certify_result, lin) if certify else None
+    nl = None
+    if nonlinear:
+        tick("nonlinear runs", 0.0)
+        nl = worst_case_performance(ctrl, box, set=set, samples=runs, seed=seed,
+                                    points=[w.point for w in lin.worst.values()] + list(points),
+                                    backend=backend, workers=workers,
+                                    progress=lambda done, total: tick("nonlinear runs",
+                                                                      done / max(total, 1)))
+    if cert is not None and not cert.done():
+        tick("certification", 0.0)
+    return (lin if cert is None else cert.result()), nl

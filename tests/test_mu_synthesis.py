@@ -72,40 +72,8 @@ def test_bad_inputs(bench):
             _spec().weights, Wu=control.ss(1 / (s + 10)))))
 
 
-def test_shipped_c1_is_reproduced_by_its_spec(bench):
-    """The registered C1 spec (what designs/mu.py runs), designed again at the shipped order."""
-    from pathlib import Path
-
-    from robustdesign.controller import load_controller
-    from robustdesign.design import registry
-
-    path = Path(__file__).resolve().parents[1] / "designs" / "controllers" / "mu_C1.json"
-    if not path.exists():
-        pytest.skip("mu_C1.json is not shipped")
-    shipped = load_controller(path)
-    spec = registry.get("mu").defaults()["C1"].spec
-    fresh = mu_synthesis(bench, spec, order=shipped.order, name="mu C1")
-    assert np.allclose(fresh.controller.freqresp([1.0, 100.0, 3000.0]),
-                       shipped.freqresp([1.0, 100.0, 3000.0]), rtol=1e-8)
-
-
-def test_shipped_c2_is_reproduced_by_its_spec(bench):
-    """The registered C2 spec (the D-K iteration from the H-infinity start's scales),
-    designed again at the shipped order: the same controller, whatever BLAS threads."""
-    from pathlib import Path
-
-    from robustdesign.controller import load_controller
-    from robustdesign.design import registry
-
-    path = Path(__file__).resolve().parents[1] / "designs" / "controllers" / "mu_C2.json"
-    if not path.exists():
-        pytest.skip("mu_C2.json is not shipped")
-    shipped = load_controller(path)
-    d = registry.get("mu").defaults()["C2"]
-    fresh = mu_synthesis(bench, d.spec, order=shipped.order, name="mu C2",
-                         initial=d.initial.controller(bench))
-    w = [1.0, 100.0, 3000.0]
-    assert np.allclose(fresh.controller.freqresp(w), shipped.freqresp(w), rtol=1e-8)
+# The shipped pair designed again from its registered specs (the D-K iterations of
+# designs/mu.py): tests/test_reproduction.py, to mu's stated tolerance.
 
 
 def test_searched_factors_keep_the_centres_and_scale_the_half_widths(bench):

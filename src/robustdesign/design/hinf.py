@@ -76,6 +76,7 @@ from ..analysis.family import FamilyMember
 from ..controller import DiscreteController
 from .generalized import GeneralizedPlant
 from .method import Method, target_members
+from .reproduce import Reproducibility
 from .result import (Check, DesignBound, DesignError, DesignResult, Verification,
                      reduction_check, stability_checks)
 from .weights import WeightError, check_weight
@@ -907,4 +908,5 @@ def _box_defaults() -> dict:
 
 METHOD = Method("hinf", "mixed-sensitivity H-infinity (SB10AD in the w-plane), reduced order",
                 HinfDesign, design_hinf, _box_defaults,
-                lambda: replace(_defaults()["C1"], reduce=False))
+                lambda: replace(_defaults()["C1"], reduce=False),
+                Reproducibility(freqresp_rtol=1e-4, cost_rtol=1e-6))

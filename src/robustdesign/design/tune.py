@@ -56,6 +56,7 @@ from ..parallel import Backend, get_backend
 from ..simulate import Run, Simulator
 from ..threads import one_blas_thread
 from .method import Method, target_members
+from .reproduce import Reproducibility
 from .result import Check, DesignBound, DesignResult, Verification, stability_checks
 from .structures import PID, Biquad, Structure, pid_structure
 
@@ -1128,4 +1129,7 @@ def _defaults() -> dict:
 METHOD = Method("tuned", "direct tuning of a PID + biquads on the benchmark cost (CMA-ES)",
                 TunedDesign, design_tuned, _defaults,
                 lambda: TunedDesign("C1", budget=12, sigma=0.15, pid_budget=12, popsize=6,
-                                    backend="serial", workers=1))
+                                    backend="serial", workers=1),
+                Reproducibility(freqresp_rtol=None, cost_rtol=1e-2, chaotic=(
+                    "CMA-ES ranks candidates by V; a last digit that reorders two of them "
+                    "sends the search on another path")))

@@ -21,6 +21,7 @@ from ...analysis.family import PlantFamily
 from ...analysis.uncertainty import UncertaintyBox
 from ...benchmark import load_benchmark
 from ..method import Method, target_members
+from ..reproduce import Reproducibility
 from ..sliding import DEFAULT_WEIGHTS, SlidingDesign, design_sliding, spec_from_log10
 from .fixed_order import FixedOrderResult, fixed_order
 from .region import Region
@@ -100,4 +101,7 @@ def _spec(key: str, iters: int | None = None, radius: float | None = None) -> LM
 
 METHOD = Method("lmi", "fixed-order robust design by dilated LMIs (pole region + H2 bound)",
                 LMIDesign, design_lmi, lambda: {k: _spec(k) for k in ("C1", "C2")},
-                lambda: _spec("C1", iters=1, radius=0.9999))
+                lambda: _spec("C1", iters=1, radius=0.9999),
+                Reproducibility(freqresp_rtol=None, cost_rtol=5e-3, chaotic=(
+                    "the interior-point iterates of each LMI step (cvxpy + Clarabel) move "
+                    "with the BLAS's last digits, and the alternating steps amplify it")))

@@ -433,7 +433,8 @@ def _quick() -> MuDesign:
 
 def _method():
     from ..method import Method
+    from ..reproduce import Reproducibility
 
     return Method("mu", "mu-synthesis by D-K iteration on the box's LFT (real parameters "
                   "as complex blocks), its own hinf-style weights", MuDesign, design_mu,
-                  _defaults, _quick)
+                  _defaults, _quick, Reproducibility(freqresp_rtol=1e-3, cost_rtol=1e-5))

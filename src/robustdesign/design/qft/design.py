@@ -52,6 +52,7 @@ from ...analysis.family import PlantFamily
 from ...analysis.uncertainty import UncertaintyBox
 from ...controller import reference_pid
 from ..method import Method, target_members
+from ..reproduce import Reproducibility
 from .bounds import (ControlEffort, InputDisturbance, RobustStability, Sensitivity,
                      ToolDisturbance, compute_bounds)
 from .loop import LoopController
@@ -421,4 +422,7 @@ def _quick() -> QFTDesign:
 
 
 METHOD = Method("qft", "quantitative feedback theory: templates, bounds, automatic Nichols "
-                "loop shaping", QFTDesign, design_qft, _defaults, _quick)
+                "loop shaping", QFTDesign, design_qft, _defaults, _quick,
+                Reproducibility(freqresp_rtol=None, cost_rtol=1e-2, chaotic=(
+                    "the automatic loop shaping (CMA-ES, then SLSQP) follows another path "
+                    "once a last digit differs, to another loop meeting the same bounds")))

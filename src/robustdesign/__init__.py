@@ -20,7 +20,7 @@ _WHERE = {
     "fractional_delay": "analysis", "margins": "analysis",
     "UncertainParameter": "analysis", "UncertaintyBox": "analysis",
     "robust_stability": "analysis", "plant_member": "analysis", "as_family": "analysis",
-    "PlantError": "analysis",
+    "PlantError": "analysis", "ModelBox": "analysis",
     "Evaluation": "evaluation", "Evaluator": "evaluation", "evaluate": "evaluation",
 }
 

@@ -14,6 +14,9 @@
                        corners, samples, plants and family members of a box
 ``robust``             ``robust_stability`` -> ``RobustStability``: worst radius and margins
                        over a box, robust stability margin bounds (robstab analogue)
+``model_box``          ``ModelBox``: a box of named parameters of the user's plant
+                       (``UncertaintyBox.from_model``)
+``model_robust``       the same search over a ``ModelBox``; ``robust_stability`` takes both
 ``certify``            ``certify_box``, ``certified_margin``: guaranteed lower bound
                        (branch and bound, small-gain test of the sampled loop)
 =====================  ==============================================================
@@ -25,7 +28,9 @@ from .family import FamilyMember, FamilyResponse, PlantFamily
 from .margins import LoopMargins, MarginReport, loop_margins, margins
 from .models import PlantError, as_family, plant_member
 from .uncertainty import UncertainParameter, UncertaintyBox, UncertaintyError
-from .robust import RobustStability, WorstCase, robust_stability
+from .robust import RobustStability, WorstCase
+from .model_box import ModelBox, ModelParameter
+from .model_robust import ModelRobustStability, robust_stability, robust_stability_models
 from .certify import Certificate, certified_margin, certify_box
 
 __all__ = ["closed_loop_matrix", "spectral_radius", "zoh",
@@ -36,4 +41,5 @@ __all__ = ["closed_loop_matrix", "spectral_radius", "zoh",
            "PlantError", "as_family", "plant_member",
            "UncertainParameter", "UncertaintyBox", "UncertaintyError",
            "RobustStability", "WorstCase", "robust_stability",
+           "ModelBox", "ModelParameter", "ModelRobustStability", "robust_stability_models",
            "Certificate", "certified_margin", "certify_box"]

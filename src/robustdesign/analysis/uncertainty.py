@@ -29,7 +29,6 @@ The boxes M1 and M2 come from ``[uncertainty]`` of the definition
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 from typing import Iterable, Mapping, Sequence
 
@@ -37,30 +36,16 @@ import numpy as np
 
 from ..benchmark import Benchmark, load_benchmark
 from ..benchmark.definition import FACTOR_FIELDS
+from ._ranges import (SAMPLING_METHODS, RangeParameter, UncertaintyError, _finite,
+                      box_corners, box_samples)
 from ..plant import Plant
 from .family import FamilyMember, PlantFamily
 
 __all__ = ["UncertaintyError", "UncertainParameter", "UncertaintyBox", "FACTOR_FIELDS",
            "SAMPLING_METHODS"]
 
-#: Sampling methods of :meth:`UncertaintyBox.sample`.
-SAMPLING_METHODS = ("uniform", "lhs", "sobol")
-
-
-class UncertaintyError(ValueError):
-    """An uncertain parameter or box is ill-defined (one line naming the problem)."""
-
-
-def _finite(value, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise UncertaintyError(f"{what} must be a number, got {value!r}")
-    if not math.isfinite(value):
-        raise UncertaintyError(f"{what} must be finite, got {value!r}")
-    return float(value)
-
-
 @dataclass(frozen=True)
-class UncertainParameter:
+class UncertainParameter(RangeParameter):
     """One uncertain factor of the plant: ``name`` in ``[lower, upper]``.
 
     Parameters
@@ -123,40 +108,6 @@ class UncertainParameter:
         if r < 0 or ru < 0:
             raise UncertaintyError(f"half-range of {name} must be >= 0, got {min(r, ru):g}")
         return cls(name, 1.0 - r, 1.0 + ru)
-
-    @property
-    def symmetric(self) -> bool:
-        """``nominal`` is the midpoint of the range."""
-        return math.isclose(self.upper - self.nominal, self.nominal - self.lower,
-                            rel_tol=1e-12, abs_tol=1e-15)
-
-    @property
-    def center(self) -> float:
-        """Midpoint of the range (the LFT's ``c``)."""
-        return 0.5 * (self.lower + self.upper)
-
-    @property
-    def radius(self) -> float:
-        """Half-width of the range (the LFT's ``r``)."""
-        return 0.5 * (self.upper - self.lower)
-
-    def value(self, t):
-        """The factor at normalized coordinate(s) ``t`` (module docstring; array-aware)."""
-        t = np.asarray(t, dtype=float)
-        out = self.nominal + np.where(t >= 0, t * (self.upper - self.nominal),
-                                      t * (self.nominal - self.lower))
-        return float(out) if out.ndim == 0 else out
-
-    def coordinate(self, value):
-        """Inverse of :meth:`value` (array-aware); the nominal maps to 0."""
-        v = np.asarray(value, dtype=float)
-        up, down = self.upper - self.nominal, self.nominal - self.lower
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = np.where(v >= self.nominal,
-                         np.where(up > 0, (v - self.nominal) / np.where(up > 0, up, 1), 0.0),
-                         np.where(down > 0, (v - self.nominal) / np.where(down > 0, down, 1),
-                                  -np.inf))
-        return float(t) if t.ndim == 0 else t
 
     @property
     def max_scale(self) -> float:
@@ -238,6 +189,29 @@ class UncertaintyBox:
         spec = bench.uncertainty[set]
         params = [UncertainParameter.relative(f, r) for f, r in spec.half_ranges.items() if r > 0]
         return cls(params, bench, set)
+
+    @classmethod
+    def from_model(cls, model, ranges, h: float, delay: int = 0, name: str = "box",
+                   fixed=None):
+        """A box of the user's own plant: ``model(**values)`` over named ``ranges``.
+
+        Returns a :class:`~robustdesign.analysis.model_box.ModelBox` (its
+        docstring: the model function, ranges in the parameters' units, ZOH at
+        ``h`` with ``delay`` samples); corners, samples, members and
+        :func:`~robustdesign.analysis.robust_stability` work on it as on this
+        class.
+
+        Examples
+        --------
+        >>> import control
+        >>> box = UncertaintyBox.from_model(lambda k: control.tf([k], [1, 1, 0]),
+        ...                                 {"k": (1.0, 3.0)}, h=0.01)
+        >>> box.corners().tolist(), box.factors([1.0])
+        ([[-1.0], [1.0]], {'k': 3.0})
+        """
+        from .model_box import ModelBox
+
+        return ModelBox(model, ranges, h, delay, name, fixed)
 
     @classmethod
     def from_ranges(cls, ranges: Mapping[str, float | tuple[float, float]],
@@ -377,10 +351,7 @@ class UncertaintyBox:
         >>> UncertaintyBox.from_ranges({"k1": 0.1, "Jm": 0.1}).corners().tolist()
         [[-1.0, -1.0], [-1.0, 1.0], [1.0, -1.0], [1.0, 1.0]]
         """
-        if self.dim > 20:
-            raise UncertaintyError(f"{2 ** self.dim} corners are too many to list")
-        grid = np.array(np.meshgrid(*[[-1.0, 1.0]] * self.dim, indexing="ij"))
-        return grid.reshape(self.dim, -1).T.copy()
+        return box_corners(self.dim)
 
     def sample(self, n: int, seed: int = 0, method: str = "sobol") -> np.ndarray:
         """``n`` seeded points in normalized coordinates, shape ``(n, dim)``.
@@ -404,22 +375,7 @@ class UncertaintyBox:
         >>> pts.shape, bool(np.all(np.abs(pts) <= 1)), bool(np.all(pts == box.sample(64, 1, "lhs")))
         ((64, 12), True, True)
         """
-        from scipy.stats import qmc
-
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-            raise UncertaintyError(f"number of samples must be a positive integer, got {n!r}")
-        if method not in SAMPLING_METHODS:
-            raise UncertaintyError(f"unknown sampling method {method!r}; use one of "
-                                   f"{', '.join(SAMPLING_METHODS)}")
-        if method == "uniform":
-            u = np.random.default_rng(seed).random((int(n), self.dim))
-        elif method == "lhs":
-            u = qmc.LatinHypercube(d=self.dim, seed=seed).random(int(n))
-        else:
-            with warnings.catch_warnings():  # balance warning for n not a power of 2
-                warnings.simplefilter("ignore", UserWarning)
-                u = qmc.Sobol(d=self.dim, scramble=True, seed=seed).random(int(n))
-        return 2.0 * u - 1.0
+        return box_samples(self.dim, n, seed, method)
 
     def scaled(self, k: float) -> "UncertaintyBox":
         """The box grown (``k > 1``) or shrunk about the nominal by ``k`` (robstab's margin).

@@ -1,0 +1,100 @@
+"""Ranges of uncertain parameters: normalized coordinates, corners and samples.
+
+Shared by the benchmark's boxes (:mod:`robustdesign.analysis.uncertainty`)
+and the boxes of the user's plant (:mod:`robustdesign.analysis.model_box`);
+the map from normalized coordinates is stated in the former's docstring.
+"""
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+
+__all__ = ["UncertaintyError", "RangeParameter", "SAMPLING_METHODS", "box_corners",
+           "box_samples"]
+
+#: Sampling methods of :meth:`UncertaintyBox.sample`.
+SAMPLING_METHODS = ("uniform", "lhs", "sobol")
+
+
+class UncertaintyError(ValueError):
+    """An uncertain parameter or box is ill-defined (one line naming the problem)."""
+
+
+def box_corners(dim: int) -> np.ndarray:
+    """All ``2^dim`` vertices of ``[-1, 1]^dim``, shape ``(2^dim, dim)``."""
+    if dim > 20:
+        raise UncertaintyError(f"{2 ** dim} corners are too many to list")
+    grid = np.array(np.meshgrid(*[[-1.0, 1.0]] * dim, indexing="ij"))
+    return grid.reshape(dim, -1).T.copy()
+
+
+def box_samples(dim: int, n: int, seed: int = 0, method: str = "sobol") -> np.ndarray:
+    """``n`` seeded points of ``[-1, 1]^dim`` (:meth:`UncertaintyBox.sample`)."""
+    from scipy.stats import qmc
+
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise UncertaintyError(f"number of samples must be a positive integer, got {n!r}")
+    if method not in SAMPLING_METHODS:
+        raise UncertaintyError(f"unknown sampling method {method!r}; use one of "
+                               f"{', '.join(SAMPLING_METHODS)}")
+    if method == "uniform":
+        u = np.random.default_rng(seed).random((int(n), dim))
+    elif method == "lhs":
+        u = qmc.LatinHypercube(d=dim, seed=seed).random(int(n))
+    else:
+        with warnings.catch_warnings():  # balance warning for n not a power of 2
+            warnings.simplefilter("ignore", UserWarning)
+            u = qmc.Sobol(d=dim, scramble=True, seed=seed).random(int(n))
+    return 2.0 * u - 1.0
+
+
+def _finite(value, what: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise UncertaintyError(f"{what} must be a number, got {value!r}")
+    if not math.isfinite(value):
+        raise UncertaintyError(f"{what} must be finite, got {value!r}")
+    return float(value)
+
+
+class RangeParameter:
+    """The map of a parameter ``[lower, upper]`` about ``nominal`` to ``t`` in ``[-1, 1]``.
+
+    A mixin: the class using it has the attributes ``lower``, ``upper`` and
+    ``nominal``.
+    """
+
+    @property
+    def symmetric(self) -> bool:
+        """``nominal`` is the midpoint of the range."""
+        return math.isclose(self.upper - self.nominal, self.nominal - self.lower,
+                            rel_tol=1e-12, abs_tol=1e-15)
+
+    @property
+    def center(self) -> float:
+        """Midpoint of the range (the LFT's ``c``)."""
+        return 0.5 * (self.lower + self.upper)
+
+    @property
+    def radius(self) -> float:
+        """Half-width of the range (the LFT's ``r``)."""
+        return 0.5 * (self.upper - self.lower)
+
+    def value(self, t):
+        """The factor at normalized coordinate(s) ``t`` (module docstring; array-aware)."""
+        t = np.asarray(t, dtype=float)
+        out = self.nominal + np.where(t >= 0, t * (self.upper - self.nominal),
+                                      t * (self.nominal - self.lower))
+        return float(out) if out.ndim == 0 else out
+
+    def coordinate(self, value):
+        """Inverse of :meth:`value` (array-aware); the nominal maps to 0."""
+        v = np.asarray(value, dtype=float)
+        up, down = self.upper - self.nominal, self.nominal - self.lower
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(v >= self.nominal,
+                         np.where(up > 0, (v - self.nominal) / np.where(up > 0, up, 1), 0.0),
+                         np.where(down > 0, (v - self.nominal) / np.where(down > 0, down, 1),
+                                  -np.inf))
+        return float(t) if t.ndim == 0 else t

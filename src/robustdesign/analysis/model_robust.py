@@ -1,0 +1,342 @@
+"""Worst-case robust stability of a sampled loop over a box of the user's plant.
+
+The search of :mod:`robustdesign.analysis.robust` for a
+:class:`~robustdesign.analysis.model_box.ModelBox`:
+
+1. the nominal point, every corner (when ``2^n <= max_corners``) and a seeded
+   space-filling sample;
+2. at each point, the spectral radius of the closed-loop matrix of every
+   model the function returns (``analysis.discrete.closed_loop_matrix``:
+   ZOH plant, measurement delay states, controller), and on a frequency grid
+   the disk, gain and delay margins (:func:`robust.grid_margins`);
+3. local maximization of the radius (L-BFGS-B on the normalized
+   coordinates) from the ``starts`` worst points;
+4. the worst radius confirmed by python-control's closed loop
+   (``control.feedback`` of the sampled member and the controller: an
+   independent path), the worst margins recomputed by
+   :func:`~robustdesign.analysis.margins.loop_margins` with its pole checks.
+
+Robust stability margin ``k`` (robstab's sense, the box scaled about its
+nominal): the upper bound is the smallest scale of a destabilizing point
+found (bisection along the ray from the nominal; without one in the box, the
+same points scaled by ``k_search``); no lower bound is certified for a model
+of the user's (``margin_lower`` is None).  A found instability is certain; a
+search that finds none proves nothing.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..controller import DiscreteController
+from ._response import ss_response
+from .discrete import closed_loop_matrix, delay_line
+from .model_box import ModelBox
+from .robust import QUANTITIES, RadiusMap, RobustStability, WorstCase, grid_margins
+from .uncertainty import UncertaintyError
+
+__all__ = ["ModelRobustStability", "robust_stability_models", "robust_stability"]
+
+
+class ModelRobustStability(RobustStability):
+    """:class:`RobustStability` over a :class:`ModelBox` (no gear slope column)."""
+
+    def table(self) -> str:
+        """The worst case per quantity (units in brackets), then the margin bounds."""
+        lines = [f"robust stability of {self.controller!r} over box {self.box!r} "
+                 f"({self.evaluations} points, {self.seconds:.1f} s)",
+                 f"{'quantity':<34} {'worst':>10} {'w rad/s':>9} {'confirmed':>9}  where"]
+        for q, (text, unit, _) in QUANTITIES.items():
+            label = text + (f" ({unit})" if unit else "")
+            if q not in self.worst:
+                lines.append(f"{label:<34} {'-':>10}")
+                continue
+            w = self.worst[q]
+            v = 1e3 * w.value if q == "delay" else w.value
+            where = " ".join(f"{k}={x:.4g}" for k, x in w.factors.items())
+            lines.append(f"{label:<34} {(f'{v:.6f}' if q == 'radius' else f'{v:.4g}'):>10} "
+                         f"{w.omega:9.1f} {'yes' if w.confirmed else 'NO':>9}  {where}")
+        up = (f"none found up to x{self.searched_scale:.3g}" if self.margin_upper is None
+              else f"{self.margin_upper:.4g}")
+        lines.append(f"verdict: {'no unstable point found' if self.stable else 'UNSTABLE inside the box'}")
+        lines.append(f"stability margin k (box scaled about nominal): lower not certified "
+                     f"for a model of your own, upper {up}")
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict:
+        """JSON-ready summary (:meth:`RobustStability.to_dict`; no gear slope, NaN -> None)."""
+        def clean(x):
+            if isinstance(x, dict):
+                return {k: clean(v) for k, v in x.items() if k not in ("k1", "segment")}
+            return None if isinstance(x, float) and not math.isfinite(x) else x
+        return clean(super().to_dict())
+
+    def radius_map(self, n: int = 41, names: tuple[str, str] | None = None) -> RadiusMap:
+        """Radius over two parameters (the two most influential), the others at the worst."""
+        box, w = self._box, self.worst["radius"]
+        if names is None:
+            order = sorted(self.influence, key=lambda k: -abs(self.influence[k]))
+            names = tuple(order[:2]) if len(order) >= 2 else (order[0], order[0])
+        ix, iy = box.names.index(names[0]), box.names.index(names[1])
+        g = np.linspace(-1, 1, n)
+        X, Y = np.meshgrid(g, g)
+        pts = np.repeat(w.point[None, :], n * n, axis=0)
+        pts[:, ix], pts[:, iy] = X.ravel(), Y.ravel()
+        r = _radii(self._ctrl, box, pts)[:, w.segment]
+        return RadiusMap(self.controller, self.box, names[0], names[1], box[names[0]].value(g),
+                         box[names[1]].value(g), r.reshape(n, n), w.segment,
+                         w.factors[names[0]], w.factors[names[1]])
+
+
+def _radius_of(ctrl, box, sampled) -> np.ndarray:
+    return np.array([np.abs(np.linalg.eigvals(closed_loop_matrix(Ad, Bd, C, ctrl, 1.0,
+                                                                  box.delay))).max()
+                     for Ad, Bd, C in sampled])
+
+
+def _radii(ctrl, box: ModelBox, pts) -> np.ndarray:
+    """Spectral radius ``(P, S)``: each point, each model; inf where the model fails."""
+    rows = []
+    for p in pts:
+        try:
+            rows.append(_radius_of(ctrl, box, box.sampled(p)))
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError):
+            rows.append(None)        # a scaled point the model function refuses
+    width = max((len(r) for r in rows if r is not None), default=1)
+    return np.array([np.full(width, np.nan) if r is None else r for r in rows])
+
+
+def _grid(ctrl, box, pts, omega) -> dict[str, np.ndarray]:
+    """Grid margins ``(P, S)`` per quantity (NaN where unstable or refused)."""
+    z = np.exp(1j * omega * box.h)
+    c = ss_response(ctrl.A, ctrl.B, ctrl.C, ctrl.D, z)[:, 0, 0] if ctrl.order else \
+        np.full(z.shape, ctrl.D[0, 0], dtype=complex)
+    out = {q: [] for q in QUANTITIES if q != "radius"}
+    for p in pts:
+        rows = {q: [] for q in out}
+        for Ad, Bd, C in box.sampled(p):
+            A, cd = delay_line(Ad, C, box.delay)
+            B = np.zeros((A.shape[0], 1))
+            B[:Ad.shape[0]] = Bd
+            L = c * ss_response(A, B, cd, np.zeros((1, 1)), z)[:, 0, 0]
+            g = grid_margins(L[None, :], omega)
+            stable = _radius_of(ctrl, box, [(Ad, Bd, C)])[0] < 1
+            for q in out:
+                rows[q].append(float(g[q][0]) if stable else np.nan)
+        for q in out:
+            out[q].append(rows[q])
+    return {q: np.array(v) for q, v in out.items()}
+
+
+def _confirm_radius(ctrl, box, point, seg) -> WorstCase:
+    """The worst radius by python-control's closed loop (an independent path)."""
+    import control
+
+    member = box.members(point)[seg]
+    G = member.discrete[0, 0]
+    K = control.ss(ctrl.A, ctrl.B, ctrl.C, ctrl.D, ctrl.dt)
+    poles = np.asarray(control.poles(control.feedback(K * G, 1)), dtype=complex)
+    fast = float(_radius_of(ctrl, box, [box.sampled(point)[seg]])[0])
+    j = int(np.argmax(np.abs(poles) + 1e-12 * (poles.imag >= 0)))
+    pole = poles[j] if poles[j].imag >= 0 else np.conj(poles[j])
+    r = float(np.abs(poles).max())
+    return WorstCase("radius", r, np.array(point, float), box.factors(point), int(seg),
+                     math.nan, complex(pole), float(abs(np.angle(pole)) / box.h),
+                     abs(r - fast) < 1e-6)
+
+
+_FIELDS = {"disk": ("disk_alpha", "disk_omega", None),
+           "gain_upper": ("gm_upper", "gm_upper_omega", "gm_upper"),
+           "gain_lower": ("gm_lower", "gm_lower_omega", "gm_lower"),
+           "delay": ("dm", "dm_omega", "delay")}
+
+
+def _worst_margins(ctrl, box, pts, g, starts: int) -> dict:
+    """The screened worst points per margin, recomputed by ``loop_margins``."""
+    from .margins import loop_margins
+
+    out = {}
+    for q, (value_f, omega_f, check) in _FIELDS.items():
+        larger_worse = QUANTITIES[q][2]
+        v = np.where(np.isfinite(g[q]), g[q], -np.inf if larger_worse else np.inf)
+        order = np.argsort(-v if larger_worse else v, axis=None, kind="stable")[:starts]
+        best = None
+        for flat in order:
+            i, s = np.unravel_index(flat, v.shape)
+            if not np.isfinite(v[i, s]):
+                continue
+            lm = loop_margins(ctrl, box.members(pts[i])[s])
+            val = getattr(lm, value_f)
+            if lm.stable and math.isfinite(val) and (
+                    best is None or (val > best[0] if larger_worse else val < best[0])):
+                best = (val, i, s, lm)
+        if best is not None:
+            val, i, s, lm = best
+            ok = lm.verified if check is None else lm.checks.get(check, True)
+            out[q] = WorstCase(q, float(val), pts[i].copy(), box.factors(pts[i]), int(s),
+                               math.nan, complex(0), float(getattr(lm, omega_f)), bool(ok))
+    return out
+
+
+def _local_max(ctrl, box, x0, seg, maxiter, bound=1.0):
+    """L-BFGS-B maximization of one model's radius over ``[-bound, bound]^n``."""
+    import scipy.optimize
+
+    def f(t):
+        r = _radii(ctrl, box, t[None, :])[0, seg]
+        return -r if np.isfinite(r) else 0.0
+    res = scipy.optimize.minimize(f, np.clip(x0, -bound, bound), method="L-BFGS-B",
+                                  bounds=[(-bound, bound)] * len(x0),
+                                  options={"maxiter": maxiter, "eps": 1e-7})
+    return res.x, -float(res.fun)
+
+
+def _ray_scale(ctrl, box, point, iters=30) -> float:
+    """Smallest ``s`` in (0, 1] with radius ``>= 1`` at ``s * point`` (bisection)."""
+    lo, hi = 0.0, 1.0
+    for _ in range(iters):
+        mid = 0.5 * (lo + hi)
+        r = _radii(ctrl, box, (mid * np.asarray(point))[None, :])[0]
+        if np.nanmax(r) >= 1:
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+def _scale_of(ctrl, box, points) -> float:
+    """Smallest box scale of a destabilizing point on the rays of ``points``."""
+    return min(_ray_scale(ctrl, box, p) * float(np.abs(p).max()) for p in points)
+
+
+def _upper_margin(ctrl, box, pts, unstable, starts, maxiter, rounds=3):
+    """Destabilizing bound on the margin and the points evaluated for it.
+
+    Ray bisection from the ``starts`` unstable points nearest the nominal;
+    then, repeatedly, the searched points scaled to just inside the bound
+    and a local maximization there: any unstable one found lowers it.
+    """
+    if not unstable:
+        return None, 0
+    upper = _scale_of(ctrl, box, sorted(unstable, key=lambda p: float(np.abs(p).max()))[:starts])
+    n = 0
+    for _ in range(rounds):
+        inner = pts * upper * (1 - 1e-6)
+        rr = np.nan_to_num(_radii(ctrl, box, inner), nan=0.0).max(axis=1)
+        n += len(inner)
+        i = int(np.argmax(rr))
+        x, v = _local_max(ctrl, box, inner[i], int(np.argmax(_radii(ctrl, box, inner[i:i + 1])[0])),
+                          maxiter, upper * (1 - 1e-6))
+        bad = [inner[j] for j in np.argsort(-rr, kind="stable")[:starts] if rr[j] >= 1]
+        bad += [x] if v >= 1 else []
+        if not bad:
+            break
+        upper = min(upper, _scale_of(ctrl, box, bad))
+    return upper, n
+
+
+def _check(ctrl, box, samples):
+    if not isinstance(ctrl, DiscreteController):
+        raise TypeError(f"robust stability needs a DiscreteController, got "
+                        f"{type(ctrl).__name__}")
+    if abs(ctrl.dt - box.h) > 1e-12 * box.h:
+        raise UncertaintyError(f"the controller samples at dt = {ctrl.dt:g} s, the box's "
+                               f"models at h = {box.h:g} s; build the box with h=ctrl.dt")
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 0:
+        raise UncertaintyError(f"samples must be an integer >= 0, got {samples!r}")
+
+
+def robust_stability_models(ctrl: DiscreteController, box: ModelBox, samples: int = 256,
+                            seed: int = 0, method: str = "sobol", starts: int = 3,
+                            maxiter: int = 30, max_corners: int = 4096, margins: bool = True,
+                            k_search: float = 4.0, n_omega: int = 400, **ignored
+                            ) -> ModelRobustStability:
+    """Worst-case stability and margins of ``ctrl`` over a :class:`ModelBox` (module doc).
+
+    Parameters as :func:`robustdesign.analysis.robust.robust_stability`
+    (``certify`` and its budgets are accepted and ignored: nothing is
+    certified for a model of the user's); ``k_search`` is the scale searched
+    for the margin's upper bound when the box itself holds no unstable point,
+    ``n_omega`` the points of the margins' log grid (0.01 rad/s to ``pi/h``).
+
+    Returns
+    -------
+    ModelRobustStability
+
+    Examples
+    --------
+    An integrator ``k / s`` under proportional control with one sample of
+    delay: ``z^2 - z + g`` with ``g = k h Kp`` is unstable from ``g = 1``, so
+    for ``k`` in ``[50, 150]`` about 80 (``h Kp = 0.01``) from ``k = 100``,
+    the box scaled by ``(100 - 80) / (150 - 80) = 2/7``:
+
+    >>> import control
+    >>> box = ModelBox(lambda k: control.tf([k], [1, 0]), {"k": (50.0, 80.0, 150.0)},
+    ...                h=0.01, delay=1)
+    >>> P = DiscreteController.from_tf([1.0], [1.0], 0.01, "P")
+    >>> res = robust_stability_models(P, box, samples=8, margins=False)
+    >>> res.stable, round(res.margin_upper, 6), res.worst["radius"].confirmed
+    (False, 0.285714, True)
+    """
+    t0 = time.perf_counter()
+    _check(ctrl, box, samples)
+    pts = [np.zeros((1, box.dim))]
+    if 2 ** box.dim <= max_corners:
+        pts.append(box.corners())
+    if samples:
+        pts.append(box.sample(int(samples), seed, method))
+    pts = np.concatenate(pts)
+    r = _radii(ctrl, box, pts)
+    evaluations = len(pts)
+    flat = np.where(np.isfinite(r), r, -np.inf)
+    best = None
+    for i in np.argsort(-flat.max(axis=1), kind="stable")[:starts]:
+        s = int(np.argmax(flat[i]))
+        x, v = _local_max(ctrl, box, pts[i], s, maxiter)
+        cand = (v, x, s) if v >= flat[i, s] else (flat[i, s], pts[i], s)
+        if best is None or cand[0] > best[0]:
+            best = cand
+    worst = {"radius": _confirm_radius(ctrl, box, best[1], best[2])}
+    if margins:
+        omega = np.logspace(-2, math.log10(math.pi / box.h), n_omega)
+        worst.update(_worst_margins(ctrl, box, pts, _grid(ctrl, box, pts, omega), starts))
+    unstable = [pts[i] for i in np.flatnonzero(flat.max(axis=1) >= 1)]
+    if worst["radius"].value >= 1:
+        unstable.append(best[1])
+    stable = bool(worst["radius"].value < 1 and not unstable)
+    if not unstable:           # the worst points, scaled: the likeliest to destabilize
+        far = pts[np.argsort(-flat.max(axis=1), kind="stable")[:64]] * k_search
+        rf = _radii(ctrl, box, far)
+        evaluations += len(far)
+        unstable = [far[i] for i in np.flatnonzero(np.nan_to_num(rf, nan=0).max(axis=1) >= 1)]
+    upper, n = _upper_margin(ctrl, box, pts, unstable, starts, maxiter)
+    evaluations += n
+    w = worst["radius"]
+    influence = {}
+    if len(pts) > box.dim + 1:
+        X = np.column_stack([np.ones(len(pts)), pts])
+        y = np.nan_to_num(r[:, w.segment], nan=0.0)
+        coef, *_ = np.linalg.lstsq(X, y, rcond=None)
+        influence = {n: float(c) for n, c in zip(box.names, coef[1:])}
+    res = ModelRobustStability(ctrl.name, box.name, stable, worst,
+                               None, upper, w.omega, k_search, evaluations,
+                               time.perf_counter() - t0, None, influence, None, (pts, r))
+    object.__setattr__(res, "_box", box)
+    object.__setattr__(res, "_ctrl", ctrl)
+    return res
+
+
+def robust_stability(ctrl, box, *args, **kwargs):
+    """:func:`robust_stability_models` for a :class:`ModelBox`, else the benchmark's search.
+
+    The benchmark's boxes go to :func:`robustdesign.analysis.robust.robust_stability`
+    (its docstring: parameters, certified lower bound); a box of the user's
+    plant (:meth:`UncertaintyBox.from_model`) to :func:`robust_stability_models`.
+    """
+    if isinstance(box, ModelBox):
+        return robust_stability_models(ctrl, box, *args, **kwargs)
+    from . import robust
+
+    return robust.robust_stability(ctrl, box, *args, **kwargs)

@@ -1,0 +1,136 @@
+"""A box of the user's own plant (issue 16): ``UncertaintyBox.from_model`` and
+``robust_stability`` on it, against a dense grid of closed-loop poles computed by
+python-control (c2d, feedback, poles), on a two-mass servo with uncertain stiffness
+and damping, and against the hand value of an integrator under proportional control.
+"""
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+
+import robustdesign as rd
+from robustdesign.analysis import ModelBox, UncertaintyBox, UncertaintyError, robust_stability
+
+H = 1e-3
+J1, J2 = 1e-3, 2e-3
+
+
+def servo(k, c):
+    """Two inertias, spring k (Nm/rad) and damper c (Nms/rad); motor angle per motor torque.
+
+    States [theta1, theta2, omega1, omega2]: J1 w1' = u - k (t1 - t2) - c (w1 - w2),
+    J2 w2' = k (t1 - t2) + c (w1 - w2).
+    """
+    A = [[0, 0, 1, 0], [0, 0, 0, 1], [-k / J1, k / J1, -c / J1, c / J1],
+         [k / J2, -k / J2, c / J2, -c / J2]]
+    return (A, [[0], [0], [1 / J1], [0]], [[1, 0, 0, 0]], [[0]])
+
+
+def lead(gain=1.0):
+    s = control.tf("s")
+    c = rd.DiscreteController.from_control(
+        control.c2d(0.89 * (1 + s / 10) / (1 + s / 100), H, "tustin"), f"lead x{gain:g}")
+    return rd.DiscreteController(c.A, c.B, gain * c.C, gain * c.D, H, c.name)
+
+
+def grid_radius(ctrl, ks, cs):
+    """Closed-loop pole modulus on a grid by python-control: ZOH plant, one-sample delay."""
+    K = control.ss(ctrl.A, ctrl.B, ctrl.C, ctrl.D, H)
+    z1 = control.tf([1], [1, 0], H)
+    out = np.empty((len(ks), len(cs)))
+    for i, k in enumerate(ks):
+        for j, c in enumerate(cs):
+            G = control.c2d(control.ss(*servo(k, c)), H, "zoh") * z1
+            out[i, j] = np.abs(control.poles(control.feedback(K * G, 1))).max()
+    return out
+
+
+@pytest.fixture(scope="module")
+def box():
+    return UncertaintyBox.from_model(servo, {"k": (40.0, 60.0), "c": (0.005, 0.02)}, h=H,
+                                     delay=1, name="servo")
+
+
+def _scaled_grid(ctrl, box, scale, n=41):
+    ks = 50 + scale * 10 * np.linspace(-1, 1, n)
+    cs = 0.0125 + scale * 0.0075 * np.linspace(-1, 1, n)
+    return grid_radius(ctrl, ks, cs)
+
+
+@pytest.mark.parametrize("gain, stable", [(1.0, True), (3.5, False)])
+def test_robust_stability_over_the_servo_box_matches_a_dense_grid(box, gain, stable):
+    ctrl = lead(gain)
+    ks, cs = np.linspace(40, 60, 41), np.linspace(0.005, 0.02, 41)
+    ref = grid_radius(ctrl, ks, cs)
+    res = robust_stability(ctrl, box, samples=64, seed=1)
+    w = res.worst["radius"]
+    assert res.stable is stable and bool(ref.max() < 1) is stable
+    assert w.confirmed and w.value == pytest.approx(ref.max(), abs=1e-6)
+    i, j = np.unravel_index(np.argmax(ref), ref.shape)
+    assert w.factors == pytest.approx({"k": ks[i], "c": cs[j]}, rel=1e-3)
+    # the destabilizing scale: a 41 x 41 grid of the box scaled 2 % below it is stable,
+    # one scaled 2 % above it is not
+    k = res.margin_upper
+    assert k is not None and (k < 1) is not stable
+    assert _scaled_grid(ctrl, box, 0.98 * k).max() < 1 < _scaled_grid(ctrl, box, 1.02 * k).max()
+    assert res.margin_lower is None and "not certified" in res.table()
+
+
+def test_margins_over_the_servo_box_are_those_of_its_worst_member(box):
+    """The worst disk / gain / delay margins found are loop_margins' at a box point, and
+    no grid corner has a smaller upper gain margin (python-control's response)."""
+    ctrl = lead()
+    res = robust_stability(ctrl, box, samples=32)
+    gm = res.worst["gain_upper"]
+    corner = box.coordinates({"k": 60.0, "c": 0.005})
+    lm = rd.margins(ctrl, box.members(corner)[0]).members[0]
+    assert gm.value <= lm.gm_upper * (1 + 1e-9) and gm.confirmed
+    member = box.members(gm.point)[0]
+    assert rd.margins(ctrl, member).members[0].gm_upper == pytest.approx(gm.value, rel=1e-9)
+    import json
+    json.dumps(res.to_dict(), allow_nan=False)        # JSON-ready: no NaN
+
+
+def test_integrator_box_margin_by_hand():
+    """``k / s``, ``u = -y`` one sample late: ``z^2 - z + k h``, unstable from ``k h = 1``;
+    k in [50, 150] about 80 at h = 0.01 is unstable from k = 100, scale 20 / 70."""
+    box = UncertaintyBox.from_model(lambda k: control.tf([k], [1, 0]),
+                                    {"k": (50.0, 80.0, 150.0)}, h=0.01, delay=1)
+    P = rd.DiscreteController.from_tf([1.0], [1.0], 0.01, "P")
+    res = robust_stability(P, box, samples=16)
+    assert not res.stable and res.margin_upper == pytest.approx(2 / 7, abs=1e-7)
+    ok = rd.DiscreteController.from_tf([0.5], [1.0], 0.01, "P/2")     # k h Kp <= 0.75
+    res = robust_stability(ok, box, samples=16)
+    assert res.stable and res.margin_upper == pytest.approx((200 - 80) / 70, abs=1e-6)
+
+
+def test_the_box_works_as_the_benchmark_boxes(box):
+    assert isinstance(box, ModelBox) and box.names == ("k", "c") and box.dim == 2
+    assert box.corners().tolist() == [[-1, -1], [-1, 1], [1, -1], [1, 1]]
+    pts = box.sample(8, seed=3)
+    assert np.array_equal(pts, box.sample(8, seed=3)) and np.all(np.abs(pts) <= 1)
+    assert box.factors([1.0, -1.0]) == {"k": 60.0, "c": 0.005}
+    assert box.coordinates({"k": 45.0}) == pytest.approx([-0.5, 0.0])
+    m = box.members([0.0, 0.0])[0]
+    assert m.name == "servo k=50 c=0.0125" and m.delay == 1 and m.h == H
+    assert box.scaled(2.0)["k"].upper == 70.0
+    assert len(box.family(box.corners())) == 4
+
+
+@pytest.mark.parametrize("ranges, words", [
+    ({"k": (60.0, 40.0)}, "empty or inverted"),
+    ({"k": (40.0, 70.0, 60.0)}, "lies outside its range"),
+    ({"k": "wide"}, "must be (lower, upper)"),
+    ({}, "at least one uncertain parameter"),
+    ({"k": (40.0, 60.0), "x": (0.0, 1.0)}, "failed"),
+])
+def test_bad_boxes_are_refused_with_the_reason(ranges, words):
+    with pytest.raises(UncertaintyError, match=words.replace("(", r"\(").replace(")", r"\)")):
+        UncertaintyBox.from_model(lambda k, c=0.01: servo(k, c), ranges, h=H)
+
+
+def test_a_model_that_is_not_a_plant_is_named():
+    with pytest.raises(UncertaintyError, match="the model at the nominal .k=50.: cannot use "
+                                               "a str as a plant"):
+        UncertaintyBox.from_model(lambda k: "plant", {"k": (40.0, 60.0)}, h=H)

@@ -64,13 +64,15 @@ def test_every_method_states_its_tolerance(name):
     assert tol.freqresp_rtol is not None or tol.chaotic
 
 
-def test_a_nudged_coefficient_fails_the_comparison(redesigned_sliding, evaluator,
-                                                   benchmark_family):
-    """The shipped sliding C2 with one coefficient moved by 1e-3: not reproduced."""
-    shipped = shipped_pair("sliding")
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.redesigns(n))
+                                  for n in IN_SUITE])
+def test_a_nudged_coefficient_fails_the_comparison(name, request, evaluator, benchmark_family):
+    """The shipped C2 with one coefficient moved by 1e-3 relative: not reproduced."""
+    fresh = request.getfixturevalue(f"redesigned_{name}")
+    shipped = shipped_pair(name)
     moved = {"C1": shipped["C1"], "C2": _nudged(shipped["C2"], 1e-3)}
-    tol = registry.get("sliding").reproducibility
-    rep = compare_pair("sliding", redesigned_sliding, moved, tol, benchmark_family, evaluator)
+    tol = registry.get(name).reproducibility
+    rep = compare_pair(name, fresh, moved, tol, benchmark_family, evaluator)
     assert not rep.ok and any("C2: frequency response" in f for f in rep.failures), rep.table()
     assert not any(f.startswith("C1") for f in rep.failures)
 

@@ -909,4 +909,4 @@ def _box_defaults() -> dict:
 METHOD = Method("hinf", "mixed-sensitivity H-infinity (SB10AD in the w-plane), reduced order",
                 HinfDesign, design_hinf, _box_defaults,
                 lambda: replace(_defaults()["C1"], reduce=False),
-                Reproducibility(freqresp_rtol=1e-4, cost_rtol=1e-6))
+                Reproducibility(freqresp_rtol=1e-4))

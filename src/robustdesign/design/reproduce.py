@@ -57,13 +57,16 @@ class Reproducibility:
         method is iterative and chaotic in its last digits (``chaotic`` says
         why), so that only the promises are compared.
     cost_rtol : float
-        Largest relative difference of the pair's cost V.
+        Largest relative difference of the pair's cost V.  V moves in steps:
+        a settling time is counted in samples, and one sample more in one of
+        the twelve settling terms moves V by about 1e-5 of itself, so the
+        default 1e-4 allows a few such steps and nothing more.
     chaotic : str
         Why the controllers themselves are not compared (empty when they are).
     """
 
     freqresp_rtol: float | None = 1e-6
-    cost_rtol: float = 1e-6
+    cost_rtol: float = 1e-4
     chaotic: str = ""
 
     def __post_init__(self):

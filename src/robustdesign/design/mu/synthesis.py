@@ -437,4 +437,4 @@ def _method():
 
     return Method("mu", "mu-synthesis by D-K iteration on the box's LFT (real parameters "
                   "as complex blocks), its own hinf-style weights", MuDesign, design_mu,
-                  _defaults, _quick, Reproducibility(freqresp_rtol=1e-3, cost_rtol=1e-5))
+                  _defaults, _quick, Reproducibility(freqresp_rtol=1e-3))

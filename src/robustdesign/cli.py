@@ -169,7 +169,7 @@ def _robust(args) -> int:
     from .robust_cli import run_robust
 
     _check_controller_file(args.controller)
-    return run_robust(args, _controller, _Progress)
+    return run_robust(args, _controller)
 
 
 def _whole(text: str) -> int:
@@ -188,10 +188,22 @@ BOX_SAMPLES = 256
 
 
 def _report(args) -> int:
+    from .progress import ProgressLine
     from .report import build_report
+    from .report.cache import BoxCache
+
+    line = ProgressLine.for_command(args.progress, args.quiet)
+    stage = [None]
 
     def progress(name: str, done: int, total: int) -> None:
-        print(f"[{done}/{total}] evaluated {printable(name)}", file=sys.stderr, flush=True)
+        what = "box analyses" if " over box " in name else "evaluations"
+        if what != stage[0]:            # the time left of each stage, from its own pace
+            stage[0] = what
+            line.restart()
+        line.update(f"{what} [{done}/{total}] {printable(name)}", done / total)
+
+    def notice(text: str) -> None:
+        line.note(f"robustdesign: warning: {text}")
 
     import time
 
@@ -207,12 +219,18 @@ def _report(args) -> int:
         raise _Failure(f"--designs {designs}: no <name>_C1.json / <name>_C2.json in "
                        f"{designs.resolve()}; the report compares designs with the "
                        "reference PID, so it needs at least one")
-    print(f"designs: {designs.resolve()}", file=sys.stderr, flush=True)
+    if not args.quiet:
+        print(f"designs: {designs.resolve()}", file=sys.stderr, flush=True)
     bench = load_benchmark(args.definition)
     from .report.robustness import BoxSettings
 
     robust = None if args.box_samples == 0 else BoxSettings(samples=args.box_samples)
-    index = build_report(args.out, designs, bench, progress, robust)
+    cache = None if args.no_cache else BoxCache(notice=notice)
+    try:
+        index = build_report(args.out, designs, bench, progress, robust, cache,
+                             workers=os.cpu_count() or 1)
+    finally:
+        line.close()
     import json
 
     skipped = json.loads((index.parent / "results.json").read_text())["skipped"]
@@ -231,25 +249,37 @@ def _design(args) -> int:
     from .design.result import DesignError
     from .evaluation import Evaluator
 
-    def progress(text: str) -> None:
-        print(text, file=sys.stderr, flush=True)
+    from .progress import ProgressLine
 
+    line = ProgressLine.for_command(args.progress, args.quiet)
     t0 = time.perf_counter()
     method = registry.get(args.method)
+    c2_started = [False]
+
+    def progress(text: str) -> None:
+        first = text.splitlines()[0] if text else ""
+        if line.enabled:     # C1 then C2: half the work is done when C2 starts
+            c2_started[0] = c2_started[0] or first.startswith(f"{method.name} C2:")
+            line.update(f"[{1 + c2_started[0]}/2] {first}", 0.5 if c2_started[0] else 0.0)
+        elif not args.quiet:
+            print(text, file=sys.stderr, flush=True)
+
     _check_out(Path(args.out), method.name, args.force)
     bench = load_benchmark(args.definition)
     try:
         specs = registry.load_specs(method, args.spec) if args.spec else None
     except ValueError as exc:
         raise _Failure(str(exc)) from None
-    try:
-        results = registry.design_pair(method.name, specs, bench, progress=progress)
-    except (DesignError, SolverError) as exc:
-        raise _Failure(f"design {method.name}: {exc}") from None
-    paths = registry.save_pair(method.name, results, args.out)
     from .analysis.family import PlantFamily
 
     family = PlantFamily.from_benchmark(bench)
+    try:
+        results = registry.design_pair(method.name, specs, bench, family, progress=progress,
+                                       verify=False)
+    except (DesignError, SolverError) as exc:
+        raise _Failure(f"design {method.name}: {exc}") from None
+    finally:
+        line.close()
     failed = []
     for key, res in results.items():
         print(res.table(), "\n")
@@ -257,15 +287,16 @@ def _design(args) -> int:
         print(check.table(), "\n")
         if not check.ok:
             failed.append(key)
+    if failed:        # nothing is written: a design its own check rejects is no result
+        raise _Failure(f"design {method.name}: verify() fails for {', '.join(failed)} (see the "
+                       f"verification tables above); nothing written to {args.out}")
+    paths = registry.save_pair(method.name, results, args.out)
     ev = Evaluator(bench, keep_signals=False).evaluate(results["C1"].controller,
                                                        results["C2"].controller)
     print(ev.table())
     for path in paths:
         print(f"wrote {path}")
     print(f"design time {time.perf_counter() - t0:.1f} s")
-    if failed:
-        raise ValueError(f"{method.name}: verify() fails for {', '.join(failed)} "
-                         f"(see the verification tables above)")
     return 0 if ev.met else 1
 
 
@@ -326,6 +357,14 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     rep.add_argument("--box-samples", type=_whole, default=BOX_SAMPLES, metavar="N",
                      help="Sobol' points of the search over the uncertainty boxes per design "
                           f"and box (default: {BOX_SAMPLES}; 0 leaves the section out)")
+    rep.add_argument("--no-cache", action="store_true",
+                     help="recompute every box analysis (default: read back the unchanged "
+                          "ones from $ROBUSTDESIGN_REPORT_CACHE or ~/.cache/robustdesign/report)")
+    rep.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                     help="show a progress line with the time left on stderr (default: when "
+                          "it is a terminal)")
+    rep.add_argument("--quiet", action="store_true",
+                     help="no progress line and no 'designs:' line on stderr")
     rep.set_defaults(func=_report)
     methods = argv is None or (bool(argv) and argv[0] == "design")
     if methods:
@@ -346,6 +385,10 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     des.add_argument("--spec", help="a Python file defining SPECS = {'C1': spec, 'C2': spec} "
                      "(default: the method's shipped specs)")
     des.add_argument("--definition", help="a benchmark.toml (default: the shipped one)")
+    des.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                     help="a progress line with the time left on stderr (default: at a "
+                          "terminal; elsewhere the steps are printed as lines)")
+    des.add_argument("--quiet", action="store_true", help="no progress on stderr")
     des.set_defaults(func=_design)
     return parser
 

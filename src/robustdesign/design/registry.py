@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Callable
 
 from .method import TARGETS, Method
-from .result import DesignResult
+from .result import DesignError, DesignResult
 
 __all__ = ["MODULES", "METHODS", "get", "names", "design_pair", "load_specs", "save_pair"]
 
@@ -99,8 +99,62 @@ def load_specs(method: Method, path) -> dict:
     return {**method.defaults(), **specs}
 
 
+#: Methods that design on the benchmark's own model whatever the family, and why.
+BENCHMARK_ONLY = {"mu": "mu-synthesis builds the benchmark's four-mass LFT (its twelve "
+                        "factors), not a family's models",
+                  "tuned": "direct tuning optimizes the benchmark's cost V on its nonlinear "
+                           "models, not a family's"}
+
+
+def spec_members(spec) -> list[tuple[str, str, tuple]]:
+    """The family members and models a spec names: ``(field, kind, names)``.
+
+    Fields called ``member`` (one member's name) and ``models`` (model
+    names), also inside nested specs (an LMI spec's ``start``).
+
+    Examples
+    --------
+    >>> [(f, k) for f, k, _ in spec_members(get("lmi").defaults()["C1"])]
+    [('start.member', 'member'), ('models', 'model')]
+    """
+    import dataclasses
+
+    out = []
+    if not dataclasses.is_dataclass(spec):
+        return out
+    for f in dataclasses.fields(spec):
+        v = getattr(spec, f.name)
+        if f.name == "member" and isinstance(v, str) and v:
+            out.append((f.name, "member", (v,)))
+        elif f.name == "models" and isinstance(v, tuple) and all(isinstance(x, str) for x in v):
+            out.append((f.name, "model", v))
+        elif dataclasses.is_dataclass(v) and not isinstance(v, type):
+            out += [(f"{f.name}.{g}", k, n) for g, k, n in spec_members(v)]
+    return out
+
+
+def check_spec(name: str, key: str, spec, family) -> None:
+    """Refuse a spec that names a member or model ``family`` lacks, listing the valid ones.
+
+    Raises
+    ------
+    DesignError
+    """
+    members, models = set(family.names), family.models
+    for field, kind, names in spec_members(spec):
+        valid = members if kind == "member" else set(models)
+        missing = [n for n in names if n not in valid]
+        if missing:
+            listed = sorted(valid) if kind == "member" else models
+            shown = ", ".join(map(repr, listed[:12])) + (f", ... ({len(listed)} in all)"
+                                                          if len(listed) > 12 else "")
+            raise DesignError(f"{name} {key}: spec field {field!r} names {kind} "
+                              f"{missing[0]!r}, which the family lacks; its {kind}s: {shown}")
+
+
 def design_pair(name: str, specs: dict | None = None, bench=None, family=None,
-                progress: Callable[[str], None] | None = None) -> dict[str, DesignResult]:
+                progress: Callable[[str], None] | None = None,
+                verify: bool = True) -> dict[str, DesignResult]:
     """Design C1, then C2 (with C1 as its partner), as the shipped designs were made.
 
     Parameters
@@ -114,11 +168,22 @@ def design_pair(name: str, specs: dict | None = None, bench=None, family=None,
         Default: every model of the benchmark at every gear slope.
     progress : callable, optional
         Receives one line of text per step.
+    verify : bool
+        Check each design's promise on ``family`` (``result.verify``) and
+        raise when it fails, so that no design its own check rejects is
+        returned.
 
     Returns
     -------
     dict
         ``{"C1": DesignResult, "C2": DesignResult}``.
+
+    Raises
+    ------
+    DesignError
+        A spec naming a member or model the family lacks (before any
+        design, the valid names listed), a design that fails, or with
+        ``verify`` a design whose verification fails (the failed checks named).
     """
     from ..analysis.family import PlantFamily
     from ..benchmark import load_benchmark
@@ -127,15 +192,40 @@ def design_pair(name: str, specs: dict | None = None, bench=None, family=None,
     bench = bench if bench is not None else load_benchmark()
     family = family if family is not None else PlantFamily.from_benchmark(bench)
     specs = specs if specs is not None else method.defaults()
+    own = any(m.set == "own" for m in family)       # members of the user's plant
+    if own and name in BENCHMARK_ONLY:
+        raise DesignError(f"{name}: {BENCHMARK_ONLY[name]}; for a plant of your own use one "
+                          f"of {', '.join(n for n in names() if n not in BENCHMARK_ONLY)}")
+    for key in TARGETS:
+        check_spec(name, key, specs[key], family)
     say = progress or (lambda text: None)
     out: dict[str, DesignResult] = {}
     for key in TARGETS:
         t0 = time.perf_counter()
         say(f"{name} {key}: designing")
-        out[key] = method.design(family, specs[key], partner=out.get("C1"), bench=bench,
-                                 progress=progress)
+        try:
+            out[key] = method.design(family, specs[key], partner=out.get("C1"), bench=bench,
+                                     progress=progress)
+        except KeyError as exc:          # a member the method itself looks up
+            raise DesignError(f"{name} {key}: {exc.args[0] if exc.args else exc}") from exc
+        except (DesignError, KeyboardInterrupt):
+            raise
+        except Exception as exc:
+            if not own:
+                raise
+            raise DesignError(f"{name} {key}: the method failed on this family "
+                              f"({type(exc).__name__}: {exc}); its spec's defaults are made "
+                              "for the benchmark's four-mass arm: give a spec for your "
+                              "plant") from exc
         say(f"{name} {key}: order {out[key].controller.order}, {out[key].bound} "
             f"({time.perf_counter() - t0:.1f} s)")
+        if verify:
+            check = out[key].verify(family)
+            if not check.ok:
+                failed = check.failures
+                raise DesignError(f"{name} {key}: the design fails its own verification "
+                                  f"({len(failed)} check(s); {str(failed[0]).strip()}); "
+                                  "no controller is returned")
     return out
 
 

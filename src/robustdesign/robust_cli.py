@@ -89,7 +89,9 @@ def add_parser(sub, func) -> None:
     p.add_argument("--json", action="store_true", help="print the JSON document")
     p.add_argument("--definition", help="a benchmark.toml (default: the shipped one)")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                   help="show progress on stderr (default: when it is a terminal)")
+                   help="show a progress line with the time left on stderr (default: when "
+                        "it is a terminal)")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=func)
 
 
@@ -301,13 +303,18 @@ def _set_of(text: str, bench, own_box: bool) -> str:
     return match[0]
 
 
-def run_robust(args, load_controller, progress_cls) -> int:
-    """Run the ``robust`` command (see the module docstring)."""
-    import sys
+#: The stages of one analysis and their usual shares of its time (benchmarks/bench_robust.py),
+#: for the progress line's estimate of the time left.
+STAGES = {"screen": 4.0, "searches": 2.0, "upper bound": 1.5, "nonlinear runs": 3.0,
+          "certification": 1.0}
 
+
+def run_robust(args, load_controller) -> int:
+    """Run the ``robust`` command (see the module docstring)."""
     from .analysis.uncertainty import UncertaintyBox, UncertaintyError
     from .benchmark import load_benchmark
     from .evaluation.boxcheck import search_box
+    from .progress import ProgressLine, stages
 
     bench = load_benchmark(args.definition)
     args.set = _set_of(args.set, bench, args.box is not None)
@@ -317,15 +324,16 @@ def run_robust(args, load_controller, progress_cls) -> int:
     except UncertaintyError as exc:
         raise OptionError(f"--box: {exc}") from None
     ctrl = load_controller(args.controller, bench)
-    show = sys.stderr.isatty() if args.progress is None else args.progress
-    if show:
-        print(f"linear analysis over box {box.name} ...", file=sys.stderr, flush=True)
-    # settling worst cases sit at corners the samples miss: --corners adds them
-    lin, nl = search_box(ctrl, box, args.set, samples=args.samples, runs=args.runs,
-                         seed=args.seed, nonlinear=bool(args.runs or args.corners),
-                         points=list(box.corners()) if args.corners else [],
-                         backend=args.backend, workers=args.workers,
-                         progress=progress_cls(show))
+    line = ProgressLine.for_command(args.progress, args.quiet)
+    try:
+        # settling worst cases sit at corners the samples miss: --corners adds them
+        lin, nl = search_box(ctrl, box, args.set, samples=args.samples, runs=args.runs,
+                             seed=args.seed, nonlinear=bool(args.runs or args.corners),
+                             points=list(box.corners()) if args.corners else [],
+                             backend=args.backend, workers=args.workers,
+                             progress=stages(line, STAGES))
+    finally:
+        line.close()
     tests = stability_tests(ctrl, bench)
     margins = margin_checks(lin, args)
     failures = _failures(lin, nl) + _extra_failures(tests, margins)

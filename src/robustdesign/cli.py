@@ -196,7 +196,8 @@ def _report(args) -> int:
     stage = [None]
 
     def progress(name: str, done: int, total: int) -> None:
-        what = "box analyses" if " over box " in name else "evaluations"
+        what = ("box analyses" if " over box " in name else
+                "margins" if " margins (" in name else "evaluations")
         if what != stage[0]:            # the time left of each stage, from its own pace
             stage[0] = what
             line.restart()

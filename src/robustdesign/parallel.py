@@ -220,6 +220,19 @@ class ProcessBackend(Backend):
             raise RuntimeError("the process pool is closed")
         return list(self._pool.map(fn, list(items), chunksize=1))
 
+    def imap(self, fn, items):
+        """``fn(x)`` for each item, yielded in input order as soon as each is done.
+
+        Examples
+        --------
+        >>> with ProcessBackend(workers=2) as pool:
+        ...     list(pool.imap(abs, [-1, 2, -3]))
+        [1, 2, 3]
+        """
+        if self._pool is None:
+            raise RuntimeError("the process pool is closed")
+        yield from self._pool.map(fn, list(items), chunksize=1)
+
     def close(self):
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)

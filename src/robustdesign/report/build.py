@@ -69,20 +69,23 @@ def _slug(name: str) -> str:
 def build_report(out: str | Path = "reports", designs_dir: str | Path = "designs/controllers",
                  bench: Benchmark | None = None,
                  progress: Callable[[str, int, int], None] | None = None,
-                 robust: BoxSettings | None = BoxSettings()) -> Path:
+                 robust: BoxSettings | None = BoxSettings(), cache=None,
+                 workers: int = 1) -> Path:
     """Evaluate the designs of ``designs_dir`` and write the report to ``out``.
 
     ``robust`` sets the budget of the section "Robustness over the boxes"
-    (:mod:`.robustness`); None leaves the section out.  Returns the path of
-    ``index.html``.
+    (:mod:`.robustness`); None leaves the section out.  ``cache`` (a
+    :class:`~robustdesign.report.cache.BoxCache`) keeps that section's
+    analyses and the designs' margins between runs; ``workers`` processes
+    compute them.  Returns the path of ``index.html``.
     """
     import matplotlib
 
     matplotlib.use("Agg")
-    data = collect(designs_dir, bench, progress)
+    data = collect(designs_dir, bench, progress, cache, workers)
     sections, results = [], []
     if robust is not None:
-        results = box_robustness(data, robust, progress)
+        results = box_robustness(data, robust, progress, cache, workers)
         fig = robustness_figure(results)
         sections.append(robustness_section(results, robust, [fig] if fig else []))
     return write_report(data, report_figures(data), out, sections, box=results)

@@ -168,7 +168,8 @@ def _worst_model(ev: Evaluation, bench: Benchmark) -> str:
 
 
 def collect(designs_dir: str | Path, bench: Benchmark | None = None,
-            progress: Callable[[str, int, int], None] | None = None) -> ReportData:
+            progress: Callable[[str, int, int], None] | None = None,
+            cache=None, workers: int = 1) -> ReportData:
     """Evaluate the reference PID and every design found in ``designs_dir``.
 
     Parameters
@@ -179,7 +180,12 @@ def collect(designs_dir: str | Path, bench: Benchmark | None = None,
     bench : Benchmark, optional
         The definition (default: the shipped one).
     progress : callable, optional
-        ``progress(design, done, total)`` after each design.
+        ``progress(text, done, total)`` after each design's evaluation, then
+        after each design's margins.
+    cache : BoxCache, optional
+        Keeps each C2's margins between runs (:mod:`.cache`).
+    workers : int
+        Processes computing the margins (the same numbers wherever they run).
 
     Each C2 gets its margins over the whole family (every model x every
     gear slope) and over Mnom's extreme gear slopes (for the Nichols charts).
@@ -200,9 +206,7 @@ def collect(designs_dir: str | Path, bench: Benchmark | None = None,
             continue
         pairs.append((name, c1, c2, files))
     evaluator = Evaluator(bench, keep_signals=True)
-    family = PlantFamily.from_benchmark(bench)
-    nominal = family.nominal().k1_extremes()
-    entries = []
+    evaluated = []
     for i, (name, c1, c2, files) in enumerate(pairs):
         try:
             ev = evaluator.evaluate(c1, c2)
@@ -210,9 +214,14 @@ def collect(designs_dir: str | Path, bench: Benchmark | None = None,
             skipped.append(SkippedDesign(name, files, f"{files.get('C2', files.get('C1'))}: "
                                          f"{exc}"))
             continue
-        entries.append(_entry(name, c1, c2, files, ev, bench, family, nominal))
+        evaluated.append((name, c1, c2, files, ev))
         if progress:
             progress(name, i + 1, len(pairs))
+    found = _all_margins([e[2] for e in evaluated], [e[0] for e in evaluated], bench, cache,
+                         workers, progress)
+    family = _family(bench)
+    entries = [DesignEntry(name, c1, c2, files, ev, _worst_model(ev, bench), *m)
+               for (name, c1, c2, files, ev), m in zip(evaluated, found)]
     f = np.logspace(-1, np.log10(0.5 / bench.h), 600)
     response = {d.name: d.c2.freqresp(2 * np.pi * f) for d in entries}
     return ReportData(bench, entries, load_published(), f, response, family,
@@ -236,10 +245,56 @@ def _load_pair(name: str, paths: dict[str, Path], bench: Benchmark):
     return c1.with_name(f"{name} C1"), c2.with_name(f"{name} C2")
 
 
-def _entry(name, c1, c2, files, ev, bench, family, nominal) -> DesignEntry:
-    """A design's entry: its evaluation and, when the loop has them, its margins."""
-    try:
-        full, nom, error = margins(c2, family, check=False), margins(c2, nominal, check=False), None
-    except ValueError as exc:  # e.g. the zero controller: no loop, no margins
-        full, nom, error = None, None, f"margins not computed: {exc}"
-    return DesignEntry(name, c1, c2, files, ev, _worst_model(ev, bench), full, nom, error)
+_FAMILIES: dict = {}
+
+
+def _family(bench: Benchmark) -> PlantFamily:
+    """The definition's family (every model x every gear slope), built once per process."""
+    k = repr(bench)
+    if k not in _FAMILIES:
+        _FAMILIES.clear()
+        _FAMILIES[k] = PlantFamily.from_benchmark(bench)
+    return _FAMILIES[k]
+
+
+class _MarginJob:
+    """Picklable task: a C2's margins over the family and over Mnom's extreme slopes.
+
+    Returns ``(full, nominal, error)``; a loop without margins (e.g. the
+    zero controller) gives ``(None, None, "margins not computed: ...")``.
+    """
+
+    def __init__(self, bench: Benchmark):
+        self.bench = bench
+
+    def __call__(self, c2):
+        family = _family(self.bench)
+        try:
+            return (margins(c2, family, check=False),
+                    margins(c2, family.nominal().k1_extremes(), check=False), None)
+        except ValueError as exc:
+            return None, None, f"margins not computed: {exc}"
+
+
+def _all_margins(ctrls: list, names: list, bench: Benchmark, cache, workers: int, progress):
+    """:class:`_MarginJob` of each controller: read back from ``cache`` or computed."""
+    from .cache import key
+    from .robustness import _map
+
+    keys = [key(c, bench, "margins") if cache is not None else None for c in ctrls]
+    out = [cache.get(k) if cache is not None else None for k in keys]
+    out = [m if isinstance(m, tuple) and len(m) == 3 else None for m in out]
+    done = 0
+    for i in [i for i, m in enumerate(out) if m is not None]:
+        done += 1
+        if progress:
+            progress(f"{names[i]} margins (read back from the cache)", done, len(ctrls))
+    todo = [i for i, m in enumerate(out) if m is None]
+    for i, m in zip(todo, _map(_MarginJob(bench), [ctrls[i] for i in todo], workers)):
+        out[i] = m
+        if cache is not None:
+            cache.put(keys[i], m)
+        done += 1
+        if progress:
+            progress(f"{names[i]} margins (computed)", done, len(ctrls))
+    return out

@@ -12,6 +12,7 @@ listed models; this section says whether a design also holds between them.
 """
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Callable
 
 import numpy as np
@@ -24,8 +25,16 @@ __all__ = ["BoxSettings", "BoxResult", "box_robustness", "robustness_section",
 
 
 def box_robustness(data, settings: BoxSettings = BoxSettings(),
-                   progress: Callable[[str, int, int], None] | None = None) -> list[BoxResult]:
+                   progress: Callable[[str, int, int], None] | None = None,
+                   cache=None, workers: int = 1) -> list[BoxResult]:
     """Search every design's C2 over every box of the definition.
+
+    ``cache`` (a :class:`~robustdesign.report.cache.BoxCache`) reads back an
+    analysis whose controller, definition, box, settings and code are
+    unchanged and keeps the ones computed; the result says which
+    (:attr:`BoxResult.cached`).  The analyses to compute run on ``workers``
+    processes (each is the same wherever it runs).  ``progress(text, done,
+    total)`` after each.
 
     Examples
     --------
@@ -37,22 +46,72 @@ def box_robustness(data, settings: BoxSettings = BoxSettings(),
     >>> [(r.design, r.box) for r in res]
     [('reference PID', 'M1'), ('reference PID', 'M2')]
     """
-    from ..analysis.uncertainty import UncertaintyBox
+    from .cache import key
 
     bench = data.bench
-    jobs = [(d, s) for d in data.designs for s in bench.uncertainty]
-    out = []
-    for i, (d, s) in enumerate(jobs):
-        box = UncertaintyBox.from_benchmark(bench, s)
+    jobs = [(d.name, d.c2, s) for d in data.designs for s in bench.uncertainty]
+    keys = [key(c2, bench, "box analysis", _box(bench, s).parameters, s, settings, name)
+            if cache is not None else None for name, c2, s in jobs]
+    out: list = [_read(cache, k) for k in keys]
+    todo = [i for i, r in enumerate(out) if r is None]
+    done = 0
+
+    def report(i: int) -> None:
+        nonlocal done
+        done += 1
+        if progress:
+            how = "read back from the cache" if out[i].cached else "analysed"
+            progress(f"{jobs[i][0]} over box {jobs[i][2]} ({how})", done, len(jobs))
+
+    for i in (i for i, r in enumerate(out) if r is not None):
+        report(i)
+    job = _BoxJob(bench, settings)
+    for i, res in zip(todo, _map(job, [jobs[i] for i in todo], workers)):
+        out[i] = res
+        if cache is not None:
+            cache.put(keys[i], res)
+        report(i)
+    return out
+
+
+def _read(cache, k):
+    """The stored box analysis of key ``k`` marked as read back, or None."""
+    res = cache.get(k) if cache is not None else None
+    return replace(res, cached=True) if isinstance(res, BoxResult) else None
+
+
+def _box(bench, s: str):
+    from ..analysis.uncertainty import UncertaintyBox
+
+    return UncertaintyBox.from_benchmark(bench, s)
+
+
+class _BoxJob:
+    """Picklable task: the box analysis of one ``(design, C2, set)``."""
+
+    def __init__(self, bench, settings: BoxSettings):
+        self.bench, self.settings = bench, settings
+
+    def __call__(self, item) -> BoxResult:
+        name, c2, s = item
         try:
-            out.append(check_box(d.c2, box, s, settings, name=d.name))
+            return check_box(c2, _box(self.bench, s), s, self.settings, name=name)
         except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
             # one design the analysis cannot handle (e.g. a loop with a pole on the
             # frequency grid) is reported as such; the others are still analysed
-            out.append(BoxResult(d.name, s, error=" ".join(str(exc).split())))
-        if progress:
-            progress(f"{d.name} over box {s}", i + 1, len(jobs))
-    return out
+            return BoxResult(name, s, error=" ".join(str(exc).split()))
+
+
+def _map(job, items: list, workers: int):
+    """``job`` of each item, yielded in order: here, or on a pool of ``workers`` processes."""
+    if workers <= 1 or len(items) < 2:
+        for x in items:
+            yield job(x)
+        return
+    from ..parallel import ProcessBackend
+
+    with ProcessBackend(workers=min(workers, len(items))) as pool:
+        yield from pool.imap(job, items)
 
 
 def _where(factors: dict) -> str:
@@ -102,6 +161,12 @@ def robustness_section(results: list[BoxResult], settings: BoxSettings,
             "loop goes unstable: the upper bound is a destabilizing point found, the lower "
             "bound is proven (small gain on the sampled loop, see analysis.certify) and "
             "conservative.  The cost V stays on the listed models.")
+    cached = [f"{r.design} over {r.box}" for r in results if r.cached]
+    if cached:
+        note += ("  Read back from the cache (controller, definition, box, settings and code "
+                 "unchanged since they were computed): " + ", ".join(cached)
+                 + ("; the others computed for this page." if len(cached) < len(results)
+                    else "; none computed for this page."))
     table = Table("robustness", "Robustness of every C2 over the M1 and M2 boxes", head,
                   [_row(r) for r in results])
     return Section("robustness", "Robustness over the boxes", note, [table], list(figures))

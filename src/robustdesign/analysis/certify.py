@@ -202,7 +202,7 @@ def _circle_norms(M0T, F, E, theta):
 
 
 def _small_gain(M0T, F, E, n0: int = 128, depth: int = 12, max_points: int = 8000,
-                chunk: int = 512, threads: int = 1):
+                chunk: int = 64, threads: int = 1):
     """Rigorous upper bound of the D-scaled ``max_{|z|=1} ||F (zI - M0T)^-1 E||`` (step 4).
 
     ``F = (F1, F2)`` and ``E = (E1, E2)``: the rows and columns of the two

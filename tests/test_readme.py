@@ -37,7 +37,8 @@ ROBUST_TUNE_CUTS = {"samples=1024, runs=16": "samples=16, runs=1", "rounds=6": "
 
 
 def test_the_readme_has_its_examples():
-    assert len(BLOCKS) == 6
+    assert len(BLOCKS) == 7
+    assert any("UncertaintyBox.from_model(" in b for b in BLOCKS)
     assert sum("tune(" in b and "budget=3000" in b for b in BLOCKS) == 1
     assert sum("tune_robust(" in b for b in BLOCKS) == 1
     assert any("registry.design_pair(" in b for b in BLOCKS)
@@ -70,9 +71,15 @@ def test_readme_python_block_runs_as_a_script(tmp_path, i):
     if "tune_robust(" in code:
         assert ("robust tuning failed: robust tuning:" in proc.stdout
                 or "robust tuning," in proc.stdout)
-    if "robust_stability(" in code:
+    if "robust_stability(" in code and "from_benchmark(" in code:
         assert "robust stability of 'reference PID' over box 'M2'" in proc.stdout
         assert "nonlinear worst case" in proc.stdout and (tmp_path / "radius_map.png").is_file()
+    if "from_model(" in code:        # the worked example: the numbers it states
+        assert re.search(r"^P +yes +-inf +11\.00 +39\.28 ", proc.stdout, re.M)
+        assert "robust stability of 'lead' over box 'servo'" in proc.stdout
+        assert re.search(r"closed-loop spectral radius +0\.998\d+ .* k=60 c=0\.005",
+                         proc.stdout)
+        assert re.search(r"upper 1\.3\d", proc.stdout)
     for figure in re.findall(r'savefig\("([^"]+)"\)', code):
         assert (tmp_path / figure).is_file(), figure
 

@@ -43,7 +43,10 @@ def test_family_amplitude_curves_like_paper_fig_4_5(family):
                                                 else resp.models[j] + ",")
                  and f"= {resp.k1[j]:.4g}" in line.get_label())
         assert line.get_linestyle() == ("-" if resp.segments[i] == 4 else "--")
-        assert np.allclose(line.get_ydata(), mag[i]) and np.allclose(line.get_xdata(), resp.omega)
+        # in Hz like every other frequency plot of the report (issue 16; was rad/s)
+        assert np.allclose(line.get_ydata(), mag[i])
+        assert np.allclose(line.get_xdata(), resp.omega / (2 * np.pi))
+    assert fig.axes[0].get_xlabel() == "frequency [Hz]"
     # the motor acceleration curve is flat at 1/Jm above the modes (paper, Fig. 4)
     nom_high = resp.names.index(family.nominal()[-1].name)
     assert mag[nom_high, -1] == pytest.approx(-20 * np.log10(5e-3), abs=0.5)

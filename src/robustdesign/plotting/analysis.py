@@ -39,6 +39,9 @@ def _axes(ax, nrows=1, height=3.2):
 def plot_family_response(resp, segments=("low", "high"), ax=None):
     """Amplitude curves of a family: k1_high solid, k1_low dashed (paper, Fig. 4-6).
 
+    The frequency axis is in Hz (``omega / 2 pi``), as in the project's other
+    frequency plots (margins, controllers, QFT).
+
     Parameters
     ----------
     resp : FamilyResponse
@@ -76,8 +79,9 @@ def plot_family_response(resp, segments=("low", "high"), ax=None):
         style = "-" if high else ("--" if low else ":")
         label = f"{'Mnom' if resp.models[i] == 'nom' else resp.models[i]}, " \
                 f"{'k1_high' if high else 'k1_low' if low else 'k1'} = {resp.k1[i]:.4g}"
-        ax.semilogx(resp.omega, mag[i], style, color=color, lw=0.9, label=label)
-    ax.set_xlabel("frequency [rad/s]")
+        ax.semilogx(resp.omega / (2 * math.pi), mag[i], style, color=color, lw=0.9,
+                    label=label)
+    ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel(_YLABEL.get(resp.output, "magnitude [dB]").format(i=resp.input))
     ax.grid(True, which="both", alpha=0.3)
     if len(ax.lines) <= 12:

@@ -70,6 +70,25 @@ def plot_time_responses(entries, fig=None):
     return fig
 
 
+def _phase(r) -> np.ndarray:
+    """Phase (deg) in (-180, 180], the curve broken (NaN) where it wraps.
+
+    The unwrapped phase of a controller with lightly damped zeros winds a
+    whole turn up (the shipped loopshape C2 reached +421 deg); drawn on one
+    turn it reads as the controller's phase everywhere.
+
+    Examples
+    --------
+    >>> _phase(np.exp(1j * np.radians([60.0, 170.0, 190.0, 200.0]))).round(6).tolist()
+    [60.0, 170.0, nan, -160.0]
+    """
+    p = -np.degrees(np.angle(np.conj(np.asarray(r, dtype=complex))))   # (-180, 180]
+    p = np.where(p <= -180.0, p + 360.0, p)
+    out = p.copy()
+    out[1:][np.abs(np.diff(p)) > 180.0] = np.nan
+    return out
+
+
 def plot_controller_bode(frequency_hz, responses: dict, fig=None):
     """Amplitude (dB) and phase (deg) of the C2 controllers (paper, Fig. 11-12).
 
@@ -90,7 +109,7 @@ def plot_controller_bode(frequency_hz, responses: dict, fig=None):
         with np.errstate(divide="ignore"):        # a zero controller: -inf dB, not drawn
             mags[name] = 20 * np.log10(np.abs(r))
         ax_m.semilogx(frequency_hz, mags[name], label=name)
-        ax_p.semilogx(frequency_hz, np.degrees(np.unwrap(np.angle(r))), label=name)
+        ax_p.semilogx(frequency_hz, _phase(r), label=name)
     # a Tustin zero at z = -1 sends the magnitude to -inf at Nyquist: frame the
     # curves below 80 % of it
     body = frequency_hz <= 0.8 * frequency_hz[-1]
@@ -100,6 +119,8 @@ def plot_controller_bode(frequency_hz, responses: dict, fig=None):
         ax_m.set_ylim(np.floor(db.min() / 10) * 10 - 10, np.ceil(db.max() / 10) * 10 + 10)
     ax_m.set_ylabel("magnitude [dB]")
     ax_p.set_ylabel("phase [deg]")
+    ax_p.set_ylim(-180, 180)
+    ax_p.set_yticks(range(-180, 181, 90))
     ax_p.set_xlabel("frequency [Hz]")
     ax_m.set_title("controllers C2")
     for ax in (ax_m, ax_p):

@@ -1,0 +1,49 @@
+"""Figures read as they should (issue 16): the controllers' Bode phase starts in
+(-180, 180] deg (no curve at +420 deg) and is the controller's phase modulo a turn;
+the report's frequency axes are all in Hz.
+"""
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from robustdesign import load_controller  # noqa: E402
+from robustdesign.plotting.report import plot_controller_bode  # noqa: E402
+
+
+@pytest.mark.parametrize("name", ["hinf", "loopshape", "mu", "qft", "sliding", "tuned", "lmi"])
+def test_controller_phase_starts_in_one_turn_and_is_the_controllers(name):
+    c = load_controller(f"designs/controllers/{name}_C2.json")
+    f = np.logspace(-1, np.log10(0.5 / c.dt), 400)
+    r = c.freqresp(2 * np.pi * f)
+    fig = plot_controller_bode(f, {name: r})
+    phase = fig.axes[1].get_lines()[0].get_ydata()
+    drawn = np.isfinite(phase)
+    assert drawn.sum() >= len(f) - 4 and np.all((phase[drawn] > -180) & (phase[drawn] <= 180))
+    # the drawn curve is the controller's phase modulo a turn (python's cmath angle)
+    turns = (phase[drawn] - np.degrees(np.angle(r[drawn]))) / 360
+    assert np.allclose(turns, np.round(turns), atol=1e-9)
+
+
+def test_a_phase_a_turn_up_is_drawn_a_turn_down():
+    f = np.array([1.0, 2.0, 3.0, 4.0])
+    r = np.exp(1j * np.radians([420.0, 530.0, 550.0, 560.0]))
+    fig = plot_controller_bode(f, {"x": r})
+    y = fig.axes[1].get_lines()[0].get_ydata()
+    assert y[:2] == pytest.approx([60.0, 170.0]) and np.isnan(y[2]) and y[3] == pytest.approx(-160.0)
+
+
+def test_family_and_controller_figures_share_the_hz_axis():
+    from robustdesign.analysis import PlantFamily
+    from robustdesign.plotting.analysis import plot_family_response
+
+    fig = plot_family_response(PlantFamily.from_benchmark(sets=("nom",)).response())
+    assert fig.axes[0].get_xlabel() == "frequency [Hz]"
+    c = load_controller("designs/controllers/hinf_C2.json")
+    f = np.logspace(0, 2, 10)
+    assert plot_controller_bode(f, {"c": c.freqresp(2 * np.pi * f)}).axes[1].get_xlabel() \
+        == "frequency [Hz]"

@@ -50,7 +50,7 @@ def test_weighted_stages_give_the_overall_share():
     tick("b", 0.5)                           # (1 + 1.5) / 4 = 0.625 done after 10 s
     assert out.getvalue().endswith(f"b | 10 s, about {10 * 0.375 / 0.625:.0f} s left")
     tick("unknown stage")
-    assert out.getvalue().endswith("unknown stage | 10 s")
+    assert out.getvalue().rstrip(" ").endswith("unknown stage | 10 s")   # padded over the last
 
 
 def test_quiet_in_a_pipe_and_when_asked():

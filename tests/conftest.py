@@ -133,3 +133,18 @@ def definition_copy(tmp_path):
     for name in ("benchmark.toml", "model_sets.csv"):
         shutil.copy(src / name, tmp_path / name)
     return tmp_path / "benchmark.toml"
+
+
+@pytest.fixture(scope="session", autouse=True)
+def report_cache(tmp_path_factory):
+    """The report's cache (robustdesign.report.cache) in a temporary folder, never the user's."""
+    import os
+
+    folder = tmp_path_factory.mktemp("report-cache")
+    saved = os.environ.get("ROBUSTDESIGN_REPORT_CACHE")
+    os.environ["ROBUSTDESIGN_REPORT_CACHE"] = str(folder)
+    yield folder
+    if saved is None:
+        os.environ.pop("ROBUSTDESIGN_REPORT_CACHE", None)
+    else:
+        os.environ["ROBUSTDESIGN_REPORT_CACHE"] = saved

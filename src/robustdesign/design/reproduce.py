@@ -22,10 +22,9 @@ Examples
 >>> pid = rd.reference_pid()
 >>> comparison_error(pid, pid) == 0.0
 True
->>> c = rd.DiscreteController.from_tf([1.001 * pid.num_z[0], *pid.num_z[1:]], pid.den_z,
-...                                   pid.dt)
->>> comparison_error(c, pid) > 1e-4
-True
+>>> louder = rd.DiscreteController(pid.A, pid.B, 1.001 * pid.C, 1.001 * pid.D, pid.dt)
+>>> round(comparison_error(louder, pid), 9)
+0.001
 """
 from __future__ import annotations
 

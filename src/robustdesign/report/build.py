@@ -7,7 +7,8 @@ from typing import Callable
 from ..benchmark import Benchmark
 from .collect import ReportData, collect
 from .html import write_report
-from .robustness import BoxSettings, box_robustness, robustness_figure, robustness_section
+from .robustness import BoxSettings, box_robustness, robustness_figures, robustness_section
+from .verdict import verdict_section
 
 __all__ = ["report_figures", "build_report"]
 
@@ -86,6 +87,6 @@ def build_report(out: str | Path = "reports", designs_dir: str | Path = "designs
     sections, results = [], []
     if robust is not None:
         results = box_robustness(data, robust, progress, cache, workers)
-        fig = robustness_figure(results)
-        sections.append(robustness_section(results, robust, [fig] if fig else []))
+        sections.append(robustness_section(results, robust, robustness_figures(results)))
+    sections.insert(0, verdict_section(data, results))
     return write_report(data, report_figures(data), out, sections, box=results)

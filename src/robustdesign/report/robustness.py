@@ -21,7 +21,7 @@ from ..evaluation.boxcheck import BoxResult, BoxSettings, check_box
 from .html import Cell, Section, Table
 
 __all__ = ["BoxSettings", "BoxResult", "box_robustness", "robustness_section",
-           "robustness_figure"]
+           "robustness_figure", "robustness_figures"]
 
 
 def box_robustness(data, settings: BoxSettings = BoxSettings(),
@@ -160,7 +160,10 @@ def robustness_section(results: list[BoxResult], settings: BoxSettings,
             "margin k is the factor by which the box can grow about the nominal before the "
             "loop goes unstable: the upper bound is a destabilizing point found, the lower "
             "bound is proven (small gain on the sampled loop, see analysis.certify) and "
-            "conservative.  The cost V stays on the listed models.")
+            "conservative.  The cost V stays on the listed models.  ")
+    from .verdict import RATIO_DEFINITION
+
+    note += RATIO_DEFINITION
     cached = [f"{r.design} over {r.box}" for r in results if r.cached]
     if cached:
         note += ("  Read back from the cache (controller, definition, box, settings and code "
@@ -172,7 +175,7 @@ def robustness_section(results: list[BoxResult], settings: BoxSettings,
     return Section("robustness", "Robustness over the boxes", note, [table], list(figures))
 
 
-def robustness_figure(results: list[BoxResult]):
+def robustness_figure(results: list[BoxResult], stem: str = "robustness_map"):
     """``(stem, figure, caption)`` of the worst case of the box with the largest radius."""
     results = [r for r in results if r.error is None]
     if not results:
@@ -183,4 +186,16 @@ def robustness_figure(results: list[BoxResult]):
     caption = (f"Closed-loop spectral radius of {worst.design} C2 over box {worst.box} at "
                f"k1 = {w.k1:.4g} Nm/rad, over its two most influential parameters (the others "
                f"at the worst point found, radius {w.value:.6f}); the unit level marked")
-    return "robustness_map", fig, caption
+    return stem, fig, caption
+
+
+def robustness_figures(results: list[BoxResult]) -> list:
+    """One radius map per design: :func:`robustness_figure` of its boxes, in order."""
+    out = []
+    for design in dict.fromkeys(r.design for r in results):
+        slug = "".join(ch if ch.isalnum() else "_" for ch in design).strip("_").lower()
+        fig = robustness_figure([r for r in results if r.design == design],
+                                f"robustness_map_{slug}")
+        if fig is not None:
+            out.append(fig)
+    return out

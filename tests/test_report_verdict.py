@@ -1,0 +1,71 @@
+"""The report's verdict (issue 16): the designs ranked by V among those that meet every
+requirement and hold on the boxes, the trade-off named with the numbers of the
+evaluations and margins, the requirement ratio defined, a radius map per design.
+"""
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import pytest  # noqa: E402
+
+from robustdesign.report import BoxSettings, box_robustness, robustness_section  # noqa: E402
+from robustdesign.report.collect import collect  # noqa: E402
+from robustdesign.report.html import write_report  # noqa: E402
+from robustdesign.report.robustness import robustness_figures  # noqa: E402
+from robustdesign.report.verdict import RATIO_DEFINITION, verdict_section, verdict_text  # noqa: E402
+
+SHIPPED = Path(__file__).resolve().parent.parent / "designs" / "controllers"
+SMALL = BoxSettings(samples=16, runs=1, max_corners=0, certify=False)
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    d = tmp_path_factory.mktemp("verdict") / "controllers"
+    d.mkdir()
+    for name in ("tuned", "lmi"):
+        for c in ("C1", "C2"):
+            shutil.copy(SHIPPED / f"{name}_{c}.json", d / f"{name}_{c}.json")
+    data = collect(d)
+    return data, box_robustness(data, SMALL)
+
+
+def test_the_ranking_is_by_v_among_the_acceptable_designs(report):
+    data, box = report
+    text = verdict_text(data, box)
+    good = sorted((d for d in data.designs if d.evaluation.met
+                   and all(r.holds for r in box if r.design == d.name)),
+                  key=lambda d: d.evaluation.V)
+    assert [d.name for d in good] == ["tuned", "lmi"]          # V 123.4 < 133.3 (README)
+    ranking = ", ".join(f"{i}. {d.name} (V {d.evaluation.V:.1f})"
+                        for i, d in enumerate(good, start=1))
+    assert ranking in text
+    pid = next(d for d in data.designs if d.name == "reference PID")
+    assert f"reference PID (V {pid.evaluation.V:.1f}; {len(pid.evaluation.failures)} " \
+           "requirement(s) not met" in text
+
+
+def test_the_trade_off_names_cost_against_delay_margin(report):
+    data, box = report
+    text = verdict_text(data, box)
+    dm = {d.name: 1e3 * d.margins.worst()["dm"][0] for d in data.designs}
+    assert dm["tuned"] < dm["lmi"]                              # 1.33 ms < 2.08 ms (README)
+    assert (f"tuned has the lowest cost but a worst-case delay margin over the family of "
+            f"{dm['tuned']:.2f} ms, where lmi keeps {dm['lmi']:.2f} ms") in text
+    assert RATIO_DEFINITION in text
+
+
+def test_the_page_shows_the_verdict_first_and_a_map_per_design(report, tmp_path):
+    data, box = report
+    sections = [verdict_section(data, box),
+                robustness_section(box, SMALL, robustness_figures(box))]
+    page = write_report(data, {}, tmp_path, sections, box=box).read_text()
+    assert page.index('<h2 id="verdict">Verdict</h2>') < page.index("<h2>Costs</h2>")
+    assert page.count('<h2 id="verdict">') == 1
+    for stem in ("robustness_map_tuned", "robustness_map_lmi", "robustness_map_reference_pid"):
+        assert (tmp_path / f"{stem}.png").is_file(), stem
+    assert "The requirement ratio of a C2 over a box is" in page

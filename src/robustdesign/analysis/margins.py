@@ -209,7 +209,7 @@ class LoopMargins:
         return (f"{self.name:<18} {'yes' if self.stable else 'NO':>6} {lo:>7} {hi:>7} "
                 f"{self.pm:7.2f} {1e3 * self.dm:7.3f} {self.dm_samples:7.2f} "
                 f"{self.disk_alpha:6.3f} {self.disk_phase:6.2f} {self.ms:6.3f} "
-                f"{self.mt:6.3f} {'ok' if self.verified else 'FAIL':>5}")
+                f"{self.mt:6.3f} {'yes' if self.verified else 'NO':>8}")
 
 
 def _db(k: float) -> str:
@@ -229,7 +229,7 @@ _WORST_UNITS = {"gm_upper": ("GMup", "dB", _db), "gm_lower": ("GMlo", "dB", _db)
 
 _HEADER = (f"{'member':<18} {'stable':>6} {'GMlo dB':>7} {'GMup dB':>7} {'PM deg':>7} "
            f"{'DM ms':>7} {'DM smp':>7} {'disk a':>6} {'dk deg':>6} {'Ms':>6} {'Mt':>6} "
-           f"{'check':>5}")
+           f"{'verified':>8}")
 
 #: quantity -> (attribute, True if larger is worse)
 _WORST = {"gm_upper": ("gm_upper", False), "gm_lower": ("gm_lower", True),
@@ -336,7 +336,8 @@ class MarginReport:
             label, unit, fmt = _WORST_UNITS[key]
             lines.append(f"  {label + (' ' + unit if unit else ''):<10} {fmt(value):>9}   {who}")
         lines.append("radius: the largest modulus of the closed-loop poles (stable when "
-                     "below 1); disk a: the symmetric disk margin alpha")
+                     "below 1); disk a: the symmetric disk margin alpha; verified: the "
+                     "margins agree with closed-loop poles of the loop moved by them")
         return "\n".join(lines)
 
     __str__ = table

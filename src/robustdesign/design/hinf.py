@@ -75,7 +75,7 @@ from ..analysis.convert import balanced_truncation, c2d, tustin_inverse
 from ..analysis.family import FamilyMember
 from ..controller import DiscreteController
 from .generalized import GeneralizedPlant
-from .method import Method, target_members
+from .method import Method, promised_members, target_members
 from .reproduce import Reproducibility
 from .result import (Check, DesignBound, DesignError, DesignResult, Verification,
                      reduction_check, stability_checks)
@@ -275,6 +275,8 @@ def _spring_radii(member: FamilyMember, spec) -> list[float]:
     (eq. 12): ``1/Ja1 = A[5,0]/k1``, ``k2 = A[5,2] Ja1``, ``1/Ja3 = B[7,2]``,
     ``k3 = A[7,2] Ja3``.
     """
+    if not (spec.stiffness_radius or spec.arm_stiffness):   # no channel: any plant
+        return [0.0, 0.0, 0.0]
     A, B, k1 = member.plant.A, member.plant.B, member.plant.k1
     k2 = A[5, 2] * k1 / A[5, 0]
     k3 = A[7, 2] / B[7, 2]
@@ -296,8 +298,9 @@ def _plant(member: FamilyMember, radii):
 
     lp = member.plant
     A0, B0 = lp.A, lp.B
-    jinv = np.array([B0[4, 0], A0[5, 0] / lp.k1, A0[6, 1] / (A0[5, 2] * lp.k1 / A0[5, 0]),
-                     B0[7, 2]])
+    if any(radii):                    # the four-mass arm's inertias, read off A and B
+        jinv = np.array([B0[4, 0], A0[5, 0] / lp.k1, A0[6, 1] / (A0[5, 2] * lp.k1 / A0[5, 0]),
+                         B0[7, 2]])
     cols, rows, names_in = [0, 2], [], ["up", "vp"]
     extra = []
     for i, dk in enumerate(radii):
@@ -701,7 +704,7 @@ def design_hinf(family, spec: HinfDesign, *, partner=None, bench=None,
                                      cost_slack=spec.cost_slack)
         members = tuple(m.name for m in target_members(family, spec.target))
     else:
-        res, members = make(), (member.name,)
+        res, members = make(), promised_members(family, member)
     return replace(res, designed_for=members)
 
 

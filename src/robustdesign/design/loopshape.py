@@ -71,7 +71,7 @@ import scipy.linalg
 from ..analysis.convert import balanced_truncation, c2d, d2c
 from ..analysis.family import FamilyMember, PlantFamily
 from ..controller import DiscreteController
-from .method import Method, target_members
+from .method import Method, promised_members, target_members
 from .result import (Check, DesignBound, DesignResult, Verification, reduction_check,
                      stability_checks)
 from .weights import check_weight
@@ -472,7 +472,7 @@ def design_loopshape(family, spec: LoopShapeDesign, *, partner=None, bench=None,
         res = reduce_to_requirements(make, family, spec.target, partner, bench, progress)
         members = tuple(m.name for m in target_members(family, spec.target))
     else:
-        res, members = make(), (member.name,)
+        res, members = make(), promised_members(family, member)
     return replace(res, designed_for=members)
 
 

@@ -20,7 +20,7 @@ from typing import Callable
 
 from .reproduce import Reproducibility
 
-__all__ = ["Method", "TARGETS", "target_members"]
+__all__ = ["Method", "TARGETS", "target_members", "promised_members"]
 
 #: The two controllers of the benchmark.
 TARGETS = ("C1", "C2")
@@ -39,6 +39,27 @@ def target_members(family, target: str):
     if target not in TARGETS:
         raise ValueError(f"target must be 'C1' or 'C2', got {target!r}")
     return family.nominal() if target == "C1" else family
+
+
+def promised_members(family, member) -> tuple[str, ...]:
+    """The members a single-model design without reduction promises to stabilize.
+
+    On the benchmark's family, the design member (the reduction judges the
+    rest on the evaluator); on a family of the user's own plant (members of
+    set ``"own"``, :func:`robustdesign.analysis.models.as_family`), every
+    member, so that ``verify`` checks the whole family.
+
+    Examples
+    --------
+    >>> import control
+    >>> from robustdesign.analysis.models import as_family
+    >>> fam = as_family([control.tf([1], [1, 0]), control.tf([2], [1, 0])], 0.01)
+    >>> promised_members(fam, fam["P1"])
+    ('P1', 'P2')
+    """
+    if any(m.set == "own" for m in family):
+        return tuple(m.name for m in family)
+    return (member.name,)
 
 
 @dataclass(frozen=True)

@@ -83,3 +83,31 @@ def test_a_design_unstable_on_one_member_is_refused(family):
     with pytest.raises(DesignError,
                        match="loopshape C1: the design fails its own verification .*on P1"):
         registry.design_pair("loopshape", _pair(hot), family=family)
+
+
+def test_qft_templates_and_bounds_of_the_servo_family(family):
+    """QFT on the servo: each template point is a member's response over the nominal's,
+    and a nominal loop value lies in the robust-stability bound's allowed intervals
+    exactly when every member's ``|T| = |L / (1 + L)|``, computed from python-control's
+    responses of the sampled members, is at most mu."""
+    from robustdesign.design.qft import Templates
+    from robustdesign.design.qft.bounds import Bound, RobustStability
+
+    omega = np.array([5.0, 30.0, 120.0, 250.0, 400.0])
+    t = Templates.from_family(family, omega, nominal="P2")
+    G = np.array([np.asarray(m.discrete[0, 0](np.exp(1j * omega * H))).ravel() for m in family])
+    assert t.ratio() == pytest.approx(G / G[1], rel=1e-9)
+    mu = 1.3
+    bound = Bound.compute(RobustStability(mu), t)
+    rng = np.random.default_rng(5)
+    seen = set()
+    for k in range(omega.size):
+        for phase, mag_db in zip(rng.uniform(-360, 0, 60), rng.uniform(-30, 30, 60)):
+            L0 = 10 ** (mag_db / 20) * np.exp(1j * np.radians(phase))
+            T = np.abs(L0 * G[:, k] / G[1, k] / (1 + L0 * G[:, k] / G[1, k]))
+            iv = bound.intervals(k, phase)
+            inside = bool(np.any((iv[:, 0] <= mag_db) & (mag_db <= iv[:, 1])))
+            if abs(T.max() - mu) > 1e-6:            # away from the boundary itself
+                assert inside == bool(T.max() <= mu), (k, phase, mag_db)
+                seen.add(inside)
+    assert seen == {True, False}                    # both sides of the bound were tried

@@ -3,7 +3,9 @@
 Runs the analysis of ``robustdesign robust designs/controllers/<design>_C2.json
 --set M2`` with the command's defaults (1024 Sobol' points, 32 nonlinear runs,
 seed 0, serial backend unless ``--backend``/``--workers`` say otherwise) in this
-process and prints
+process, as the command does (``evaluation.boxcheck.search_box``: the
+certification beside the nonlinear runs; a version without it runs them one
+after the other), and prints
 
 * the wall and CPU time of each phase: the linear search (nominal, corners,
   samples, local maximization of the radius, its confirmation), the margin
@@ -126,29 +128,44 @@ class Profile:
 
 def profile(design: str, set_: str, backend: str, workers: int | None) -> None:
     from robustdesign import load_benchmark, load_controller
-    from robustdesign.analysis.robust import robust_stability
     from robustdesign.analysis.uncertainty import UncertaintyBox
+
+    try:                 # the command's path: the certification beside the nonlinear runs
+        from robustdesign.evaluation.boxcheck import search_box
+    except ImportError:  # a version without it: one after the other
+        search_box = None
+    from robustdesign.analysis.robust import robust_stability
     from robustdesign.evaluation.worstcase import worst_case_performance
 
     bench = load_benchmark()
     ctrl = load_controller(ROOT / "designs" / "controllers" / f"{design}_C2.json")
     box = UncertaintyBox.from_benchmark(bench, set_)
     prof = Profile().install()
+    marks = {}
+
+    def stage(name, fraction=0.0):
+        marks.setdefault(name, time.perf_counter())
+
     try:
         w0, c0 = time.perf_counter(), time.process_time()
-        lin = robust_stability(ctrl, box, samples=1024, seed=0)
-        w1, c1 = time.perf_counter(), time.process_time()
-        nl = worst_case_performance(ctrl, box, set=set_, samples=32, seed=0,
-                                    points=[w.point for w in lin.worst.values()],
-                                    backend=backend, workers=workers)
+        if search_box is not None:
+            lin, nl = search_box(ctrl, box, set_, samples=1024, runs=32, seed=0,
+                                 backend=backend, workers=workers, progress=stage)
+        else:
+            lin = robust_stability(ctrl, box, samples=1024, seed=0)
+            marks["nonlinear runs"] = time.perf_counter()
+            nl = worst_case_performance(ctrl, box, set=set_, samples=32, seed=0,
+                                        points=[w.point for w in lin.worst.values()],
+                                        backend=backend, workers=workers)
         w2, c2 = time.perf_counter(), time.process_time()
     finally:
         prof.remove()
     m = prof.marks
+    w1 = marks["nonlinear runs"]
     rows = [("screen (nominal, corners, samples)", m["screen_end"] - m["screen_start"])]
     rows += [(ph, prof.phase_wall[ph]) for ph in dict.fromkeys(p[2] for p in PHASES)]
-    rows += [("linear analysis, all of it", w1 - w0),
-             (f"nonlinear runs ({nl.runs}, {backend})", w2 - w1)]
+    rows += [("start to the nonlinear runs", w1 - w0),
+             (f"nonlinear runs ({nl.runs}, {backend}) to the end", w2 - w1)]
     print(f"\n{design} C2 over the {set_} box ({lin.evaluations} points x 5 slopes; "
           f"worst radius {lin.worst['radius'].value:.7f}, nonlinear met {nl.met})")
     print(f"{'phase (wall; phases on two threads overlap)':<44} {'wall s':>8}")

@@ -208,12 +208,18 @@ def test_robust_runs_the_evaluators_stability_tests(capsys, tmp_path, bench, eva
                   "TNOISE < 5 Nm", "loop gain x2.5", "delay 4 samples"):
         assert words in checked
     assert "violation(s)" in out and "no violation found" not in out
+    verdict = next(line for line in out.splitlines()
+                   if line.startswith("requirements over the box: "))
+    assert "(rules checked: linear stability over the box, settling, TNOISE and limit " \
+           "cycles on " in verdict
+    assert verdict.endswith("nonlinear runs, Mnom loop gain x2.5, Mnom delay 4 samples)")
 
 
 def test_robust_verdict_says_what_it_left_out(capsys):
     rc, out, _ = _run(capsys, "robust", "designs/controllers/tuned_C2.json", "--set", "M1",
                       "--box", "k1=0.02", "--samples", "8", "--runs", "0", "--no-progress")
     assert rc == 0 and "NOT checked: settling, torque noise, limit cycles" in out
+    assert "settling, TNOISE and limit cycles NOT checked (--runs 0)" in out
 
 
 def _nominal_margins_python_control(ctrl, bench):

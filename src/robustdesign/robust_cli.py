@@ -269,6 +269,16 @@ def _extra_failures(tests: dict, margins: dict) -> list[str]:
     return out
 
 
+def _short_rules(nl, tests: dict, margins: dict) -> str:
+    """The rules of the verdict in a few words (the ``checked:`` line has them in full)."""
+    out = ["linear stability over the box",
+           "settling, TNOISE and limit cycles" + (" NOT checked (--runs 0)" if nl is None
+                                                  else f" on {nl.runs} nonlinear runs")]
+    out += [f"Mnom {t['what']}" for t in tests.values()]
+    out += [m["rule"] for m in margins.values()]
+    return ", ".join(out)
+
+
 def rules_checked(lin, nl, bench, set_name: str, tests: dict, margins: dict) -> list[str]:
     """What the verdict rests on, one phrase per rule (and the rules left out)."""
     from .evaluation.worstcase import set_rule
@@ -357,7 +367,8 @@ def run_robust(args, load_controller) -> int:
         print()
         print("checked: " + "; ".join(rules))
         print("requirements over the box: " + ("no violation found" if not failures
-                                                else f"{len(failures)} violation(s)"))
+                                                else f"{len(failures)} violation(s)")
+              + f" (rules checked: {_short_rules(nl, tests, margins)})")
         for f in failures:
             print(f"  - {f}")
     return 0 if not failures else 1

@@ -54,7 +54,7 @@ def main(argv=None) -> int:
         out = args.out or Path(tmp)
         for name in names:
             t0 = time.perf_counter()
-            fresh = registry.design_pair(name, bench=bench, family=family)
+            fresh = registry.design_pair(name, bench=bench, family=family, verify=False)
             registry.save_pair(name, fresh, out)
             shipped = {k: rd.load_controller(SHIPPED / f"{name}_{k}.json") for k in fresh}
             rep = compare_pair(name, fresh, shipped, registry.get(name).reproducibility,

@@ -87,7 +87,8 @@ def benchmark_family(bench):
 
 
 def _redesigned(name, bench, family):
-    return registry.design_pair(name, bench=bench, family=family)
+    """The pair unverified: ``compare_pair`` runs each ``verify()`` once and reports it."""
+    return registry.design_pair(name, bench=bench, family=family, verify=False)
 
 
 @pytest.fixture(scope="session")

@@ -427,6 +427,14 @@ def _candidates(box: UncertaintyBox, samples: int, seed: int, method: str,
     return np.concatenate(pts)
 
 
+def _screen(loop: BoxLoop, pts, margins: bool):
+    """``pts`` and their grid margins (``margins``) or only their radii, as ``{"radius": r}``.
+
+    The radius of :meth:`BoxLoop.margins` is that of :meth:`BoxLoop.radii`.
+    """
+    return pts, (loop.margins(pts) if margins else {"radius": loop.radii(pts)[0]})
+
+
 def _local(fun, x0, bound: float, maxiter: int):
     """Minimize ``fun`` over ``[-bound, bound]^n`` from ``x0`` (L-BFGS-B, FD gradients).
 
@@ -660,9 +668,15 @@ def robust_stability(ctrl: DiscreteController, box: UncertaintyBox, samples: int
     _prefetch("scipy.optimize", "control")    # imported while the screen computes
     tick("screen", 0.0)
     loop = BoxLoop(ctrl, box, delay)
-    pts = _candidates(box, int(samples), seed, method, max_corners)
-    screen = loop.margins(pts) if margins else None      # its radius: that of loop.radii
-    r = screen["radius"] if margins else loop.radii(pts)[0]
+    # the samples (scipy.stats.qmc's import, mostly) are drawn while the corners are screened
+    sampled = _start(loop.threads, box.sample, int(samples), seed, method) if samples else None
+    pts, screen = _screen(loop, _candidates(box, 0, seed, method, max_corners), margins)
+    if sampled is not None:
+        more, more_screen = _screen(loop, sampled.result(), margins)
+        pts = np.concatenate([pts, more])
+        screen = {q: np.concatenate([screen[q], more_screen[q]]) for q in screen}
+    r = screen["radius"]
+    screen = screen if margins else None
     tick("searches", 0.0)
     # the margin searches do not depend on the radius' search: beside it, on a thread
     side = (_start(loop.threads, _search_margins, loop, pts, starts, maxiter, screen)

@@ -69,3 +69,19 @@ def test_the_page_shows_the_verdict_first_and_a_map_per_design(report, tmp_path)
     for stem in ("robustness_map_tuned", "robustness_map_lmi", "robustness_map_reference_pid"):
         assert (tmp_path / f"{stem}.png").is_file(), stem
     assert "The requirement ratio of a C2 over a box is" in page
+
+
+def test_a_settling_time_at_its_window_reads_never(report, tmp_path):
+    """The reference PID never settles Ts1 on Mnom (5.000 s, the window's length)."""
+    from robustdesign.report.html import _metrics
+    from robustdesign.evaluation.metrics import unit
+
+    data, _ = report
+    pid = next(d for d in data.designs if d.name == "reference PID")
+    assert pid.evaluation.sets["nom"].metrics["Ts1"] == 5.0
+    table = _metrics(data, unit, "nom", "m", "Mnom")
+    row = next(r for r in table.rows if r[0].text == "Ts1 [s]")
+    cell = row[1 + data.designs.index(pid)]
+    assert cell.text == "never" and "not settled in its 5 s window" in cell.note
+    tuned = row[1 + [d.name for d in data.designs].index("tuned")]
+    assert tuned.text not in ("never", "5.00")

@@ -158,7 +158,13 @@ def _metrics(data, units, which: str, table_id: str, caption: str) -> Table:
         for d in data.designs:
             s = d.evaluation.sets[which]
             who = "" if which == "nom" or s.worst_model is None else s.worst_model[k]
-            row.append(Cell(_num(None if s.metrics is None else s.metrics[k], 2), note=who))
+            value = None if s.metrics is None else s.metrics[k]
+            window = getattr(d.evaluation, "windows", {}).get(k)
+            if value is not None and window is not None and value >= window - 1e-9:
+                row.append(Cell("never", note=f"{who} not settled in its {window:g} s "
+                                               "window".strip()))
+                continue
+            row.append(Cell(_num(value, 2), note=who))
         rows.append(row)
     rows.append([Cell(_V[which])] + [Cell(_num(d.evaluation.sets[which].V, 1))
                                      for d in data.designs])

@@ -2,7 +2,8 @@
 
 Run from the repository root::
 
-    .venv/bin/python designs/hinf.py        # or: .venv/bin/robustdesign design hinf
+    .venv/bin/python designs/hinf.py
+    .venv/bin/robustdesign design hinf --out designs/controllers --force   # the same
 
 Each controller: the disturbance-to-tool problem of
 :mod:`robustdesign.design.hinf` on one design member (weights on the tool

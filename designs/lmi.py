@@ -2,7 +2,8 @@
 
 Run from the repository root::
 
-    .venv/bin/python designs/lmi.py     # (b) alone: .venv/bin/robustdesign design lmi
+    .venv/bin/python designs/lmi.py
+    .venv/bin/robustdesign design lmi --out designs/controllers --force   # (b) alone
 
 (a) Full-order H-infinity synthesis by the LMIs of Gahinet & Apkarian (1994)
     on the continuous generalized plant :func:`robustdesign.design.lmi.hinf_plant`

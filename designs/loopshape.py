@@ -2,7 +2,8 @@
 
 Run from the repository root::
 
-    .venv/bin/python designs/loopshape.py   # or: .venv/bin/robustdesign design loopshape
+    .venv/bin/python designs/loopshape.py
+    .venv/bin/robustdesign design loopshape --out designs/controllers --force   # the same
 
 Each controller: shape the plant with ``W1 = kp (s + wi)/s (s/wd + 1)/(s/wl + 1)``
 (a PI with a lead), robustly stabilize the shaped plant of one design member

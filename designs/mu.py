@@ -2,7 +2,8 @@
 
 Run from the repository root::
 
-    .venv/bin/python designs/mu.py        # or: .venv/bin/robustdesign design mu
+    .venv/bin/python designs/mu.py
+    .venv/bin/robustdesign design mu --out designs/controllers --force   # the same
 
 Each controller: :func:`robustdesign.design.mu.synthesis.mu_synthesis` with the
 method's own weights on the LFT of the four-mass plant at the design slope

@@ -2,7 +2,8 @@
 
 Run from the repository root::
 
-    .venv/bin/python designs/qft.py [--no-figures]   # or: .venv/bin/robustdesign design qft
+    .venv/bin/python designs/qft.py [--no-figures]
+    .venv/bin/robustdesign design qft --out designs/controllers --force   # the same
 
 The specs, design frequencies and decay rates are the registered method's
 defaults (:mod:`robustdesign.design.qft.design`): robust stability, output

@@ -3,7 +3,7 @@
 Run from the repository root (two worker processes by default)::
 
     nice -n 10 .venv/bin/python designs/tuned.py [--workers 2] [--scale 1.0]
-    # or: nice -n 10 .venv/bin/robustdesign design tuned
+    # or: nice -n 10 .venv/bin/robustdesign design tuned --out designs/controllers --force
 
 Three CMA-ES stages, each starting where the previous one ended
 (:class:`robustdesign.design.tune.TunedDesign`, the registered method's

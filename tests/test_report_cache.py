@@ -221,3 +221,12 @@ def test_margins_of_the_designs_read_back_or_recomputed(designs, bench):
         "reference PID margins (read back from the cache)" in lines
     ref = collect(designs, bench)
     assert changed.designs[1].margins.worst() == ref.designs[1].margins.worst()
+
+
+
+def test_a_result_that_cannot_be_stored_is_named_not_an_error(cache_dir):
+    lines = []
+    cache = box_cache.BoxCache(notice=lines.append)
+    cache.put("1" * 64, lambda: None)                      # pickle cannot store a lambda
+    assert len(lines) == 1 and "cannot be stored" in lines[0]
+    assert cache.get("1" * 64) is None and not list(cache_dir.glob("*.pickle"))

@@ -101,7 +101,8 @@ def _array_bytes(a) -> bytes:
 def key(ctrl, bench, *parts) -> str:
     """The digest naming one result of ``ctrl`` on ``bench`` (module docstring): 64 hex digits.
 
-    ``parts`` are whatever else the result depends on (for a box analysis:
+    ``ctrl`` None: a result of the definition alone.  ``parts`` are whatever
+    else the result depends on (for a box analysis:
     the box, the set, the settings and the design's name), by their ``repr``.
 
     Examples
@@ -118,9 +119,10 @@ def key(ctrl, bench, *parts) -> str:
     True
     """
     h = hashlib.sha256(FORMAT + _code_digest())
-    for m in (ctrl.A, ctrl.B, ctrl.C, ctrl.D):
-        h.update(_array_bytes(m))
-    h.update(repr((float(ctrl.dt), str(ctrl.name))).encode())
+    if ctrl is not None:
+        for m in (ctrl.A, ctrl.B, ctrl.C, ctrl.D):
+            h.update(_array_bytes(m))
+        h.update(repr((float(ctrl.dt), str(ctrl.name))).encode())
     h.update(repr(bench).encode())
     h.update(repr(tuple(astuple(p) if is_dataclass(p) and not isinstance(p, type) else p
                         for p in parts)).encode())
@@ -169,7 +171,13 @@ class BoxCache:
         """Store ``result`` under ``k`` (atomically; a folder that cannot be written is skipped)."""
         if self.root is None:
             return
-        payload = pickle.dumps((k, result), protocol=pickle.HIGHEST_PROTOCOL)
+        try:
+            payload = pickle.dumps((k, result), protocol=pickle.HIGHEST_PROTOCOL)
+        except Exception as exc:  # a result holding what pickle cannot store
+            if self.notice:
+                self.notice(f"box analysis cache: a result cannot be stored "
+                            f"({type(exc).__name__}: {exc}); it is not kept")
+            return
         blob = FORMAT + hashlib.sha256(payload).hexdigest().encode() + payload
         try:
             self.root.mkdir(parents=True, exist_ok=True)

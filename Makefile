@@ -41,6 +41,7 @@ bench: $(STAMP) kernel
 	$(BIN)/python benchmarks/bench_tune.py
 	$(BIN)/python benchmarks/bench_robust.py
 	$(BIN)/python benchmarks/bench_cli.py
+	$(BIN)/python benchmarks/bench_report.py
 
 # run every registered design from scratch (rewrites designs/controllers/*.json; an hour or more)
 designs: $(STAMP) kernel

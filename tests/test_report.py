@@ -18,7 +18,7 @@ import pytest
 
 import robustdesign as rd
 from robustdesign.cli import main as cli_main
-from robustdesign.report import (build_report, collect, discover_designs, report_figures,
+from robustdesign.report import (BoxSettings, build_report, collect, discover_designs, report_figures,
                                  write_report)
 
 CHROMIUM, DRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
@@ -75,7 +75,8 @@ def report_dir(data, tmp_path_factory) -> Path:
 def test_build_report_entry_point(tmp_path):
     """``build_report`` on an empty designs folder: the reference PID alone."""
     (tmp_path / "no-designs").mkdir()
-    index = build_report(tmp_path / "out", tmp_path / "no-designs")
+    small = BoxSettings(samples=8, runs=1, max_corners=0, certify=False, margins=False)
+    index = build_report(tmp_path / "out", tmp_path / "no-designs", robust=small)
     results = json.loads((index.parent / "results.json").read_text())
     assert list(results["designs"]) == ["reference PID"]
     assert "reference PID" in index.read_text()

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 import robustdesign as rd
+from conftest import shipped_data_dir
 from robustdesign.analysis.uncertainty import UncertaintyBox
 from robustdesign.evaluation.boxcheck import check_box
 from robustdesign.report import BoxSettings, box_robustness, collect, robustness_section
@@ -37,15 +38,27 @@ def cache_dir(tmp_path, monkeypatch):
     return folder
 
 
-@pytest.fixture
-def definition(definition_copy):
-    """The shipped definition with two-parameter M1 and M2 boxes (k1, d1): a fast analysis."""
-    text = definition_copy.read_text()
+def _two_parameter_boxes(path: Path) -> Path:
+    """Rewrite the definition at ``path`` with two-parameter M1 and M2 boxes (k1, d1)."""
+    text = path.read_text()
     for name, r_k1, r_d1 in (("M1", 0.10, 0.20), ("M2", 0.30, 0.50)):
         text = re.sub(rf"^{name} = {{.*}}$", f"{name} = {{ k1 = {r_k1}, d1 = {r_d1} }}", text,
                       count=1, flags=re.M)
-    definition_copy.write_text(text)
-    return definition_copy
+    path.write_text(text)
+    return path
+
+
+def _sliding_designs(folder: Path) -> Path:
+    folder.mkdir()
+    for c in ("C1", "C2"):
+        shutil.copy(SHIPPED / f"sliding_{c}.json", folder / f"sliding_{c}.json")
+    return folder
+
+
+@pytest.fixture
+def definition(definition_copy):
+    """The shipped definition with two-parameter M1 and M2 boxes (k1, d1): a fast analysis."""
+    return _two_parameter_boxes(definition_copy)
 
 
 @pytest.fixture
@@ -58,11 +71,18 @@ def bench(definition):
 
 @pytest.fixture
 def designs(tmp_path):
-    d = tmp_path / "controllers"
-    d.mkdir()
-    for c in ("C1", "C2"):
-        shutil.copy(SHIPPED / f"sliding_{c}.json", d / f"sliding_{c}.json")
-    return d
+    return _sliding_designs(tmp_path / "controllers")
+
+
+@pytest.fixture(scope="module")
+def unchanged(tmp_path_factory):
+    """``collect`` of the PID and the sliding pair on the two-parameter definition, made
+    once for the tests that change neither (each still has its own empty cache)."""
+    folder = tmp_path_factory.mktemp("unchanged")
+    for name in ("benchmark.toml", "model_sets.csv"):
+        shutil.copy(shipped_data_dir() / name, folder / name)
+    bench = rd.load_benchmark(_two_parameter_boxes(folder / "benchmark.toml"))
+    return collect(_sliding_designs(folder / "controllers"), bench)
 
 
 def _fresh(data, design: str, box_name: str, settings=SMALL):
@@ -93,8 +113,8 @@ def _rows(results, settings):
             for row in robustness_section(results, settings).tables[0].rows]
 
 
-def test_unchanged_inputs_read_back_equal_to_a_fresh_analysis(designs, bench, cache_dir):
-    data = collect(designs, bench)
+def test_unchanged_inputs_read_back_equal_to_a_fresh_analysis(unchanged, cache_dir):
+    data = unchanged
     first = box_robustness(data, FULL, cache=box_cache.BoxCache())
     assert not any(r.cached for r in first)
     assert len(list(cache_dir.glob("*.pickle"))) == len(first) == 4
@@ -143,8 +163,8 @@ def test_a_changed_definition_file_recomputes(designs, definition):
         assert _same(r, _fresh(changed, r.design, r.box))
 
 
-def test_a_changed_setting_recomputes(designs, bench):
-    data = collect(designs, bench)
+def test_a_changed_setting_recomputes(unchanged):
+    data = unchanged
     box_robustness(data, SMALL, cache=box_cache.BoxCache())
     other = BoxSettings(samples=9, runs=1, max_corners=0, certify=False, margins=False)
     res = box_robustness(data, other, cache=box_cache.BoxCache())
@@ -155,8 +175,8 @@ def test_a_changed_setting_recomputes(designs, bench):
 
 
 @pytest.mark.parametrize("damage", ["flip", "truncate", "empty", "valid digest, bad pickle"])
-def test_a_damaged_cache_file_is_named_and_recomputed(designs, bench, cache_dir, damage):
-    data = collect(designs, bench)
+def test_a_damaged_cache_file_is_named_and_recomputed(unchanged, cache_dir, damage):
+    data = unchanged
     box_robustness(data, SMALL, cache=box_cache.BoxCache())
     files = sorted(cache_dir.glob("*.pickle"))
     victim = files[0]

@@ -11,8 +11,8 @@ import warnings
 
 import numpy as np
 
-__all__ = ["UncertaintyError", "RangeParameter", "SAMPLING_METHODS", "box_corners",
-           "box_samples"]
+__all__ = ["UncertaintyError", "RangeParameter", "RangeBox", "SAMPLING_METHODS",
+           "box_corners", "box_samples"]
 
 #: Sampling methods of :meth:`UncertaintyBox.sample`.
 SAMPLING_METHODS = ("uniform", "lhs", "sobol")
@@ -98,3 +98,62 @@ class RangeParameter:
                          np.where(down > 0, (v - self.nominal) / np.where(down > 0, down, 1),
                                   -np.inf))
         return float(t) if t.ndim == 0 else t
+
+
+class RangeBox:
+    """What every box of ranged parameters has: ``self.parameters`` (a tuple of
+    :class:`RangeParameter`) and ``self.name``; the description, the normalized
+    points and their values, the corners and the samples."""
+
+    parameters: tuple
+    name: str
+
+    @property
+    def dim(self) -> int:
+        """Number of uncertain parameters."""
+        return len(self.parameters)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The parameters' names, in order."""
+        return tuple(p.name for p in self.parameters)
+
+    @property
+    def lower(self) -> np.ndarray:
+        """Lower bounds, in order."""
+        return np.array([p.lower for p in self.parameters])
+
+    @property
+    def upper(self) -> np.ndarray:
+        """Upper bounds, in order."""
+        return np.array([p.upper for p in self.parameters])
+
+    @property
+    def nominal(self) -> np.ndarray:
+        """Nominal values (the point t = 0), in order."""
+        return np.array([p.nominal for p in self.parameters])
+
+    def __len__(self) -> int:
+        return self.dim
+
+    def _points(self, points) -> np.ndarray:
+        t = np.asarray(points, dtype=float)
+        if t.shape[-1:] != (self.dim,):
+            raise UncertaintyError(f"a point of box {self.name!r} has {self.dim} normalized "
+                                   f"coordinates, got shape {t.shape}")
+        if not np.all(np.isfinite(t)):
+            raise UncertaintyError("a point has NaN or infinite coordinates")
+        return t
+
+    def values(self, points) -> np.ndarray:
+        """The parameters' values at normalized point(s) ``t``, shape of ``points``."""
+        t = self._points(points)
+        return np.stack([p.value(t[..., i]) for i, p in enumerate(self.parameters)], axis=-1)
+
+    def corners(self) -> np.ndarray:
+        """All ``2^n`` vertices, shape ``(2^n, n)``, in normalized coordinates."""
+        return box_corners(self.dim)
+
+    def sample(self, n: int, seed: int = 0, method: str = "sobol") -> np.ndarray:
+        """``n`` seeded points in normalized coordinates (:func:`box_samples`)."""
+        return box_samples(self.dim, n, seed, method)

@@ -38,7 +38,7 @@ import numpy as np
 from .discrete import zoh
 from .family import FamilyMember, PlantFamily
 from .models import PlantError, _matrices, plant_member
-from ._ranges import RangeParameter, UncertaintyError, _finite, box_corners, box_samples
+from ._ranges import RangeBox, RangeParameter, UncertaintyError, _finite
 
 __all__ = ["ModelParameter", "ModelBox"]
 
@@ -108,7 +108,7 @@ def _parameter(name: str, rng) -> ModelParameter:
                            f"upper), got {rng!r}")
 
 
-class ModelBox:
+class ModelBox(RangeBox):
     """A box of named parameters of the user's plant (module docstring).
 
     Parameters
@@ -154,31 +154,6 @@ class ModelBox:
                                    f"failed: {exc}") from None
 
     # -- the box -------------------------------------------------------------------
-    @property
-    def dim(self) -> int:
-        """Number of uncertain parameters."""
-        return len(self.parameters)
-
-    @property
-    def names(self) -> tuple[str, ...]:
-        """The parameters' names, in order."""
-        return tuple(p.name for p in self.parameters)
-
-    @property
-    def lower(self) -> np.ndarray:
-        """Lower bounds, in the parameters' units."""
-        return np.array([p.lower for p in self.parameters])
-
-    @property
-    def upper(self) -> np.ndarray:
-        """Upper bounds, in the parameters' units."""
-        return np.array([p.upper for p in self.parameters])
-
-    @property
-    def nominal(self) -> np.ndarray:
-        """Nominal values (the point t = 0)."""
-        return np.array([p.nominal for p in self.parameters])
-
     def __getitem__(self, name: str) -> ModelParameter:
         for p in self.parameters:
             if p.name == name:
@@ -186,26 +161,9 @@ class ModelBox:
         raise UncertaintyError(f"no parameter {name!r} in box {self.name!r}; it has "
                                f"{', '.join(self.names)}")
 
-    def __len__(self) -> int:
-        return self.dim
-
     def __repr__(self) -> str:
         return (f"ModelBox({self.name!r}: " + ", ".join(
             f"{p.name} in [{p.lower:g}, {p.upper:g}]" for p in self.parameters) + ")")
-
-    def _points(self, points) -> np.ndarray:
-        t = np.asarray(points, dtype=float)
-        if t.shape[-1:] != (self.dim,):
-            raise UncertaintyError(f"a point of box {self.name!r} has {self.dim} coordinates, "
-                                   f"got shape {t.shape}")
-        if not np.all(np.isfinite(t)):
-            raise UncertaintyError("a point has NaN or infinite coordinates")
-        return t
-
-    def values(self, points) -> np.ndarray:
-        """Parameter values at point(s) ``t`` (shape of ``points``)."""
-        t = self._points(points)
-        return np.stack([p.value(t[..., i]) for i, p in enumerate(self.parameters)], axis=-1)
 
     def factors(self, point) -> dict[str, float]:
         """Parameter values at one point, by name (the benchmark box's ``factors``)."""
@@ -218,14 +176,6 @@ class ModelBox:
             raise UncertaintyError(f"no parameter {unknown[0]!r} in box {self.name!r}; it has "
                                    f"{', '.join(self.names)}")
         return np.array([p.coordinate(values.get(p.name, p.nominal)) for p in self.parameters])
-
-    def corners(self) -> np.ndarray:
-        """All ``2^n`` vertices in normalized coordinates."""
-        return box_corners(self.dim)
-
-    def sample(self, n: int, seed: int = 0, method: str = "sobol") -> np.ndarray:
-        """``n`` seeded points (:meth:`UncertaintyBox.sample`'s methods)."""
-        return box_samples(self.dim, n, seed, method)
 
     def scaled(self, k: float) -> "ModelBox":
         """The box grown or shrunk about the nominal by ``k``."""

@@ -36,7 +36,7 @@ import numpy as np
 
 from ..benchmark import Benchmark, load_benchmark
 from ..benchmark.definition import FACTOR_FIELDS
-from ._ranges import (SAMPLING_METHODS, RangeParameter, UncertaintyError, _finite,
+from ._ranges import (SAMPLING_METHODS, RangeBox, RangeParameter, UncertaintyError, _finite,
                       box_corners, box_samples)
 from ..plant import Plant
 from .family import FamilyMember, PlantFamily
@@ -128,7 +128,7 @@ class UncertainParameter(RangeParameter):
         return UncertainParameter(self.name, lo, hi, self.nominal)
 
 
-class UncertaintyBox:
+class UncertaintyBox(RangeBox):
     """An ordered box of uncertain factors; the factors not in it stay at 1.
 
     Parameters
@@ -236,31 +236,6 @@ class UncertaintyBox:
 
     # -- description -------------------------------------------------------------
     @property
-    def dim(self) -> int:
-        """Number of uncertain parameters."""
-        return len(self.parameters)
-
-    @property
-    def names(self) -> tuple[str, ...]:
-        """Parameter names in order."""
-        return tuple(p.name for p in self.parameters)
-
-    @property
-    def lower(self) -> np.ndarray:
-        """Lower factors, in order."""
-        return np.array([p.lower for p in self.parameters])
-
-    @property
-    def upper(self) -> np.ndarray:
-        """Upper factors, in order."""
-        return np.array([p.upper for p in self.parameters])
-
-    @property
-    def nominal(self) -> np.ndarray:
-        """Nominal factors, in order."""
-        return np.array([p.nominal for p in self.parameters])
-
-    @property
     def max_scale(self) -> float:
         """Largest scale factor keeping every physical parameter positive (exclusive)."""
         return min(p.max_scale for p in self.parameters)
@@ -270,9 +245,6 @@ class UncertaintyBox:
             if p.name == name:
                 return p
         raise KeyError(f"{name!r} is not a parameter of box {self.name!r} ({', '.join(self.names)})")
-
-    def __len__(self) -> int:
-        return self.dim
 
     def __repr__(self) -> str:
         return f"UncertaintyBox({self.name!r}, {self.dim} parameters: {', '.join(self.names)})"
@@ -296,20 +268,6 @@ class UncertaintyBox:
     __str__ = table
 
     # -- points ------------------------------------------------------------------
-    def _points(self, points) -> np.ndarray:
-        t = np.asarray(points, dtype=float)
-        if t.shape[-1:] != (self.dim,):
-            raise UncertaintyError(f"a point of box {self.name!r} has {self.dim} normalized "
-                                   f"coordinates, got shape {t.shape}")
-        if not np.all(np.isfinite(t)):
-            raise UncertaintyError("a point has NaN or infinite coordinates")
-        return t
-
-    def values(self, points) -> np.ndarray:
-        """Factors of the box's parameters at point(s) ``t``, shape of ``points``."""
-        t = self._points(points)
-        return np.stack([p.value(t[..., i]) for i, p in enumerate(self.parameters)], axis=-1)
-
     def factor_array(self, points) -> np.ndarray:
         """All twelve factors (:data:`FACTOR_FIELDS` order) at point(s), ``(..., 12)``."""
         v = self.values(points)

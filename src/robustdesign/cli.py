@@ -16,6 +16,7 @@ from pathlib import Path
 
 from .benchmark import load_benchmark
 from .controller import ControllerError, load_controller, printable, reference_pid
+from .robust_cli import whole_number
 
 __all__ = ["main"]
 
@@ -170,17 +171,6 @@ def _robust(args) -> int:
 
     _check_controller_file(args.controller)
     return run_robust(args, _controller)
-
-
-def _whole(text: str) -> int:
-    """A whole number >= 0 (argparse type)."""
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
-    if n < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {n}")
-    return n
 
 
 #: Default budget of the report's search over the boxes (``report --box-samples``).
@@ -355,7 +345,7 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
                      help="folder of <name>_C1.json / <name>_C2.json files (default: "
                           "designs/controllers, relative to the current folder)")
     rep.add_argument("--definition", help="a benchmark.toml (default: the shipped one)")
-    rep.add_argument("--box-samples", type=_whole, default=BOX_SAMPLES, metavar="N",
+    rep.add_argument("--box-samples", type=whole_number, default=BOX_SAMPLES, metavar="N",
                      help="Sobol' points of the search over the uncertainty boxes per design "
                           f"and box (default: {BOX_SAMPLES}; 0 leaves the section out)")
     rep.add_argument("--no-cache", action="store_true",

@@ -22,14 +22,15 @@ import json
 import math
 
 __all__ = ["add_parser", "parse_box", "run_robust", "stability_tests", "margin_checks",
-           "rules_checked"]
+           "rules_checked", "whole_number"]
 
 
 class OptionError(Exception):
     """Bad input phrased as ``<option>: <problem>`` (printed as is, exit 2)."""
 
 
-def _count(text: str) -> int:
+def whole_number(text: str) -> int:
+    """A whole number >= 0 (argparse type; also ``report --box-samples``)."""
     try:
         n = int(text)
     except ValueError:
@@ -40,7 +41,7 @@ def _count(text: str) -> int:
 
 
 def _workers(text: str) -> int:
-    n = _count(text)
+    n = whole_number(text)
     if n < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {n}")
     return n
@@ -65,11 +66,11 @@ def add_parser(sub, func) -> None:
     p.add_argument("--box", metavar="RANGES",
                    help="a box of your own instead of the set's: name=r (factor in [1-r, 1+r]) "
                         "or name=lower:upper, comma-separated, e.g. k1=0.3,Jm=0.9:1.2")
-    p.add_argument("--samples", type=_count, default=1024,
+    p.add_argument("--samples", type=whole_number, default=1024,
                    help="space-filling points of the linear search (default 1024)")
-    p.add_argument("--runs", type=_count, default=32,
+    p.add_argument("--runs", type=whole_number, default=32,
                    help="space-filling points of the nonlinear search (default 32; 0: none)")
-    p.add_argument("--seed", type=_count, default=0, help="seed of the samples (default 0)")
+    p.add_argument("--seed", type=whole_number, default=0, help="seed of the samples (default 0)")
     p.add_argument("--corners", action="store_true",
                    help="also simulate every corner of the box in the nonlinear search "
                         "(2^n runs: 4096 for M1 or M2, about a minute)")

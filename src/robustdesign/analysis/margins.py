@@ -26,8 +26,9 @@ contains the delay).  For each member::
 
 Frequencies: a log grid from ``omega_min`` to the Nyquist frequency ``pi/h``
 (included: L is real there), densified around every lightly damped pole and
-zero of plant and controller; each sign change on the grid is refined by Brent's
-method on the exact response, each peak by bounded scalar minimization.
+zero of plant and controller; each sign change on the grid and each peak is
+refined on the exact response by zooming into its bracket, all brackets of a
+loop together, one batched evaluation per round.
 Each member is cross-checked by closed-loop poles
 (:func:`robustdesign.analysis.discrete.closed_loop_matrix`): stability at
 k = 1, and a pole crossing the unit circle between ``k (1 - eps)`` and
@@ -51,15 +52,21 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..controller import DiscreteController
-from ._response import ss_response
+from ._response import SisoResponse
 from .convert import fractional_delay, series
-from .family import FamilyMember, PlantFamily
+from .family import INPUTS, OUTPUTS, FamilyMember, PlantFamily
 
 __all__ = ["margins", "loop_margins", "LoopMargins", "MarginReport", "Crossing",
            "frequency_grid"]
 
 #: Relative gain step of the closed-loop cross-check.
 CHECK_EPS = 1e-3
+#: Points inside every bracket per round of the batched refinement.
+ZOOM_POINTS = 15
+#: Rounds of root refinement: brackets shrink to 16^-5 of the grid spacing.
+ROOT_ROUNDS = 5
+#: Rounds of peak refinement: brackets shrink to 8^-6 of twice the grid spacing.
+PEAK_ROUNDS = 6
 
 
 @dataclass(frozen=True)
@@ -405,63 +412,127 @@ def frequency_grid(h: float, poles=(), omega_min: float = 1e-3, n: int = 3000) -
 
 # -- the computation ------------------------------------------------------------------
 def _loop_function(ctrl: DiscreteController, member: FamilyMember):
-    """``omega -> L(e^{j omega h})`` (vectorized, exact)."""
-    A, B, C, D = ctrl.A, ctrl.B, ctrl.C, ctrl.D
+    """``omega -> L(e^{j omega h})`` (vectorized, exact to rounding: :class:`SisoResponse`)."""
+    sys = member.discrete
+    i, j = OUTPUTS.index("y"), INPUTS.index("u")
+    c = SisoResponse(ctrl.A, ctrl.B, ctrl.C, ctrl.D)
+    g = SisoResponse(sys.A, sys.B[:, j:j + 1], sys.C[i:i + 1], sys.D[i:i + 1, j:j + 1])
 
     def L(omega):
         z = np.exp(1j * np.atleast_1d(np.asarray(omega, dtype=float)) * member.h)
-        c = ss_response(A, B, C, D, z)[:, 0, 0]
-        return c * member._response(z, "y", "u", True)
+        return c(z) * g(z)
     return L
 
 
-def _roots(f, omega, values):
-    """Refined roots of a real function from the sign changes of ``values`` on ``omega``."""
-    import scipy.optimize  # deferred: the evaluator imports this package
-
-    out = []
+def _brackets(omega, values):
+    """Grid intervals ``(lo, hi)`` over which ``values`` changes sign, and exact grid zeros."""
     s = np.sign(values)
-    for i in np.nonzero(s[:-1] * s[1:] < 0)[0]:
-        out.append(scipy.optimize.brentq(f, omega[i], omega[i + 1], xtol=1e-13, rtol=1e-14,
-                                         maxiter=200))
-    out += [float(omega[i]) for i in np.nonzero(values == 0)[0]]
-    return sorted(out)
+    i = np.nonzero(s[:-1] * s[1:] < 0)[0]
+    return omega[i], omega[i + 1], [float(w) for w in omega[values == 0]]
 
 
-def _peak(g, omega, values):
-    """``(max, argmax)`` of ``g`` refined around the grid maximum."""
-    import scipy.optimize
-
-    i = int(np.argmax(values))
-    if 0 < i < omega.size - 1:
-        res = scipy.optimize.minimize_scalar(lambda w: -g(w), bounds=(omega[i - 1], omega[i + 1]),
-                                             method="bounded", options={"xatol": 1e-10})
-        if -res.fun > values[i]:
-            return float(-res.fun), float(res.x)
-    return float(values[i]), float(omega[i])
+def _zoom_points(lo, hi) -> np.ndarray:
+    """``ZOOM_POINTS + 2`` equally spaced points on every bracket (ends included), flat."""
+    t = np.linspace(0.0, 1.0, ZOOM_POINTS + 2)
+    return (lo[:, None] + (hi - lo)[:, None] * t).ravel()
 
 
-def _gain_crossings(L, omega, Lw):
+def _refine_roots(L, phis, omega, Lw) -> list[list[float]]:
+    """Roots of the real functions ``phi(L(w))`` in ``phis``, all refined together.
+
+    Every sign change of ``phi(L)`` on the grid is a bracket.  Each round
+    evaluates ``L`` once, on ``ZOOM_POINTS`` points inside every bracket of
+    every function, and keeps the first sub-interval that still changes
+    sign, so a bracket shrinks by ``ZOOM_POINTS + 1`` per round; after
+    ``ROOT_ROUNDS`` rounds the root is placed by linear interpolation
+    (regula falsi) in what is left, a bracket ``16^-5`` times the grid
+    spacing, where the interpolation error is second order in that width.
+    """
+    found, los, his, owner = [], [], [], []
+    for k, phi in enumerate(phis):
+        lo, hi, exact = _brackets(omega, phi(Lw))
+        found.append(exact)
+        los.append(lo)
+        his.append(hi)
+        owner.append(np.full(lo.size, k))
+    lo, hi, owner = np.concatenate(los), np.concatenate(his), np.concatenate(owner)
+    n = ZOOM_POINTS + 2
+    for _ in range(ROOT_ROUNDS if lo.size else 0):
+        w = _zoom_points(lo, hi).reshape(lo.size, n)
+        v = L(w.ravel()).reshape(lo.size, n)
+        for b in range(lo.size):
+            f = phis[owner[b]](v[b])
+            change = np.nonzero(np.sign(f[:-1]) * np.sign(f[1:]) <= 0)[0]
+            if change.size:
+                lo[b], hi[b] = w[b, change[0]], w[b, change[0] + 1]
+    if lo.size:
+        ends = L(np.concatenate([lo, hi])).reshape(2, lo.size)
+        for b in range(lo.size):
+            phi = phis[owner[b]]
+            flo, fhi = float(phi(ends[0, b:b + 1])[0]), float(phi(ends[1, b:b + 1])[0])
+            if flo == 0 or flo == fhi:
+                found[owner[b]].append(float(lo[b]))
+            elif fhi == 0:
+                found[owner[b]].append(float(hi[b]))
+            else:
+                found[owner[b]].append(float(lo[b] - flo * (hi[b] - lo[b]) / (fhi - flo)))
+    return [sorted(f) for f in found]
+
+
+def _refine_peaks(L, phis, omega, Lw) -> list[tuple[float, float]]:
+    """``(max, argmax)`` of each ``phi(L(w))`` in ``phis``, refined together.
+
+    The grid maximum's two neighbours bracket the peak.  Each round
+    evaluates ``L`` once on ``ZOOM_POINTS`` points inside every bracket and
+    keeps the best point's two neighbours, shrinking the bracket by
+    ``(ZOOM_POINTS + 1) / 2`` per round for ``PEAK_ROUNDS`` rounds.  The
+    best value seen is returned; it is never below the grid maximum.
+    """
+    best = []
+    lo, hi = np.empty(len(phis)), np.empty(len(phis))
+    for k, phi in enumerate(phis):
+        values = phi(Lw)
+        i = int(np.argmax(values))
+        best.append((float(values[i]), float(omega[i])))
+        lo[k], hi[k] = omega[max(i - 1, 0)], omega[min(i + 1, omega.size - 1)]
+    n = ZOOM_POINTS + 2
+    for _ in range(PEAK_ROUNDS):
+        w = _zoom_points(lo, hi).reshape(len(phis), n)
+        v = L(w.ravel()).reshape(len(phis), n)
+        for k, phi in enumerate(phis):
+            f = phi(v[k])
+            j = int(np.argmax(f))
+            if f[j] > best[k][0]:
+                best[k] = (float(f[j]), float(w[k, j]))
+            lo[k], hi[k] = w[k, max(j - 1, 0)], w[k, min(j + 1, n - 1)]
+    return best
+
+
+def _sin_phase(v):
+    return v.imag / np.abs(v)
+
+
+def _log_gain(v):
+    return np.log(np.abs(v))
+
+
+def _gain_crossings(L, omega, roots) -> tuple:
     """Crossings of the negative real axis, k = -1/L > 0 (module docstring)."""
-    def sin_phase(w):
-        v = L(w)[0]
-        return v.imag / abs(v)
-
     found = []
-    for w in _roots(sin_phase, omega, Lw.imag / np.abs(Lw)):
-        v = L(w)[0]
-        if v.real < 0 and abs(v.imag) <= 1e-8 * abs(v):
-            found.append(Crossing(float(w), float(-1 / v.real)))
+    if roots:
+        for w, v in zip(roots, L(np.asarray(roots))):
+            if v.real < 0 and abs(v.imag) <= 1e-8 * abs(v):
+                found.append(Crossing(float(w), float(-1 / v.real)))
     top = L(omega[-1])[0]                            # z = -1: L is real there
     if top.real < 0 and abs(top.imag) <= 1e-9 * abs(top):
         found.append(Crossing(float(omega[-1]), float(-1 / top.real)))
     return tuple(found)
 
 
-def _crossovers(L, omega, Lw):
+def _crossovers(L, roots) -> tuple:
     found = []
-    for w in _roots(lambda w: math.log(abs(L(w)[0])), omega, np.log(np.abs(Lw))):
-        pm = 180.0 + math.degrees(np.angle(L(w)[0]))
+    for w, v in zip(roots, L(np.asarray(roots)) if roots else ()):
+        pm = 180.0 + math.degrees(np.angle(v))
         pm = (pm + 180.0) % 360.0 - 180.0
         found.append(Crossing(float(w), 180.0 if pm == -180.0 else float(pm)))
     return tuple(found)
@@ -555,7 +626,8 @@ def loop_margins(ctrl: DiscreteController, member: FamilyMember, omega=None,
                          "shift the grid")
     radius = _radius(member, ctrl)
     stable = radius < 1.0
-    gains = _gain_crossings(L, omega, Lw)
+    phase_roots, gain_roots = _refine_roots(L, (_sin_phase, _log_gain), omega, Lw)
+    gains = _gain_crossings(L, omega, phase_roots)
     ks = np.array([g.value for g in gains])
     up_i = [i for i, k in enumerate(ks) if k > 1]
     lo_i = [i for i, k in enumerate(ks) if k < 1]
@@ -563,7 +635,7 @@ def loop_margins(ctrl: DiscreteController, member: FamilyMember, omega=None,
     lo = max(ks[lo_i]) if lo_i else 0.0
     up_w = gains[up_i[int(np.argmin(ks[up_i]))]].omega if up_i else math.nan
     lo_w = gains[lo_i[int(np.argmax(ks[lo_i]))]].omega if lo_i else math.nan
-    xo = _crossovers(L, omega, Lw)
+    xo = _crossovers(L, gain_roots)
     if xo:
         j = int(np.argmin([abs(c.value) for c in xo]))
         pm, pm_w = abs(xo[j].value), xo[j].omega
@@ -572,14 +644,9 @@ def loop_margins(ctrl: DiscreteController, member: FamilyMember, omega=None,
         dm, dm_w = taus[k], xo[k].omega
     else:
         pm, pm_w, dm, dm_w = math.inf, math.nan, math.inf, math.nan
-
-    def s_minus_half(w):
-        v = L(w)
-        return np.abs(1 / (1 + v) - 0.5)
-    S = 1 / (1 + Lw)
-    ms, ms_w = _peak(lambda w: float(np.abs(1 / (1 + L(w)))[0]), omega, np.abs(S))
-    mt, mt_w = _peak(lambda w: float(np.abs(L(w) / (1 + L(w)))[0]), omega, np.abs(Lw * S))
-    peak, disk_w = _peak(lambda w: float(s_minus_half(w)[0]), omega, np.abs(S - 0.5))
+    (ms, ms_w), (mt, mt_w), (peak, disk_w) = _refine_peaks(
+        L, (lambda v: np.abs(1 / (1 + v)), lambda v: np.abs(v / (1 + v)),
+            lambda v: np.abs(1 / (1 + v) - 0.5)), omega, Lw)
     alpha = 1 / peak
     if not stable:
         up = lo = math.nan

@@ -37,7 +37,7 @@ def lead(gain=1.0):
 def grid_radius(ctrl, ks, cs):
     """Closed-loop pole modulus on a grid by python-control: ZOH plant, one-sample delay."""
     K = control.ss(ctrl.A, ctrl.B, ctrl.C, ctrl.D, H)
-    z1 = control.tf([1], [1, 0], H)
+    z1 = control.ss(control.tf([1], [1, 0], H))         # one sample (ss: the fast product)
     out = np.empty((len(ks), len(cs)))
     for i, k in enumerate(ks):
         for j, c in enumerate(cs):

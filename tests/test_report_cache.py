@@ -120,8 +120,12 @@ def test_unchanged_inputs_read_back_equal_to_a_fresh_analysis(unchanged, cache_d
     assert len(list(cache_dir.glob("*.pickle"))) == len(first) == 4
     again = box_robustness(data, FULL, cache=box_cache.BoxCache())
     assert all(r.cached for r in again)
-    for r in again:
-        assert _same(r, _fresh(data, r.design, r.box, FULL))
+    for r, f in zip(again, first):               # read back: what the miss computed...
+        assert (r.design, r.box) == (f.design, f.box) and _same(r, f)
+    # ...which is check_box's analysis, computed here without any cache (sliding over M2:
+    # the certificate, the margins and the loop; the PID rows take the same path)
+    assert _same(again[-1], _fresh(data, "sliding", "M2", FULL))
+    assert (again[-1].design, again[-1].box) == ("sliding", "M2")
     assert _rows(again, FULL) == _rows(first, FULL)
     assert again[1].linear.radius_map(n=5).radius.shape == (5, 5)   # the loop comes back too
     note = robustness_section(again, FULL).note

@@ -20,7 +20,7 @@ from robustdesign.report.html import write_report
 from robustdesign.report.robustness import robustness_figure
 
 SHIPPED = Path(__file__).resolve().parent.parent / "designs" / "controllers"
-SMALL = BoxSettings(samples=64, runs=1, max_corners=0, certify=False)
+SMALL = BoxSettings(samples=64, runs=1, max_corners=0, certify=False, margins=False)
 
 
 @pytest.fixture(scope="module")

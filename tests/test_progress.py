@@ -69,7 +69,8 @@ def test_quiet_in_a_pipe_and_when_asked():
                                    "\ra warning\n")
 
 
-ROBUST = ["robust", "pid", "--set", "M1", "--box", "k1=0.02", "--samples", "4", "--runs", "1"]
+ROBUST = ["robust", "pid", "--set", "M1", "--box", "k1=0.02", "--samples", "4", "--runs", "1",
+          "--no-certify"]
 
 
 @pytest.mark.parametrize("flags", [[], ["--progress", "--quiet"], ["--no-progress"]])

@@ -50,6 +50,26 @@ def test_robust_is_reproducible_for_a_seed(capsys):
     assert docs[0] == docs[1]
 
 
+def test_no_certify_leaves_out_the_lower_bound_and_nothing_else(capsys):
+    argv = ["robust", TUNED, "--box", "k1=0.3,d1=0.5", "--samples", "16", "--runs", "1",
+            "--seed", "4", "--json", "--no-progress"]
+    docs = []
+    for extra in ([], ["--no-certify"]):
+        rc, out, _ = _run(capsys, *argv, *extra)
+        d = json.loads(out)
+        d["linear"].pop("seconds"), d["nonlinear"].pop("seconds")
+        docs.append((rc, d))
+    (rc_c, cert), (rc_n, plain) = docs
+    assert plain["margin"]["lower"] is None     # certified: a bound, or None if none is
+    assert cert["linear"]["margin"].pop("lower_computed") is True
+    assert plain["linear"]["margin"].pop("lower_computed") is False
+    for d in (cert, plain):
+        d["margin"].pop("lower"), d["linear"]["margin"].pop("lower")
+    assert rc_c == rc_n and cert == plain
+    rc, out, _ = _run(capsys, *argv[:-2], "--no-progress", "--no-certify")
+    assert "lower not computed, upper" in out
+
+
 def test_robust_exit_0_when_nothing_is_violated(capsys):
     # a small box around the nominal: the tuned C2 holds there (radius < 1, settling ok)
     rc, out, _ = _run(capsys, "robust", TUNED, "--set", "M1", "--box", "k1=0.02,Jm=0.01",
@@ -138,7 +158,7 @@ def test_robust_corners_simulates_every_corner_of_the_box(capsys, bench):
     exactly the four runs more than the same search without them."""
     ctrl = "designs/controllers/tuned_C2.json"
     argv = ["robust", ctrl, "--set", "M1", "--box", "Ja3=0.1,d3=0.2", "--samples", "8",
-            "--json", "--no-progress"]
+            "--json", "--no-progress", "--no-certify"]
     rc, out, _ = _run(capsys, *argv, "--runs", "0")
     assert rc == 0 and json.loads(out)["nonlinear"] is None     # --runs 0: no nonlinear search
     rc, out, _ = _run(capsys, *argv, "--runs", "1")
@@ -190,7 +210,8 @@ def test_robust_runs_the_evaluators_stability_tests(capsys, tmp_path, bench, eva
     ev = evaluator.evaluate(hot, quick=True)
     assert {f.requirement for f in ev.failures} >= {"gain_C1", "delay_C1"}
     rc, out, err = _run(capsys, "robust", path, "--set", "M1", "--box", "k1=0.02",
-                        "--samples", "8", "--runs", "1", "--json", "--no-progress")
+                        "--samples", "8", "--runs", "1", "--json", "--no-progress",
+                        "--no-certify")
     assert rc == 1, err
     doc = json.loads(out)
     assert doc["stable"] is True                     # the box itself is not the problem
@@ -202,7 +223,7 @@ def test_robust_runs_the_evaluators_stability_tests(capsys, tmp_path, bench, eva
         assert ref > 1 and doc["requirements"]["stability_tests"][test]["radius"] == \
             pytest.approx(ref, rel=1e-7)
     rc, out, _ = _run(capsys, "robust", path, "--set", "M1", "--box", "k1=0.02",
-                      "--samples", "8", "--runs", "1", "--no-progress")
+                      "--samples", "8", "--runs", "1", "--no-progress", "--no-certify")
     checked = next(line for line in out.splitlines() if line.startswith("checked: "))
     for words in ("linearized loop stable", "nonlinear runs", "Ts1..Ts4 < 3 s",
                   "TNOISE < 5 Nm", "loop gain x2.5", "delay 4 samples"):
@@ -261,7 +282,7 @@ def test_robust_margin_requirements_set_the_exit_status(capsys, bench):
     path = "designs/controllers/tuned_C2.json"
     pm, gm = _nominal_margins_python_control(load_controller(path), bench)
     base = ["robust", path, "--set", "M1", "--box", "k1=0.02", "--samples", "8", "--runs",
-            "0", "--json", "--no-progress"]
+            "0", "--json", "--no-progress", "--no-certify"]
     rc, out, _ = _run(capsys, *base, "--min-pm", "5", "--min-gm", "1", "--min-dm", "0.1",
                       "--min-disk", "0.05")
     doc = json.loads(out)

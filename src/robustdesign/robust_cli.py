@@ -10,7 +10,9 @@ boxes"); ``--corners`` adds every corner of the box to the nonlinear
 search.  The evaluator's stability tests of C2 on Mnom (loop gain x2.5,
 4 samples of delay: BENCHMARK.md, "Requirements") are run too, and margin
 requirements of the user's (``--min-gm``, ``--min-pm``, ``--min-dm``,
-``--min-disk``) are judged on the worst margins found over the box.  The
+``--min-disk``) are judged on the worst margins found over the box.
+``--no-certify`` leaves out the certified lower bound of the margin (JSON
+``linear.margin.lower_computed`` false; the table says "not computed").  The
 verdict line names every rule checked and every rule left out.  Exit
 status: 0 when nothing found violates a checked requirement, 1 when
 something does, 2 for bad input.
@@ -87,6 +89,9 @@ def add_parser(sub, func) -> None:
                    help="require a delay margin of at least MS ms over the box")
     p.add_argument("--min-disk", type=_positive, metavar="ALPHA",
                    help="require a symmetric disk margin alpha of at least ALPHA over the box")
+    p.add_argument("--certify", action=argparse.BooleanOptionalAction, default=True,
+                   help="compute the certified lower bound of the margin beside the nonlinear "
+                        "runs (default; --no-certify: the searches alone, faster)")
     p.add_argument("--json", action="store_true", help="print the JSON document")
     p.add_argument("--definition", help="a benchmark.toml (default: the shipped one)")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
@@ -339,7 +344,8 @@ def run_robust(args, load_controller) -> int:
     try:
         # settling worst cases sit at corners the samples miss: --corners adds them
         lin, nl = search_box(ctrl, box, args.set, samples=args.samples, runs=args.runs,
-                             seed=args.seed, nonlinear=bool(args.runs or args.corners),
+                             seed=args.seed, certify=args.certify,
+                             nonlinear=bool(args.runs or args.corners),
                              points=list(box.corners()) if args.corners else [],
                              backend=args.backend, workers=args.workers,
                              progress=stages(line, STAGES))

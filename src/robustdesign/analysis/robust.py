@@ -358,7 +358,8 @@ class RobustStability:
                           "omega": _num(w.omega)},
                 "margin": {"lower": _num(self.margin_lower), "upper": _num(self.margin_upper),
                            "critical_omega": _num(self.critical_omega),
-                           "searched_scale": self.searched_scale},
+                           "searched_scale": self.searched_scale,
+                           "lower_computed": self.certificate is not None},
                 "worst_margins": {q: self.worst[q].to_dict() for q in QUANTITIES
                                   if q != "radius" and q in self.worst},
                 "evaluations": self.evaluations, "seconds": round(self.seconds, 3)}
@@ -381,7 +382,8 @@ class RobustStability:
             lines.append(f"{text + (' (' + unit + ')' if unit else ''):<28} {vs:>10} "
                          f"{w.k1:10.4g} {w.omega:9.1f} {'yes' if w.confirmed else 'NO':>9}  "
                          f"{where or 'nominal'}")
-        lo = "none certified" if self.margin_lower is None else f"{self.margin_lower:.4g}"
+        lo = ("not computed" if self.margin_lower is None and self.certificate is None
+              else "none certified" if self.margin_lower is None else f"{self.margin_lower:.4g}")
         up = (f"none found up to x{self.searched_scale:.3g}" if self.margin_upper is None
               else f"{self.margin_upper:.4g}")
         lines.append(f"verdict: {'no unstable point found' if self.stable else 'UNSTABLE inside the box'}")

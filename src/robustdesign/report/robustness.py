@@ -140,7 +140,8 @@ def _row(r: BoxResult) -> list:
     return [Cell(r.design), Cell(r.box), verdict,
             Cell(f"{w.value:.6f}", "fail" if w.value >= 1 else "",
                  f"k1 = {w.k1:.4g} Nm/rad; {_where(w.factors)}"),
-            Cell(_bound(lin.margin_lower, "none certified")),
+            Cell(_bound(lin.margin_lower, "not computed" if lin.certificate is None
+                        else "none certified")),
             Cell(_bound(lin.margin_upper, f"none up to x{lin.searched_scale:.3g}")),
             Cell("\u2013" if disk is None else f"{disk.value:.3g}"),
             Cell(ts), Cell("\u2013" if tn is None else f"{tn[0]:.2f} Nm")]

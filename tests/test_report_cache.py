@@ -133,9 +133,8 @@ def test_unchanged_inputs_read_back_equal_to_a_fresh_analysis(unchanged, cache_d
     assert "Read back" not in robustness_section(first, FULL).note
 
 
-def test_one_coefficient_of_a_controller_changed_recomputes(designs, bench):
-    data = collect(designs, bench)
-    box_robustness(data, SMALL, cache=box_cache.BoxCache())
+def test_one_coefficient_of_a_controller_changed_recomputes(unchanged, designs, bench):
+    box_robustness(unchanged, SMALL, cache=box_cache.BoxCache())   # the same pair and box
     path = designs / "sliding_C2.json"
     doc = json.loads(path.read_text())
     field = "A" if "A" in doc else "num"
@@ -151,9 +150,8 @@ def test_one_coefficient_of_a_controller_changed_recomputes(designs, bench):
         assert _same(r, _fresh(changed, r.design, r.box))
 
 
-def test_a_changed_definition_file_recomputes(designs, definition):
-    data = collect(designs, rd.load_benchmark(definition))
-    box_robustness(data, SMALL, cache=box_cache.BoxCache())
+def test_a_changed_definition_file_recomputes(unchanged, designs, definition):
+    box_robustness(unchanged, SMALL, cache=box_cache.BoxCache())   # the same definition text
     text = definition.read_text()
     m = re.search(r"^(\s*tnoise_max\s*=\s*)([0-9.eE+-]+)", text, flags=re.M)
     assert m, "the definition names tnoise_max"
@@ -243,8 +241,12 @@ def test_margins_of_the_designs_read_back_or_recomputed(designs, bench):
                       progress=lambda text, *_: lines.append(text))
     assert "sliding margins (computed)" in lines and \
         "reference PID margins (read back from the cache)" in lines
-    ref = collect(designs, bench)
-    assert changed.designs[1].margins.worst() == ref.designs[1].margins.worst()
+    # the recomputed margins are those of the changed controller, computed here directly
+    from robustdesign.analysis import PlantFamily
+
+    ref = rd.margins(rd.load_controller(path), PlantFamily.from_benchmark(bench))
+    assert changed.designs[1].name == "sliding"
+    assert changed.designs[1].margins.worst() == ref.worst()
 
 
 

@@ -67,8 +67,11 @@ def test_every_method_states_its_tolerance(name):
 @pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.redesigns(n))
                                   for n in IN_SUITE])
 def test_a_nudged_coefficient_fails_the_comparison(name, request, evaluator, benchmark_family):
-    """The shipped C2 with one coefficient moved by 1e-3 relative: not reproduced."""
+    """The shipped C2 with one coefficient moved by 1e-3 relative: not reproduced.
+
+    The redesign enters as bare controllers: its ``verify()`` is the test above's."""
     fresh = request.getfixturevalue(f"redesigned_{name}")
+    fresh = {k: fresh[k].controller for k in ("C1", "C2")}
     shipped = shipped_pair(name)
     moved = {"C1": shipped["C1"], "C2": _nudged(shipped["C2"], 1e-3)}
     tol = registry.get(name).reproducibility

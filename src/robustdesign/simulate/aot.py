@@ -165,8 +165,3 @@ def _digest() -> str:
 if __name__ == "__main__":      # python -m robustdesign.simulate.aot
     if load() is None or "--force" in sys.argv[1:]:
         print(f"robustdesign: compiling the simulation kernel ahead of time -> {build()}")
-    # the JIT kernel too, into numba's cache: the worker processes that run it (and the
-    # first of several processes started together) then load it instead of compiling it
-    from .simulator import warm_up
-
-    warm_up()

@@ -48,13 +48,33 @@ def pytest_configure(config):
                             "of method `name` again (grouped with its other users)")
 
 
+#: The groups that take longest (``make test``'s ``--durations``, CPU per file), longest
+#: first: the scheduler hands groups out in collection order, so these start first and
+#: the short ones fill in around them (longest-processing-time first).  The order moves
+#: the suite's wall time only; no result depends on it.
+LONGEST_FIRST = ("redesign-mu", "tests/test_report_cache.py", "tests/test_readme.py",
+                 "tests/test_report.py", "redesign-loopshape", "tests/test_tune.py",
+                 "tests/test_simulator_accuracy.py", "tests/test_box_loopshape_qft.py",
+                 "tests/test_robust_cli.py", "tests/test_robust.py",
+                 "tests/test_report_verdict.py", "tests/test_report_robustness.py",
+                 "tests/test_design_contract.py", "tests/test_tune_robust.py",
+                 "tests/test_qft_shaping.py", "tests/test_exact_kernel.py")
+
+
 def pytest_collection_modifyitems(config, items):
-    """One xdist group per file, and one per redesigned method (see the module docstring)."""
+    """One xdist group per file, and one per redesigned method (see the module docstring);
+    the groups of :data:`LONGEST_FIRST` first, the others in collection order."""
+    groups = {}
     for item in items:
-        if item.get_closest_marker("xdist_group"):
-            continue
-        group = _redesign_group(item) or item.nodeid.split("::")[0]
-        item.add_marker(pytest.mark.xdist_group(group))
+        mark = item.get_closest_marker("xdist_group")
+        if mark is None:
+            group = _redesign_group(item) or item.nodeid.split("::")[0]
+            item.add_marker(pytest.mark.xdist_group(group))
+        else:
+            group = mark.args[0] if mark.args else mark.kwargs.get("name", "")
+        groups[item.nodeid] = group
+    rank = {g: i for i, g in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(groups[item.nodeid], len(rank)))
 
 
 def shipped_data_dir() -> Path:

@@ -302,12 +302,17 @@ def render_html(data, figures: dict[str, str], sections: list[Section] = (),
 
 
 def _save_figure(fig, out: Path, stem: str) -> None:
-    """``stem.png`` and ``stem.svg`` in ``out``, reproducible (fixed SVG ids, no date)."""
+    """``stem.png`` and ``stem.svg`` in ``out``, reproducible (fixed SVG ids, no date).
+
+    The layout engine runs for the PNG; the SVG keeps the axes where it put them
+    (the same figure size and fonts), so the layout is computed once.
+    """
     import matplotlib
     import matplotlib.pyplot as plt
 
     with matplotlib.rc_context({"svg.hashsalt": "robustdesign"}):
         fig.savefig(out / f"{stem}.png", dpi=110)
+        fig.set_layout_engine("none")
         fig.savefig(out / f"{stem}.svg", metadata={"Date": None})
     plt.close(fig)
 

@@ -26,6 +26,7 @@ from robustdesign.analysis.family import PlantFamily
 from robustdesign.design.generalized import GeneralizedPlant
 from robustdesign.design.hinf import (HinfError, MixedSensitivitySpec, closed_loop,
                                       generalized_plant, hinf_mixsyn, hinfsyn)
+from robustdesign.design.method import BOX_RADIUS
 from robustdesign.design.weights import WeightError, constant, high_pass
 
 #: S&P Example 2.11 (1st ed.) / 2.17 (2nd ed.), design 1: gamma_min as the book
@@ -208,7 +209,7 @@ def test_shipped_c2_holds_on_the_weakly_damped_faces_of_the_m2_box():
     points: every damper and friction at its lower end (0.5, the face where
     the search finds the worst loops), k1 at 0.7, 1 and 1.3, and every corner
     of the other six factors (Jm, Ja1-3, k2, k3): 192 models, every gear
-    slope.  The design promises a radius at most 0.9997 over the whole box.
+    slope.  The design promises a radius at most ``BOX_RADIUS`` over the whole box.
     """
     import itertools
     from pathlib import Path
@@ -229,7 +230,7 @@ def test_shipped_c2_holds_on_the_weakly_damped_faces_of_the_m2_box():
             f.update({n: (lo, hi)[e][n] for n, e in zip(free, ends)}, k1=k1)
             for m in box.members(box.coordinates(f)):
                 worst = max(worst, float(np.abs(m.closed_loop_poles(c2)).max()))
-    assert 0.99 < worst <= 0.9997
+    assert 0.99 < worst <= BOX_RADIUS
 
 
 def test_box_design_raises_when_no_order_holds(member):
@@ -255,7 +256,7 @@ def test_box_round_check_is_an_independent_recomputation():
     corner = {"Jm": 0.9, "Ja1": 0.7, "Ja2": 0.7, "Ja3": 0.7, "k1": 1.3, "k2": 1.3, "k3": 1.3,
               "d1": 0.5, "d2": 0.5, "d3": 0.5, "fm": 0.5, "fa": 0.5}
     rnd = BoxRound(c2.order, 0.0, 130.0, corner, "M2")
-    ok, lie = rnd.check(c2, 0.9997), rnd.check(c2, 0.999)
+    ok, lie = rnd.check(c2, BOX_RADIUS), rnd.check(c2, 0.999)
     assert ok.ok and not lie.ok and ok.value == lie.value
     from robustdesign.analysis.robust import BoxLoop
     from robustdesign.analysis.uncertainty import UncertaintyBox
@@ -272,7 +273,7 @@ def test_shipped_c2_holds_at_unseen_uniform_points_of_both_boxes():
     1), half of them pushed onto the weakly damped end of every damper and
     friction; each model built by :meth:`UncertaintyBox.members` and its
     loop's poles computed member by member (:meth:`FamilyMember.closed_loop_poles`),
-    at every gear slope.  The design promises a radius <= 0.9997 over M2
+    at every gear slope.  The design promises a radius <= ``BOX_RADIUS`` over M2
     (M1 lies inside it).
     """
     from pathlib import Path
@@ -289,7 +290,7 @@ def test_shipped_c2_holds_at_unseen_uniform_points_of_both_boxes():
         pts[::2, damp] = -1.0
         worst = max(float(np.abs(m.closed_loop_poles(c2)).max())
                     for p in pts for m in box.members(p))
-        assert 0.9 < worst <= 0.9997, name
+        assert 0.9 < worst <= BOX_RADIUS, name
 
 
 def test_cost_slack_keeps_the_reduced_cost_near_the_full_orders():

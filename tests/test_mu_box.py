@@ -25,6 +25,7 @@ import pytest
 from scipy.linalg import expm
 
 from robustdesign.controller import load_controller
+from robustdesign.design.method import BOX_RADIUS
 from robustdesign.design.mu.four_mass import FACTORS, box_factors
 from robustdesign.evaluation.checks import linearized_radii
 from robustdesign.plant import Plant
@@ -93,8 +94,8 @@ def test_shipped_c2_is_stable_with_margin_at_the_box_extremes(bench, shipped):
     plants = [Plant.from_factors(bench, "point", f) for f in _points(bench)]
     worst = max((_radius(p.linear(k), shipped, bench.h), k) for p in plants
                 for k in p.gear.slopes)        # the slopes of the model's (scaled) gear curve
-    # every loop stable, with the margin the design promises (radius <= 0.9997)
-    assert worst[0] <= 0.9997, worst
+    # every loop stable, with the margin the design promises (radius <= BOX_RADIUS)
+    assert worst[0] <= BOX_RADIUS, worst
 
 
 def test_shipped_c1_holds_the_gain_and_delay_checks_at_every_slope(bench):
@@ -134,4 +135,4 @@ def test_shipped_c2_keeps_its_margin_at_the_m1_box_extremes(bench, shipped):
     """The M1 box's extremes (as ``_points`` for M2), by the hand-built loop."""
     plants = [Plant.from_factors(bench, "point", f) for f in _points(bench, "M1")]
     worst = max(_radius(p.linear(k), shipped, bench.h) for p in plants for k in p.gear.slopes)
-    assert worst <= 0.9997, worst
+    assert worst <= BOX_RADIUS, worst

@@ -42,7 +42,7 @@ from .lmi import (FixedOrderResult, HinfLMIResult, Region, certify, fixed_order,
 from .lmi.design import LMIDesign, design_lmi
 from .loopshape import (LoopShapeDesign, LoopShapeResult, NCFSynthesis, coprime_margin,
                         design_loopshape, glover_mcfarlane, ncfsyn)
-from .method import Method
+from .method import BOX_RADIUS, Method
 from .qft import (Bound, BoundSet, ControlEffort, InputDisturbance, LoopController, LoopShape,
                   QFTResult, RobustStability, Sensitivity, Spec, Templates, ToolDisturbance,
                   automatic_loop_shaping, compute_bounds, gear_grid_family,
@@ -61,7 +61,7 @@ from .tune import TunedDesign, TuneResult, design_tuned, tune
 from .weights import WeightError, check_weight, constant, high_pass, low_pass, second_order, shaping
 
 __all__ = [
-    "Method", "METHODS", "design_pair", "get", "names",
+    "Method", "BOX_RADIUS", "METHODS", "design_pair", "get", "names",
     "DesignResult", "DesignBound", "DesignError", "Check", "Verification",
     "lowest_order", "reduce_to_requirements", "requirements_met", "worst_ms",
     "evaluate_target", "cost_acceptance",

@@ -75,7 +75,7 @@ from ..analysis.convert import balanced_truncation, c2d, tustin_inverse
 from ..analysis.family import FamilyMember
 from ..controller import DiscreteController
 from .generalized import GeneralizedPlant
-from .method import Method, promised_members, target_members
+from .method import BOX_RADIUS, Method, promised_members, target_members
 from .reproduce import Reproducibility
 from .result import (Check, DesignBound, DesignError, DesignResult, Verification,
                      reduction_check, stability_checks)
@@ -674,7 +674,7 @@ class HinfDesign:
     weights: MixedSensitivitySpec
     reduce: bool = True
     box: str | None = None
-    box_radius: float = 0.9997
+    box_radius: float = BOX_RADIUS
     box_samples: int = 256
     box_rounds: int = 4
     cost_slack: float | None = None
@@ -898,14 +898,14 @@ def _box_defaults() -> dict:
 
     C2 is designed for the M2 box (``box="M2"``, :func:`_design_for_box`:
     every corner, 256 Sobol' points and the adversarial search at radius
-    <= 0.9997).  Both keep their reduced order's cost within 0.5 of the
+    <= ``BOX_RADIUS``, 0.9997).  Both keep their reduced order's cost within 0.5 of the
     full order's (``cost_slack``).
     """
     C1, C2 = BOX_PARAMS["C1"], BOX_PARAMS["C2"]
     return {
         "C1": HinfDesign("C1", "nom / k1=58.35", weights_from(C1, 0.1682), cost_slack=0.5),
         "C2": HinfDesign("C2", "nom / k1=79.17", weights_from(C2, 1.448), box="M2",
-                         box_radius=0.9997, cost_slack=0.5),
+                         box_radius=BOX_RADIUS, cost_slack=0.5),
     }
 
 

@@ -20,10 +20,13 @@ from typing import Callable
 
 from .reproduce import Reproducibility
 
-__all__ = ["Method", "TARGETS", "target_members", "promised_members"]
+__all__ = ["Method", "TARGETS", "BOX_RADIUS", "target_members", "promised_members"]
 
 #: The two controllers of the benchmark.
 TARGETS = ("C1", "C2")
+
+#: The closed-loop spectral radius a C2 designed for a box must stay below over that box.
+BOX_RADIUS = 0.9997
 
 
 def target_members(family, target: str):

@@ -61,7 +61,7 @@ from ..analysis.family import FamilyMember, PlantFamily
 from ..analysis.uncertainty import UncertaintyBox
 from ..benchmark import Benchmark, load_benchmark
 from ..controller import DiscreteController
-from .method import Method, target_members
+from .method import BOX_RADIUS, Method, target_members
 from .result import (Check, DesignBound, DesignResult, Verification, reduction_check,
                      stability_checks)
 
@@ -479,7 +479,7 @@ class SlidingDesign:
     member: str = "nom / k1=58.35"
     order: int | None = None
     boxes: tuple[str, ...] = ()
-    box_radius: float = 0.9997
+    box_radius: float = BOX_RADIUS
 
 
 def design_sliding(family: PlantFamily, spec: SlidingDesign, *, partner=None, bench=None,

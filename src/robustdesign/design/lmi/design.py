@@ -20,7 +20,7 @@ from dataclasses import dataclass, replace
 from ...analysis.family import PlantFamily
 from ...analysis.uncertainty import UncertaintyBox
 from ...benchmark import load_benchmark
-from ..method import Method, target_members
+from ..method import BOX_RADIUS, Method, target_members
 from ..reproduce import Reproducibility
 from ..sliding import DEFAULT_WEIGHTS, SlidingDesign, design_sliding, spec_from_log10
 from .fixed_order import FixedOrderResult, fixed_order
@@ -87,7 +87,7 @@ def design_lmi(family: PlantFamily, spec: LMIDesign, *, partner=None, bench=None
 #: and stiff/light/well damped), iterations per phase (C2 has 14 vertices), the boxes
 #: whose corners are screened (C2: both) and the cutting-plane rounds.
 DEFAULTS = {"C1": dict(order=5, radius=0.9995, models=("nom",), iters=6, boxes=(), rounds=3),
-            "C2": dict(order=6, radius=0.9997, models=("nom", "M1:1", "M1:2", "M2:1", "M2:2"),
+            "C2": dict(order=6, radius=BOX_RADIUS, models=("nom", "M1:1", "M1:2", "M2:1", "M2:2"),
                        iters=3, boxes=("M1", "M2"), rounds=5)}
 
 

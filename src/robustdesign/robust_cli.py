@@ -133,12 +133,13 @@ def parse_box(text: str, bench, name: str):
 
 
 def _failures(lin, nl) -> list[str]:
+    from .analysis.uncertainty import off_nominal
+
     out = []
     w = lin.worst["radius"]
     if not lin.stable:
-        where = ", ".join(f"{k}={v:.4g}" for k, v in w.factors.items() if abs(v - 1) > 1e-9)
         out.append(f"unstable: linearized loop at k1 = {w.k1:.4g} Nm/rad (pole modulus "
-                   f"{w.value:.7g}) at {where or 'nominal'}")
+                   f"{w.value:.7g}) at {off_nominal(w.factors, '.4g', ', ')}")
     if nl is not None:
         seen = set()
         for v in nl.failures:  # worst first: one line per kind (unstable, Ts1.., TNOISE)
@@ -148,9 +149,7 @@ def _failures(lin, nl) -> list[str]:
                 if key in seen:
                     continue
                 seen.add(key)
-                where = ", ".join(f"{k}={x:.4g}" for k, x in v.factors.items()
-                                  if abs(x - 1) > 1e-9)
-                out.append(f"{f} (nonlinear run) at {where or 'nominal'}")
+                out.append(f"{f} (nonlinear run) at {off_nominal(v.factors, '.4g', ', ')}")
         if nl.failures:
             out.append(f"{len(nl.failures)} of {nl.runs} simulated models violate a requirement")
     return out
@@ -263,15 +262,16 @@ UNITS = {"worst.radius": "1 (closed-loop pole modulus)", "worst.k1": "Nm/rad",
 
 
 def _extra_failures(tests: dict, margins: dict) -> list[str]:
+    from .analysis.uncertainty import off_nominal
+
     out = [f"unstable: C2 on model Mnom with {t['what']}, {t['reason']}"
            for t in tests.values() if not t["stable"]]
     for m in margins.values():
         if not m["met"]:
             shown = "none (no stable point)" if m["worst"] is None else (
                 f"{m['worst']:.4g}{' ' + m['unit'] if m['unit'] else ''}")
-            where = ", ".join(f"{k}={v:.4g}" for k, v in (m["parameters"] or {}).items()
-                              if abs(v - 1) > 1e-9)
-            out.append(f"margin: {m['rule']} not met, worst {shown} at {where or 'nominal'}")
+            where = off_nominal(m["parameters"] or {}, ".4g", ", ")
+            out.append(f"margin: {m['rule']} not met, worst {shown} at {where}")
     return out
 
 

@@ -46,7 +46,7 @@ import numpy as np
 
 from ..controller import DiscreteController
 from . import _box_loops as bl
-from .uncertainty import UncertaintyBox, UncertaintyError
+from .uncertainty import UncertaintyBox, UncertaintyError, off_nominal
 
 __all__ = ["WorstCase", "RobustStability", "RadiusMap", "BoxLoop", "robust_stability",
            "certify_result", "QUANTITIES"]
@@ -377,11 +377,9 @@ class RobustStability:
             w = self.worst[q]
             v = 1e3 * w.value if q == "delay" else w.value
             vs = f"{v:.6f}" if q == "radius" else f"{v:.4g}"
-            where = " ".join(f"{k}={x:.3f}" for k, x in w.factors.items()
-                             if abs(x - 1) > 1e-12)
             lines.append(f"{text + (' (' + unit + ')' if unit else ''):<28} {vs:>10} "
                          f"{w.k1:10.4g} {w.omega:9.1f} {'yes' if w.confirmed else 'NO':>9}  "
-                         f"{where or 'nominal'}")
+                         f"{off_nominal(w.factors, tol=1e-12)}")
         lo = ("not computed" if self.margin_lower is None and self.certificate is None
               else "none certified" if self.margin_lower is None else f"{self.margin_lower:.4g}")
         up = (f"none found up to x{self.searched_scale:.3g}" if self.margin_upper is None

@@ -42,7 +42,7 @@ from ..plant import Plant
 from .family import FamilyMember, PlantFamily
 
 __all__ = ["UncertaintyError", "UncertainParameter", "UncertaintyBox", "FACTOR_FIELDS",
-           "SAMPLING_METHODS"]
+           "SAMPLING_METHODS", "off_nominal"]
 
 @dataclass(frozen=True)
 class UncertainParameter(RangeParameter):
@@ -381,3 +381,39 @@ class UncertaintyBox(RangeBox):
         for t in points:
             out += self.members(t, delay)
         return PlantFamily(out)
+
+
+def off_nominal(factors: Mapping[str, float], fmt: str = ".3f", sep: str = " ", *,
+                eq: str = "=", tol: float = 1e-9, nominal: str = "nominal") -> str:
+    """The factors of a point that differ from 1, as text: ``"k1=1.300 Jm=0.900"``.
+
+    Parameters
+    ----------
+    factors : mapping of str to float
+        Factor name to value (1: the nominal parameter), in the order shown.
+    fmt : str
+        Format spec of each value (``format(value, fmt)``).
+    sep : str
+        Between two factors.
+    eq : str
+        Between a factor's name and its value.
+    tol : float
+        A factor counts as off nominal when ``abs(value - 1) > tol``.
+    nominal : str
+        The text when no factor is off nominal.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> off_nominal({"k1": 1.3, "Jm": 0.9, "d1": 1.0})
+    'k1=1.300 Jm=0.900'
+    >>> off_nominal({"k1": 1.3, "Jm": 1.0}, ".4g", ", ")
+    'k1=1.3'
+    >>> off_nominal({"k1": 1.0})
+    'nominal'
+    """
+    return sep.join(f"{k}{eq}{v:{fmt}}" for k, v in factors.items()
+                    if abs(v - 1) > tol) or nominal

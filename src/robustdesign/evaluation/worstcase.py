@@ -25,7 +25,7 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-from ..analysis.uncertainty import UncertaintyBox, UncertaintyError
+from ..analysis.uncertainty import UncertaintyBox, UncertaintyError, off_nominal
 from ..benchmark import Benchmark, load_benchmark
 from ..benchmark.definition import FACTOR_FIELDS
 from ..plant import Plant
@@ -377,8 +377,7 @@ class WorstPerformance:
                     shown = f"{'never':>10}"
                 ls = "" if lim is None else f"{lim:g}"
                 verdict = "" if lim is None else ("ok" if v < lim else "FAIL")
-            where = " ".join(f"{k}={x:.3f}" for k, x in who.factors.items() if abs(x - 1) > 1e-9)
-            lines.append(f"{label:<17} {shown} {ls:>8} {verdict:>8}  {where or 'nominal'}")
+            lines.append(f"{label:<17} {shown} {ls:>8} {verdict:>8}  {off_nominal(who.factors)}")
         if any(line.split()[2] == "never" for line in lines[2:]):
             lines.append("never: not settled within the event's window")
         lines.append("* limit cycle: a late ring of at least the limit peak-to-peak that is "

@@ -115,8 +115,9 @@ def _map(job, items: list, workers: int):
 
 
 def _where(factors: dict) -> str:
-    moved = [f"{k} {v:.2f}" for k, v in factors.items() if abs(v - 1) > 1e-9]
-    return ", ".join(moved) or "nominal"
+    from ..analysis.uncertainty import off_nominal
+
+    return off_nominal(factors, ".2f", ", ", eq=" ")
 
 
 def _bound(x, none: str) -> str:

@@ -83,7 +83,7 @@ from .weights import WeightError, check_weight
 
 __all__ = ["HinfError", "MixedSensitivitySpec", "HinfResult", "hinf_mixsyn",
            "generalized_plant", "hinfsyn", "closed_loop", "w_plane", "HinfDesign", "BoxRound",
-           "design_hinf", "WEIGHT_PARAMETERS", "weights_from", "METHOD"]
+           "design_hinf", "WEIGHT_PARAMETERS", "weights_from", "checked_weights", "METHOD"]
 
 
 class HinfError(DesignError):
@@ -164,7 +164,23 @@ class MixedSensitivitySpec:
     WI: object = None
 
 
-def _weights(spec: MixedSensitivitySpec) -> dict:
+def checked_weights(spec: MixedSensitivitySpec) -> dict:
+    """The weights of ``spec`` checked, with the defaults filled in, by name.
+
+    ``Wp``, ``Wu``, ``Wd``, ``Wv``, ``Wn``, ``Wk`` (``Wv`` and ``Wk`` default to
+    ``s / (s + 2 + shift)``), ``Wt`` when given, and ``WI`` (default
+    ``(s + integral) / s``); raises :class:`~robustdesign.design.weights.WeightError`
+    when a weight breaks a condition of the problem (a pole not left of
+    ``-shift``, ``Wu`` not biproper, ``Wn`` not a non-zero constant, ``WI``
+    without its integrator).
+
+    Examples
+    --------
+    >>> from robustdesign.design.weights import constant, high_pass
+    >>> W = checked_weights(MixedSensitivitySpec(constant(1.0), high_pass(0.01, 300, 2)))
+    >>> sorted(W)
+    ['WI', 'Wd', 'Wk', 'Wn', 'Wp', 'Wu', 'Wv']
+    """
     import control
 
     if not (np.isfinite(spec.shift) and spec.shift >= 0):
@@ -226,7 +242,7 @@ def generalized_plant(member: FamilyMember, spec: MixedSensitivitySpec):
     """
     import control
 
-    W = _weights(spec)
+    W = checked_weights(spec)
     radii = _spring_radii(member, spec)
     G = _plant(member, radii)
     blocks = [G, *weight_blocks(W),
@@ -252,12 +268,12 @@ def weight_blocks(W: dict) -> list:
     ``WI: u0 -> u`` (input), ``Wp: z -> e_z``, ``Wu: u -> e_u`` (performance),
     ``Wd: d -> dd``, ``Wv: v -> vp``, ``Wn: n -> nn`` (disturbances, noise), in
     the order :func:`generalized_plant` and the mu design (:mod:`.mu.synthesis`)
-    connect them.  ``W`` is the dict of :func:`_weights`.
+    connect them.  ``W`` is the dict of :func:`checked_weights`.
 
     Examples
     --------
     >>> from robustdesign.design.weights import constant, high_pass
-    >>> W = _weights(MixedSensitivitySpec(constant(1.0), high_pass(0.01, 300, 2)))
+    >>> W = checked_weights(MixedSensitivitySpec(constant(1.0), high_pass(0.01, 300, 2)))
     >>> [b.name for b in weight_blocks(W)]
     ['WI', 'Wp', 'Wu', 'Wd', 'Wv', 'Wn']
     """
@@ -560,7 +576,7 @@ def hinf_mixsyn(member: FamilyMember, spec: MixedSensitivitySpec, order: int | N
         raise HinfError(f"infeasible weights: the best achievable gamma is {gamma_opt:.4g} > "
                         f"gamma_max = {spec.gamma_max:.4g}")
     K0 = control.ss(_shift(np.array(K0s.A), -spec.shift), K0s.B, K0s.C, K0s.D)
-    WI = _weights(spec)["WI"]
+    WI = checked_weights(spec)["WI"]
     Kc = -control.series(K0, WI)
     full = c2d(Kc, member.h, "tustin", name=name)
     reduction, ctrl = None, full

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..hinf import MixedSensitivitySpec, _weights, w_plane, weight_blocks
+from ..hinf import MixedSensitivitySpec, checked_weights, w_plane, weight_blocks
 from ..result import DesignResult
 from .dk import DKResult, UncertainPlant, dk_iteration
 from .four_mass import FourMassLFT, _as_factor, robust_stability_loop
@@ -87,7 +87,7 @@ def uncertain_plant(bench, spec: MuSpec) -> tuple[UncertainPlant, FourMassLFT]:
     if not factors:
         raise StructureError("the box has no uncertain parameter: mu-synthesis needs one")
     lft = FourMassLFT.build(bench, factors, spec.k1)
-    W = _weights(spec.weights)
+    W = checked_weights(spec.weights)
     P = lft.sampled(bench.h)
     nw = lft.Bw.shape[1]
     cols = list(range(nw)) + [nw, nw + 2]                     # (w_Delta, u, v)
@@ -240,7 +240,7 @@ def _w_plane_k0(ctrl, spec: MuSpec, h: float):
 
     sys = ctrl.to_control()
     Cw = control.ss(*w_plane(sys.A, sys.B, sys.C, sys.D, h))
-    WI = _weights(spec.weights)["WI"]
+    WI = checked_weights(spec.weights)["WI"]
     WIinv = control.ss(control.minreal(1 / control.tf(WI), verbose=False))
     return control.minreal(-control.series(Cw, WIinv), verbose=False)
 
@@ -291,7 +291,7 @@ def mu_synthesis(bench, spec: MuSpec, order: int | None = None, name: str = "mu"
             dk = dk_iteration(up, omega_w, iterations=spec.iterations, order=spec.order,
                               factor=spec.weights.factor, shift=spec.weights.shift,
                               mixed=False, initial=K_init)
-        WI = _weights(spec.weights)["WI"]
+        WI = checked_weights(spec.weights)["WI"]
         Kc = -control.series(dk.K, WI)
         full = c2d(Kc, bench.h, "tustin", name=name)
         reduction, ctrl = None, full

@@ -60,7 +60,7 @@ from .reproduce import Reproducibility
 from .result import Check, DesignBound, DesignResult, Verification, stability_checks
 from .structures import PID, Biquad, Structure, pid_structure
 
-__all__ = ["Score", "Scenario", "Round", "RobustTuneResult", "tune_robust", "restart", "TuningObjective", "Generation", "TuneResult", "tune", "print_progress",
+__all__ = ["Score", "Scenario", "Round", "RobustTuneResult", "tune_robust", "restart", "TuningObjective", "Generation", "TuneResult", "tune",
            "Progress", "TunedDesign", "design_tuned", "METHOD"]
 
 #: Logger of the tuner: one INFO record per generation, one at the end.
@@ -454,14 +454,6 @@ class Progress:
         log.info(text)
         self.stream.write(("\r" + " " * 100 + "\r" if self.bar else "") + text + "\n")
         self.stream.flush()
-
-
-def print_progress(g: Generation) -> None:
-    """Default progress line: best V so far, evaluations/s, requirement status."""
-    best = "none feasible yet" if g.best_cost is None else f"best V {g.best_cost:8.3f} (met)"
-    print(f"gen {g.generation:4d}  evals {g.evaluations:6d}  {g.rate:6.1f} evals/s  "
-          f"{best}  best f {g.best_f:10.4g}  feasible in gen {g.feasible:3d}  "
-          f"sigma {g.sigma:.3g}", flush=True)
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)

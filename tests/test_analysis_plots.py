@@ -43,7 +43,7 @@ def test_family_amplitude_curves_like_paper_fig_4_5(family):
                                                 else resp.models[j] + ",")
                  and f"= {resp.k1[j]:.4g}" in line.get_label())
         assert line.get_linestyle() == ("-" if resp.segments[i] == 4 else "--")
-        # in Hz like every other frequency plot of the report (issue 16; was rad/s)
+        # in Hz like every other frequency plot of the report (was rad/s)
         assert np.allclose(line.get_ydata(), mag[i])
         assert np.allclose(line.get_xdata(), resp.omega / (2 * np.pi))
     assert fig.axes[0].get_xlabel() == "frequency [Hz]"
@@ -107,7 +107,7 @@ def family_report(pid):
 
 def test_default_nichols_draws_the_weakest_few_with_a_legend_that_fits(family_report):
     """105 members: the 4 with the smallest disk margin, legend inside the axes, no
-    layout warning (issue 15)."""
+    layout warning."""
     import warnings
 
     with warnings.catch_warnings():

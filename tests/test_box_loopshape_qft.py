@@ -1,4 +1,4 @@
-"""Shipped C2s designed for the M2 box (issue 12), checked on the box by other means.
+"""Shipped C2s designed for the M2 box (the box requirement), checked on the box by other means.
 
 The box search of :mod:`robustdesign.analysis.robust` (batched ZOH models)
 found the loops closest to instability on the face of the M2 box where the
@@ -93,7 +93,7 @@ def test_shipped_qft_c2_keeps_its_decay_rate_at_the_box_template_points(bench):
     assert worst <= np.exp(-rate * bench.h)
 
 
-# -- the QFT design's adversarial box rounds (issue 12) ---------------------------------
+# -- the QFT design's adversarial box rounds --------------------------------------------
 def _quick_box_spec(rate):
     import dataclasses
 

@@ -1,4 +1,4 @@
-"""The shipped tuned C2 (robust tuning, issue 12) on the M1 and M2 boxes, by independent paths.
+"""The shipped tuned C2 (robust tuning) on the M1 and M2 boxes, by independent paths.
 
 ``tune_robust`` promised its last box check found no closed-loop pole
 modulus at or above ``radius_limit`` and no settling time or TNOISE above

@@ -1,6 +1,6 @@
 """``robustdesign evaluate``: the JSON document's shape, exit codes, and bad input.
 
-The JSON shape is the one issue 2 specifies:
+The JSON shape is the specified one:
 ``{"definition", "V", "nom", "M1", "M2", "models", "checks", "requirements"}``,
 with only "nom" and the C1 checks under ``--quick``.  Bad input exits with
 status 2 and one line ``robustdesign: error: ...`` on stderr, no traceback.
@@ -42,7 +42,7 @@ def test_json_output_has_exactly_the_issue_shape(capsys, bench, pid_evaluation):
     assert rc == 1 and err == ""                      # the PID misses requirements: status 1
     doc = json.loads(out)
     assert list(doc) == ["definition", "V", "nom", "M1", "M2", "models", "checks",
-                         "requirements", "units"]                 # units: issue 16
+                         "requirements", "units"]                 # units: added later
     assert doc["units"]["metrics"]["e1"] == "mm" and doc["units"]["metrics"]["Ts1"] == "s"
     assert doc["definition"] == "reconstructed-v1" and isinstance(doc["V"], float)
     for s in ("nom", "M1", "M2"):

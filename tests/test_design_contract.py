@@ -1,4 +1,4 @@
-"""One contract test over every registered design method (issue 13).
+"""One contract test over every registered design method.
 
 Each method of :mod:`robustdesign.design.registry` runs at its quick setting
 on a small family (the nominal model at its five gear slopes) and must give

@@ -1,4 +1,4 @@
-"""Design specs on a family of the user's plant (issue 16): a spec naming a member the
+"""Design specs on a family of the user's plant: a spec naming a member the
 family lacks is refused with the valid names, before any design; a design whose own
 ``verify()`` fails raises ``DesignError`` (``design_pair``) and the CLI writes nothing.
 The plant: a two-mass servo with stiffness 40 / 50 / 60 Nm/rad (not the benchmark).

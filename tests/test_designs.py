@@ -1,9 +1,9 @@
 """Contract test over every shipped design (designs/controllers/*_{C1,C2}.json).
 
 Each pair must meet every requirement of the benchmark on the evaluator, and
-beat the reference PID where the issues ask it to: C1 on V_nom, C2 on V1 and
+beat the reference PID where the requirements ask it to: C1 on V_nom, C2 on V1 and
 V2 (the PID's figures are computed here, not typed in); and every pair at the
-cost issue 12 asks of it (V <= 135), ``tuned`` the lowest.
+cost the box requirement asks of it (V <= 135), ``tuned`` the lowest.
 """
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ def pid_scores(evaluator):
     return {s: ev.sets[s].V for s in ("nom", "M1", "M2")}
 
 
-#: Issue 12: every shipped method's pair at V <= 135.
+#: The box requirement: every shipped method's pair at V <= 135.
 V_LIMIT = 135.0
 
 

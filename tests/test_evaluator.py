@@ -26,7 +26,7 @@ from robustdesign.evaluation import Evaluator, linearized_radii
 # -- the reference PID -----------------------------------------------------------
 
 def test_reference_pid_scores_the_published_values(pid_evaluation, published):
-    # V_nom = 100.0 +- 0.3: issue 2.  V = 210.9: issue 8 states it for this definition
+    # V_nom = 100.0 +- 0.3: the benchmark's figure.  V = 210.9: the figure for this definition
     # (BENCHMARK.md rounds it to "the reference PID's 211").  V1 = 111.6 and V2 = 131.0
     # are the lead's figures, held loosely (see tests/data/reference_pid.toml).
     ev = pid_evaluation
@@ -303,7 +303,7 @@ def test_linearized_check_alone_can_make_a_run_unstable(bench, evaluator):
 
 def test_unstable_evaluation_prints_and_compares_safely(evaluator, pid, flipped_pid,
                                                         pid_evaluation):
-    """``V`` is None when a model is unstable (issue 15): the table says so, and
+    """``V`` is None when a model is unstable: the table says so, and
     evaluations still sort, the unstable one last."""
     ev = evaluator.evaluate(pid, flipped_pid)
     assert ev.V is None and ev.sets["M1"].V is None and ev.score == float("inf")

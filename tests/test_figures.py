@@ -1,4 +1,4 @@
-"""Figures read as they should (issue 16): the controllers' Bode phase starts in
+"""Figures read as they should: the controllers' Bode phase starts in
 (-180, 180] deg (no curve at +420 deg) and is the controller's phase modulo a turn;
 the report's frequency axes are all in Hz.
 """

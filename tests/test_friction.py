@@ -1,4 +1,4 @@
-"""Friction found by a new user (issue 16): each bad input is one line
+"""Friction found by a new user: each bad input is one line
 ``robustdesign: error: <file or option>: <problem>``, exit 2, found before any work.
 
 "Before any work" is shown by making the work itself fail: the analysis, the design

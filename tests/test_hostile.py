@@ -1,4 +1,4 @@
-"""Hostile input (issue 15): each case one line naming the file and the problem, exit 2.
+"""Hostile input: each case one line naming the file and the problem, exit 2.
 
 A crash must never read as a verdict: exit 1 means "requirements not met", so
 every failure of the tool (bad files, controllers that cannot be evaluated)
@@ -114,7 +114,7 @@ def test_every_file_the_tool_writes_loads_back(tmp_path, suffix):
     path = tmp_path / f"gain{suffix}"
     gain.save(path)
     if suffix == ".json":
-        assert json.loads(path.read_text())["A"] == []      # as the issue found it
+        assert json.loads(path.read_text())["A"] == []      # as it was found
     back = load_controller(path)
     assert back.order == 0 and back.D[0, 0] == 120.0 and back.name == "P only"
     assert back.freqresp([1.0, 100.0]) == pytest.approx([120.0, 120.0])

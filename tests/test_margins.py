@@ -23,7 +23,7 @@ from robustdesign.analysis import PlantFamily
 from robustdesign.analysis.convert import c2d, fractional_delay, freqresp, loop, series
 from robustdesign.analysis.margins import frequency_grid, loop_margins, margins
 
-TOL = 0.01                      # the issue: margins confirmed at +-1 %
+TOL = 0.01                      # the requirement: margins confirmed at +-1 %
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +40,7 @@ def pi2d(bench, pid):
 
 @pytest.fixture(scope="module")
 def loops(pid, pi2d, nominal):
-    """The three loops of the issue: PID at k1_low and k1_high, PI2D at k1_low."""
+    """The three reference loops: PID at k1_low and k1_high, PI2D at k1_low."""
     return {"pid-low": (pid, nominal[0]), "pid-high": (pid, nominal[-1]),
             "pi2d-low": (pi2d, nominal[0])}
 
@@ -212,7 +212,7 @@ def test_family_report_worst_case_and_table(pid, bench):
 
 
 def test_worst_line_uses_the_units_of_the_table(pid, bench):
-    """The worst case in dB, deg and ms like the rows above it (issue 15), named."""
+    """The worst case in dB, deg and ms like the rows above it, named."""
     fam = PlantFamily.from_benchmark(bench, sets=("nom", "M2")).k1_extremes()
     rep = margins(pid, fam, check=False)
     worst = rep.worst()
@@ -240,7 +240,7 @@ def test_members_by_set_model_and_segment_and_near_misses(pid, bench):
     rep = margins(pid, fam.k1_extremes(), check=False)
     assert rep["M2:1", 0].name == m.name and rep["M2:1", -1].segment == 4
     with pytest.raises(KeyError) as info:
-        fam["nom / k1=16.70"]                         # the issue's near miss
+        fam["nom / k1=16.70"]                         # a near miss a user typed
     msg = str(info.value)
     assert "did you mean 'nom / k1=16.7'?" in msg and "'M2:1 / k1=11.69'" in msg
     with pytest.raises(KeyError, match="did you mean 'nom / k1=16.7'"):

@@ -1,4 +1,4 @@
-"""A box of the user's own plant (issue 16): ``UncertaintyBox.from_model`` and
+"""A box of the user's own plant: ``UncertaintyBox.from_model`` and
 ``robust_stability`` on it, against a dense grid of closed-loop poles computed by
 python-control (c2d, feedback, poles), on a two-mass servo with uncertain stiffness
 and damping, and against the hand value of an integrator under proportional control.

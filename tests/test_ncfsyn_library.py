@@ -1,4 +1,4 @@
-"""Why the loop-shaping design keeps its own ``ncfsyn`` (issue 13, "where ours is better").
+"""Why the loop-shaping design keeps its own ``ncfsyn`` ("where ours is better").
 
 python-control has no normalized-coprime-factor synthesis; the library route
 is ``control.hinfsyn`` (SLICOT SB10AD) on the equivalent four-block problem

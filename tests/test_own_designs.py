@@ -1,4 +1,4 @@
-"""H-infinity and loop-shaping designs on the user's own plant (issue 16): a two-mass
+"""H-infinity and loop-shaping designs on the user's own plant: a two-mass
 servo family (k = 40 / 50 / 60 Nm/rad), each design's bound re-checked independently:
 the sampled controller stabilizes every member (python-control's closed-loop poles),
 the H-infinity level gamma bounds the weighted loop (SLICOT's H-infinity norm through

@@ -1,4 +1,4 @@
-"""The user's own plant (issue 16): ``rd.margins(controller, P)`` with python-control
+"""The user's own plant: ``rd.margins(controller, P)`` with python-control
 models and plain matrices, against independent references on plants that are not
 the benchmark's arm:
 

@@ -1,4 +1,4 @@
-"""The README's examples run as written (issue 15), each as a plain script.
+"""The README's examples run as written, each as a plain script.
 
 Every ```python block of README.md is written to a file and run by a fresh
 interpreter in an empty folder, the way a new user pastes it into a script:

@@ -216,7 +216,7 @@ def test_report_renders_in_headless_chromium(report_dir):
         driver.quit()
 
 
-# -- issue 15: texts from the definition, escaping, bad designs, sections ------------------
+# -- texts from the definition, escaping, bad designs, sections ----------------------------
 
 def test_requirement_headings_and_texts_come_from_the_definition(data):
     import dataclasses

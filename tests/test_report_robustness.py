@@ -25,7 +25,7 @@ SMALL = BoxSettings(samples=64, runs=1, max_corners=0, certify=False, margins=Fa
 
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
-    """overfit (the tuned C2 shipped before issue 12: unstable inside M2, stable on its
+    """overfit (the tuned C2 shipped before the box requirement: unstable inside M2, stable on its
     listed models), qft, and a zero C2."""
     d = tmp_path_factory.mktemp("robust") / "controllers"
     d.mkdir()

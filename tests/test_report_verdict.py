@@ -1,4 +1,4 @@
-"""The report's verdict (issue 16): the designs ranked by V among those that meet every
+"""The report's verdict: the designs ranked by V among those that meet every
 requirement and hold on the boxes, the trade-off named with the numbers of the
 evaluations and margins, the requirement ratio defined, a radius map per design.
 """

@@ -116,7 +116,7 @@ def test_unstable_center_is_reported_not_certified(bench, pid_x4):
 
 
 def test_tuned_c2_is_found_unstable_inside_the_m2_box(bench):
-    """The finding of issue 11 on the tuned C2 shipped then (tests/data): stable on the ten
+    """The finding on the tuned C2 shipped before the box requirement (tests/data): stable on the ten
     listed M2 models, unstable inside the box."""
     ctrl = load_controller("tests/data/overfit_tuned_C2.json")
     box = UncertaintyBox.from_benchmark(bench, "M2")

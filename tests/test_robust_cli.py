@@ -12,7 +12,7 @@ from robustdesign.evaluation import Evaluator, evaluate_model
 from robustdesign.evaluation.worstcase import parse_factors, worst_case_performance
 from robustdesign.analysis.uncertainty import UncertaintyBox, UncertaintyError
 
-TUNED = "tests/data/overfit_tuned_C2.json"   # the tuned C2 shipped before issue 12: overfit to the ten listed models
+TUNED = "tests/data/overfit_tuned_C2.json"   # the tuned C2 shipped before the box requirement: overfit to the ten listed models
 
 
 def _run(capsys, *argv):

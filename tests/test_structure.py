@@ -3,8 +3,8 @@
 Every ``import`` and ``from ... import`` of a module of ``robustdesign`` is
 collected from the source, those inside functions included (a lazy import
 is still a dependency), and no pair of modules (packages' ``__init__``
-re-exports aside) may depend on each other.  Issue 13 named two such
-circles: ``benchmark/definition.py`` <-> ``plant.py`` and
+re-exports aside) may depend on each other.  Two such circles were found
+earlier: ``benchmark/definition.py`` <-> ``plant.py`` and
 ``evaluation/evaluator.py`` <-> ``evaluation/report_text.py``.
 """
 from __future__ import annotations

@@ -231,7 +231,7 @@ def test_bad_arguments(bench):
 
 
 def test_tuner_reports_by_logging_and_one_summary_line(caplog):
-    """No line per generation (issue 15): INFO records on robustdesign.tune, one summary."""
+    """No line per generation: INFO records on robustdesign.tune, one summary."""
     import io
     import logging
 

@@ -1,4 +1,4 @@
-"""Robust tuning (issue 12): box scenarios in the objective, adversarial rounds.
+"""Robust tuning for the boxes: box scenarios in the objective, adversarial rounds.
 
 The references are independent of the tuner: closed-loop poles of the sampled
 loop built by :class:`~robustdesign.analysis.family.FamilyMember` for the

@@ -1107,7 +1107,7 @@ def design_tuned(family, spec: TunedDesign, *, partner=None, bench=None,
 def _defaults() -> dict:
     from ..evaluation.boxcheck import BoxSettings
 
-    # C2 must hold on the M1 and M2 boxes (issue 12), with margins: no closed-loop
+    # C2 must hold on the M1 and M2 boxes (the box requirement), with margins: no closed-loop
     # pole modulus above 0.9998 (a decay of 0.4 1/s at h = 0.5 ms), no settling time
     # or TNOISE above 95 % of its limit, as far as 1024 Sobol' points + the corners
     # (linear) and 16 + the linear worst points (nonlinear) can tell

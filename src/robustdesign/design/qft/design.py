@@ -25,7 +25,7 @@ filtered PID), :func:`arm_mode_loop` (the arm's first mode phase-stabilized
 by a right half-plane pole pair) or, with ``start_lead``, the partner C1's
 loop with a lead/lag added.
 
-Templates over an uncertainty box (``QFTDesign.box``, issue 12).  The listed
+Templates over an uncertainty box (``QFTDesign.box``).  The listed
 models are a sample of their box (BENCHMARK.md, "Uncertainty boxes"); C2 must
 hold on the whole of it.  With ``box = "M2"`` (which contains M1) the
 templates of the robust stability bound ``|T| <= box_mu`` are those of box
@@ -387,7 +387,7 @@ def _box_search(ctrl, box: UncertaintyBox, spec: QFTDesign, h: float):
 
 
 def _defaults() -> dict:
-    """The shipped specs (issue 12: V 142.9 -> 134.6).
+    """The shipped specs (redesigned for the box requirement: V 142.9 -> 134.6).
 
     C1 (judged on Mnom alone) starts from :func:`arm_mode_loop`; its bounds
     are chosen for the benchmark's disturbances: ``|z/w|`` capped at 0.25

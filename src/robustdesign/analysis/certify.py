@@ -190,23 +190,29 @@ def _norm2(X: np.ndarray) -> np.ndarray:
     return np.sqrt(np.maximum(np.linalg.eigvalsh(G)[..., -1], 0.0))
 
 
-def _circle_norms(M0T, F, E, theta):
-    """Block norms ``n``, row norms ``a``, column norms ``b`` and ``||R||`` at ``e^{j theta}``."""
+def _circle_norms(M0T, F, E, scales, theta):
+    """Block norms ``n``, row norms ``a``, column norms ``b`` and ``||R||`` at ``e^{j theta}``.
+
+    The two column blocks are ``scales[j] E`` (one ``E``), so each norm that
+    involves them is computed once and scaled: ``||X s E|| = s ||X E||`` (up to
+    one rounding of the product, far inside :data:`SAFETY`).
+    """
     N = M0T.shape[0]
     z = np.exp(1j * theta)
     R = np.linalg.inv(z[:, None, None] * np.eye(N) - M0T)
     FR = [Fi @ R for Fi in F]
-    RE = [R @ Ej for Ej in E]
-    n = [[_norm2(FR[i] @ E[j]) for j in range(2)] for i in range(2)]
-    return n, [_norm2(X) for X in FR], [_norm2(X) for X in RE], _norm2(R)
+    n_unit = [_norm2(X @ E) for X in FR]
+    b_unit = _norm2(R @ E)
+    n = [[n_unit[i] * scales[j] for j in range(2)] for i in range(2)]
+    return n, [_norm2(X) for X in FR], [b_unit * s for s in scales], _norm2(R)
 
 
-def _small_gain(M0T, F, E, n0: int = 128, depth: int = 12, max_points: int = 8000,
+def _small_gain(M0T, F, E, scales, n0: int = 128, depth: int = 12, max_points: int = 8000,
                 chunk: int = 64, threads: int = 1):
     """Rigorous upper bound of the D-scaled ``max_{|z|=1} ||F (zI - M0T)^-1 E||`` (step 4).
 
-    ``F = (F1, F2)`` and ``E = (E1, E2)``: the rows and columns of the two
-    blocks of ``Delta``; at each frequency the block gains are scaled by the
+    ``F = (F1, F2)`` and ``(scales[0] E, scales[1] E)``: the rows and columns
+    of the two blocks of ``Delta``; at each frequency the block gains are scaled by the
     best ``d`` (:func:`_block_gain`), which the small-gain argument allows
     frequency by frequency (the perturbation commutes with ``diag(d1 I, d2 I)``).
     The frequencies of a refinement level are computed in chunks of
@@ -219,7 +225,7 @@ def _small_gain(M0T, F, E, n0: int = 128, depth: int = 12, max_points: int = 800
     best, best_theta, worst_bound, used = 0.0, 0.0, 0.0, 0
 
     for _ in range(depth + 1):
-        parts = bl.thread_map(lambda th: _circle_norms(M0T, F, E, th),
+        parts = bl.thread_map(lambda th: _circle_norms(M0T, F, E, scales, th),
                               [theta[i:i + chunk] for i in range(0, len(theta), chunk)],
                               threads)
         n = [[np.concatenate([p[0][i][j] for p in parts]) for j in range(2)] for i in range(2)]
@@ -286,8 +292,7 @@ def subbox_test(loop, lo: np.ndarray, hi: np.ndarray, segment: int):
     F1 = np.zeros((n, N))
     F1[:, :n] = np.eye(n)
     F2 = (loop.structure.u_row * s)[None, :]
-    g, th = _small_gain(M0T, (F1, F2), (dA * Ecol, dB * Ecol),
-                        threads=getattr(loop, "threads", 1))
+    g, th = _small_gain(M0T, (F1, F2), Ecol, (dA, dB), threads=getattr(loop, "threads", 1))
     status = "certified" if g < 1.0 - SAFETY else "failed"
     return status, g, th / loop.h, (dA, dB)
 

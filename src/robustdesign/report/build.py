@@ -87,6 +87,9 @@ def build_report(out: str | Path = "reports", designs_dir: str | Path = "designs
     sections, results = [], []
     if robust is not None:
         results = box_robustness(data, robust, progress, cache, workers)
-        sections.append(robustness_section(results, robust, robustness_figures(results)))
-    sections.insert(0, verdict_section(data, results))
-    return write_report(data, report_figures(data), out, sections, box=results)
+    # every figure stays open until written (and is closed then): no warning for the count
+    with matplotlib.rc_context({"figure.max_open_warning": 0}):
+        if robust is not None:
+            sections.append(robustness_section(results, robust, robustness_figures(results)))
+        sections.insert(0, verdict_section(data, results))
+        return write_report(data, report_figures(data), out, sections, box=results)

@@ -217,8 +217,8 @@ def test_the_cache_folder_follows_the_environment(tmp_path, monkeypatch):
     assert root not in box_cache.folder().parents
 
 
-def test_margins_of_the_designs_read_back_or_recomputed(designs, bench):
-    fresh = collect(designs, bench)                          # no cache: the reference
+def test_margins_of_the_designs_read_back_or_recomputed(unchanged, designs, bench):
+    fresh = unchanged                 # no cache: the reference (the same pair and definition)
     lines = []
     first = collect(designs, bench, cache=box_cache.BoxCache(), workers=2,
                     progress=lambda text, *_: lines.append(text))

@@ -57,7 +57,7 @@ import numpy as np
 from ..benchmark import Benchmark, load_benchmark
 from ..controller import DiscreteController
 from ..plant import LinearPlant, Plant
-from ._response import grid_points, ss_response
+from ._response import SisoResponse, grid_points, ss_response
 from .discrete import closed_loop_matrix, delay_line, zoh
 from .zeros import transmission_zeros
 
@@ -306,10 +306,16 @@ class FamilyMember:
             return ss_response(A, B[:, j:j + 1], A[4:5], B[4:5, j:j + 1], points)[:, 0, 0]
         if output not in OUTPUTS:
             raise ValueError(f"unknown output {output!r}; use 'y', 'z' or 'accel'")
-        sys = self.discrete if discrete else self.continuous
-        i = OUTPUTS.index(output)
-        return ss_response(sys.A, sys.B[:, j:j + 1], sys.C[i:i + 1], sys.D[i:i + 1, j:j + 1],
-                           points)[:, 0, 0]
+        return self._siso(discrete, OUTPUTS.index(output), j)(points)
+
+    def _siso(self, discrete: bool, i: int, j: int) -> SisoResponse:
+        """The channel ``input j -> output i`` as a :class:`SisoResponse`, made once."""
+        cache = self.__dict__.setdefault("_siso_cache", {})
+        if (discrete, i, j) not in cache:
+            sys = self.discrete if discrete else self.continuous
+            cache[discrete, i, j] = SisoResponse(sys.A, sys.B[:, j:j + 1], sys.C[i:i + 1],
+                                                 sys.D[i:i + 1, j:j + 1])
+        return cache[discrete, i, j]
 
     # -- modes ----------------------------------------------------------------
     def poles(self) -> np.ndarray:

@@ -413,10 +413,8 @@ def frequency_grid(h: float, poles=(), omega_min: float = 1e-3, n: int = 3000) -
 # -- the computation ------------------------------------------------------------------
 def _loop_function(ctrl: DiscreteController, member: FamilyMember):
     """``omega -> L(e^{j omega h})`` (vectorized, exact to rounding: :class:`SisoResponse`)."""
-    sys = member.discrete
-    i, j = OUTPUTS.index("y"), INPUTS.index("u")
     c = SisoResponse(ctrl.A, ctrl.B, ctrl.C, ctrl.D)
-    g = SisoResponse(sys.A, sys.B[:, j:j + 1], sys.C[i:i + 1], sys.D[i:i + 1, j:j + 1])
+    g = member._siso(True, OUTPUTS.index("y"), INPUTS.index("u"))
 
     def L(omega):
         z = np.exp(1j * np.atleast_1d(np.asarray(omega, dtype=float)) * member.h)

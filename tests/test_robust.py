@@ -64,13 +64,14 @@ def test_one_parameter_box_brackets_the_true_margin(bench, pid_x4):
     true = _true_margin_1d(bench, box, pid_x4, 4.0)
     assert 1.5 < true < 1.8                         # the scan finds it (Jm factor ~0.84)
     res = robust_stability(pid_x4, box, samples=32, margins=False, certify=True,
-                           certify_budget=4)
+                           certify_steps=5)
     assert res.stable and res.worst["radius"].confirmed     # the unit box is stable (k > 1)
     w = res.worst["radius"]
     assert _reference_radius(bench, box, w.point, pid_x4) == pytest.approx(w.value, abs=1e-9)
     assert res.margin_upper == pytest.approx(true, rel=1e-6)
-    # the guarantee never exceeds the truth; the gap is what the small-gain test costs
-    assert res.margin_lower is not None and 0 < res.margin_lower <= true
+    # the guarantee never exceeds the truth, and comes within 20 % of it
+    assert res.margin_lower is not None and 0.8 * true <= res.margin_lower <= true
+    assert res.proven and res.certificate.check(pid_x4, box)
     print(f"1-D Jm box, PID x4: certified {res.margin_lower:.4g} <= true {true:.6g} "
           f"<= found {res.margin_upper:.6g}")
 
@@ -78,7 +79,7 @@ def test_one_parameter_box_brackets_the_true_margin(bench, pid_x4):
 def test_two_parameter_box_brackets_the_grid_margin(bench, pid_x4):
     box = UncertaintyBox.from_ranges({"Jm": 0.1, "k1": 0.3}, bench, "Jm-k1")
     res = robust_stability(pid_x4, box, samples=64, margins=False, certify=True,
-                           certify_budget=4)
+                           certify_steps=5)
     # reference: a dense grid of the scaled square [-2, 2]^2 by the evaluator's path;
     # the true margin lies below the smallest |t|_inf of an unstable grid point
     g = np.linspace(-2, 2, 21)
@@ -90,7 +91,8 @@ def test_two_parameter_box_brackets_the_grid_margin(bench, pid_x4):
     assert res.margin_upper is not None and res.margin_upper <= grid_bound + 1e-9
     assert res.margin_upper >= stable_below - 0.2    # no unstable grid point that far inside
     p = res.worst["radius"]
-    assert res.margin_lower is not None and res.margin_lower <= res.margin_upper
+    assert res.margin_lower is not None and 0.8 * res.margin_upper <= res.margin_lower
+    assert res.margin_lower <= res.margin_upper <= grid_bound + 1e-9
     print(f"2-D Jm-k1 box, PID x4: certified {res.margin_lower:.4g}, found "
           f"{res.margin_upper:.4g}, grid {grid_bound:.3g}; worst radius {p.value:.6f}")
 

@@ -29,8 +29,9 @@ box scaled by ``k`` about its nominal (normalized coordinates in
 ``[-k, k]``) holds only stable loops.  Upper bound: the smallest ``k`` of a
 destabilizing point found (bisection along the ray from the nominal to it,
 then a new search inside the smaller box, repeated).  Lower bound: the
-largest ``k`` certified by :mod:`robustdesign.analysis.certify` (a proof,
-under the assumptions stated there), found by bisection.  The critical
+largest ``k`` certified by :mod:`robustdesign.analysis.box_certificate`
+(zero exclusion, a proof under the assumptions stated there), found by
+bisection.  The critical
 frequency is the angle of the critical closed-loop pole over ``h``.
 """
 from __future__ import annotations
@@ -271,6 +272,19 @@ class WorstCase:
                 "omega": _num(self.omega), "confirmed": self.confirmed}
 
 
+def _certificate_summary(cert):
+    """JSON summary of a certificate (its scale, size, critical frequency, assumptions)."""
+    if not cert:
+        return None
+    out = {"scale": _num(getattr(cert, "scale", None))}
+    for key in ("items", "critical_omega", "seconds"):
+        if hasattr(cert, key):
+            out[key] = _num(getattr(cert, key))
+    if hasattr(cert, "assumptions"):
+        out["assumptions"] = list(cert.assumptions)
+    return out
+
+
 def _num(x):
     return None if x is None or not math.isfinite(x) else float(x)
 
@@ -325,7 +339,8 @@ class RobustStability:
         Points evaluated (each at every gear slope).
     seconds : float
     certificate : object or None
-        The :class:`~robustdesign.analysis.certify.Certificate` at ``margin_lower``.
+        The :class:`~robustdesign.analysis.box_certificate.BoxCertificate` at
+        ``margin_lower`` (None: not computed; False: none found).
     influence : dict
         Parameter -> regression slope of the worst segment's radius on the
         normalized coordinate over the samples (which parameters matter).
@@ -359,10 +374,28 @@ class RobustStability:
                 "margin": {"lower": _num(self.margin_lower), "upper": _num(self.margin_upper),
                            "critical_omega": _num(self.critical_omega),
                            "searched_scale": self.searched_scale,
-                           "lower_computed": self.certificate is not None},
+                           "lower_computed": self.certificate is not None,
+                           "proven": self.proven,
+                           "certificate": _certificate_summary(self.certificate)},
                 "worst_margins": {q: self.worst[q].to_dict() for q in QUANTITIES
                                   if q != "radius" and q in self.worst},
                 "evaluations": self.evaluations, "seconds": round(self.seconds, 3)}
+
+    @property
+    def proven(self) -> bool:
+        """True when the whole box is proven stable (a certified margin of at least 1)."""
+        return self.margin_lower is not None and self.margin_lower >= 1
+
+    def verdict(self) -> str:
+        """One line: proven over the box, instability found, or neither."""
+        if not self.stable:
+            return "UNSTABLE inside the box"
+        if self.proven:
+            return f"proven stable over the {self.box} box (margin >= {self.margin_lower:.4g})"
+        if self.margin_lower is not None:
+            return (f"no instability found (proven only up to x{self.margin_lower:.4g} "
+                    f"of the {self.box} box)")
+        return "no instability found (not proven)"
 
     def table(self) -> str:
         """The worst case per quantity, then the margin bounds."""
@@ -380,11 +413,11 @@ class RobustStability:
             lines.append(f"{text + (' (' + unit + ')' if unit else ''):<28} {vs:>10} "
                          f"{w.k1:10.4g} {w.omega:9.1f} {'yes' if w.confirmed else 'NO':>9}  "
                          f"{off_nominal(w.factors, tol=1e-12)}")
-        lo = ("not computed" if self.margin_lower is None and self.certificate is None
+        lo = ("not computed" if self.certificate is None
               else "none certified" if self.margin_lower is None else f"{self.margin_lower:.4g}")
         up = (f"none found up to x{self.searched_scale:.3g}" if self.margin_upper is None
               else f"{self.margin_upper:.4g}")
-        lines.append(f"verdict: {'no unstable point found' if self.stable else 'UNSTABLE inside the box'}")
+        lines.append(f"verdict: {self.verdict()}")
         lines.append(f"stability margin k (box scaled about nominal): lower {lo}, upper {up}"
                      + (f", critical frequency {self.critical_omega:.1f} rad/s"
                         if self.critical_omega else ""))
@@ -612,8 +645,8 @@ def _upper_margin(loop: BoxLoop, unit_pts, found, starts, maxiter, k_search, rou
 def robust_stability(ctrl: DiscreteController, box: UncertaintyBox, samples: int = 1024,
                      seed: int = 0, method: str = "sobol", starts: int = 3,
                      maxiter: int = 30, max_corners: int = 4096, margins: bool = True,
-                     certify: bool = True, certify_budget: int = 2,
-                     certify_seconds: float | None = None,
+                     certify: bool = True, certify_budget: int = 4000,
+                     certify_steps: int = 1,
                      delay: int | None = None,
                      progress: Callable[[str, float], None] | None = None) -> RobustStability:
     """Worst-case stability and margins of ``ctrl`` over ``box`` (module docstring).
@@ -638,11 +671,10 @@ def robust_stability(ctrl: DiscreteController, box: UncertaintyBox, samples: int
     certify : bool
         Compute the guaranteed lower bound on the margin.
     certify_budget : int
-        Sub-boxes per gear segment and certification attempt (branch and bound).
-    certify_seconds : float or None
-        Time cap of the certification (the best certified scale so far is
-        kept); a cap makes the lower bound depend on the machine's speed, so
-        the default is none (the budget alone bounds the work).
+        Items (frequency interval x sub-box) per gear segment and attempt of
+        the certificate (:func:`certify_result`).
+    certify_steps : int
+        Attempts of the certificate's scale search (each a bisection step).
     delay : int, optional
         Measurement delay in samples (default: the benchmark's).
     progress : callable, optional
@@ -705,29 +737,42 @@ def robust_stability(ctrl: DiscreteController, box: UncertaintyBox, samples: int
                           time.perf_counter() - t0, None, influence, loop, (pts, r))
     if certify:
         tick("certification", 0.0)
-        res = certify_result(res, certify_budget, certify_seconds)
+        res = certify_result(res, certify_steps, certify_budget)
     return res
 
 
-def certify_result(res: RobustStability, budget: int = 2,
-                   seconds: float | None = None) -> RobustStability:
+def certify_result(res: RobustStability, steps: int = 1, budget: int = 4000,
+                   first: float = 0.5) -> RobustStability:
     """``res`` with the certified lower bound on the margin (``margin_lower``, ``certificate``).
 
-    :func:`~robustdesign.analysis.certify.certified_margin` up to the
-    destabilizing scale found (or the searched scale when none was found);
-    ``budget`` and ``seconds`` as ``certify_budget`` and ``certify_seconds``
-    of :func:`robust_stability`, whose ``certify=True`` is this step.
+    :func:`~robustdesign.analysis.box_certificate.certified_margin` (zero
+    exclusion over frequency intervals and sub-boxes) up to the destabilizing
+    scale found, or the searched scale when none was found: ``steps``
+    attempts from ``first`` times that scale, ``budget`` items per gear
+    segment and attempt.  A controller the test cannot handle (two
+    integrators, a pole on the unit circle) falls back on the small-gain
+    bound of :mod:`robustdesign.analysis.certify`.
     """
-    from .certify import certified_margin
+    from . import zero_exclusion as zx
+    from .box_certificate import certified_margin
 
     t0 = time.perf_counter()
     upper = res.margin_upper
-    lower, cert = certified_margin(res.loop, upper if upper is not None else res.searched_scale,
-                                   budget=budget, seconds=seconds)
+    k_max = upper if upper is not None else res.searched_scale
+    loop = res.loop
+    try:
+        zx.ControllerFactor(loop.ctrl, loop.delay)
+    except zx.CertificateError:
+        from .certify import certified_margin as small_gain
+
+        lower, cert = small_gain(loop, k_max, budget=2)
+    else:
+        lower, cert, _ = certified_margin(loop.ctrl, loop.box, k_max, loop.delay, steps=steps,
+                                          budget=budget, first=first)
     if lower is not None and upper is not None and lower > upper:
         raise RuntimeError(f"internal error: certified margin {lower:g} exceeds the "
                            f"destabilizing scale {upper:g}")
-    return replace(res, margin_lower=lower, certificate=cert,
+    return replace(res, margin_lower=lower, certificate=cert if cert is not None else False,
                    seconds=res.seconds + time.perf_counter() - t0)
 
 

@@ -1,0 +1,342 @@
+"""Certificates of robust stability over a box: found once, stored, checked by anyone.
+
+A :class:`BoxCertificate` says: the loop of this controller (digest) on this
+plant definition (digest) is stable for every parameter of this box scaled
+by ``scale`` about its nominal, at every gear segment.  It carries the
+evidence: per segment, a cover of ``[0, pi/h]`` x box by items (a
+frequency interval times a sub-box) with the direction of each item's
+exclusion test (:mod:`robustdesign.analysis.zero_exclusion`).  Finding the
+cover is a branch and bound; checking it recomputes every item's test,
+checks that the items cover everything and that the nominal loop is stable.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import zero_exclusion as zx
+
+__all__ = ["BoxCertificate", "CertificateCheck", "find_certificate", "certified_margin",
+           "load_certificate", "controller_digest", "plant_digest"]
+
+FORMAT = "robustdesign box certificate 1"
+
+ASSUMPTIONS = (
+    "the linearized sampled loop of the evaluator at each gear slope (ZOH, delay, controller)",
+    "fa1, fa2, fa3 vary independently over fa's range (a larger box than fa's)",
+    f"LAPACK eigenvalues and the controller's frequency response exact to {zx.LAPACK_TOL:g}",
+    f"controller poles within {zx.INTEGRATOR_TOL:g} of z = 1 are integrators",
+    f"corner values exact to {zx.ROUNDING:g} of their absolute-value evaluation",
+)
+
+
+def _digest(*arrays) -> str:
+    h = hashlib.sha256()
+    for a in arrays:
+        a = np.ascontiguousarray(np.asarray(a, dtype=float))
+        h.update(repr(a.shape).encode() + a.tobytes())
+    return h.hexdigest()
+
+
+def controller_digest(ctrl) -> str:
+    """SHA-256 of the controller's matrices and sample time."""
+    return _digest(ctrl.A, ctrl.B, ctrl.C, ctrl.D, [ctrl.dt])
+
+
+def plant_digest(bench, delay: int) -> str:
+    """SHA-256 of the nominal physical parameters, gear slopes, ``h`` and delay certified."""
+    p = bench.plant
+    vals = [getattr(p, k) for k in ("Jm", "Ja1", "Ja2", "Ja3", "fm", "fa1", "fa2", "fa3",
+                                    "k2", "k3", "d1", "d2", "d3")]
+    return _digest(vals, bench.gear.slopes, [bench.h, delay])
+
+
+@dataclass(frozen=True)
+class CertificateCheck:
+    """Outcome of :meth:`BoxCertificate.check`: ``ok`` and one line saying why."""
+
+    ok: bool
+    reason: str
+    items: int = 0
+    seconds: float = 0.0
+
+    def __bool__(self) -> bool:
+        return self.ok
+
+    def __str__(self) -> str:
+        return ("certificate holds: " if self.ok else "certificate REJECTED: ") + self.reason
+
+
+@dataclass(frozen=True)
+class BoxCertificate:
+    """Evidence that a controller's loop is stable over a scaled box (module docstring).
+
+    Attributes
+    ----------
+    controller, box : str
+        Names, for tables.
+    controller_digest, plant_digest : str
+        What was certified (:func:`controller_digest`, :func:`plant_digest`).
+    ranges : dict
+        Factor -> ``(lower, upper, nominal)`` of the unscaled box.
+    scale : float
+        The certified scale (robstab's margin is at least this).
+    delay : int
+    slopes : tuple of float
+    covers : tuple of SegmentCover
+        One per slope.
+    critical_omega : float
+        Frequency (rad/s) of the smallest relative margin over all items.
+    seconds : float
+        Time taken to find it.
+    """
+
+    controller: str
+    box: str
+    controller_digest: str
+    plant_digest: str
+    ranges: dict
+    scale: float
+    delay: int
+    slopes: tuple
+    covers: tuple
+    critical_omega: float = math.nan
+    seconds: float = 0.0
+    assumptions: tuple = field(default=ASSUMPTIONS)
+
+    @property
+    def items(self) -> int:
+        """Items of the proof, over every segment."""
+        return sum(len(c) for c in self.covers)
+
+    # -- checking ------------------------------------------------------------------
+    def check(self, ctrl, box, bench=None) -> CertificateCheck:
+        """Recompute the proof for ``ctrl`` over ``box``; reject it with a reason if it fails.
+
+        Parameters
+        ----------
+        ctrl : DiscreteController
+        box : UncertaintyBox
+            Must have the certificate's ranges (the scale is the certificate's).
+        bench : Benchmark, optional
+            Default: the box's.
+        """
+        t0 = time.perf_counter()
+        bench = bench or box.bench
+
+        def no(reason):
+            return CertificateCheck(False, reason, self.items, time.perf_counter() - t0)
+
+        if controller_digest(ctrl) != self.controller_digest:
+            return no(f"stale: made for another controller than {ctrl.name!r} (digest differs)")
+        if plant_digest(bench, self.delay) != self.plant_digest:
+            return no("stale: made for another plant definition, sample time or delay")
+        ranges = {p.name: (p.lower, p.upper, p.nominal) for p in box.parameters}
+        if {k: tuple(v) for k, v in self.ranges.items()} != ranges:
+            return no(f"made for another box than {box.name!r} (ranges differ)")
+        if len(self.covers) != len(bench.gear.slopes) or \
+                not np.array_equal(np.asarray(self.slopes), np.asarray(bench.gear.slopes)):
+            return no("the gear segments differ from the definition's")
+        try:
+            qf = zx.ControllerFactor(ctrl, self.delay)
+        except zx.CertificateError as exc:
+            return no(str(exc))
+        from .robust import BoxLoop
+
+        try:
+            scaled = box.scaled(self.scale)
+        except ValueError as exc:
+            return no(str(exc))
+        r, _ = BoxLoop(ctrl, scaled, self.delay).radii(np.zeros((1, box.dim)))
+        if not np.all(r < 1 - zx.LAPACK_TOL):
+            return no(f"the nominal loop is not stable (spectral radius {r.max():.12g})")
+        w_end = math.pi / bench.h
+        for seg, (slope, cov) in enumerate(zip(bench.gear.slopes, self.covers)):
+            gap = _coverage_gap(cov, w_end)
+            if gap:
+                return no(f"segment {seg}: {gap}")
+            cb = zx.chain_box(bench, box, self.scale, slope)
+            lo, hi = cb.sub(cov.frac_lo, cov.frac_hi)
+            res = zx.item_margins(qf, cov.w_lo, cov.w_hi, lo, hi, np.exp(1j * cov.angle))
+            bad = np.flatnonzero(~(res["margin"] > 0))
+            if bad.size:
+                i = int(bad[0])
+                return no(f"segment {seg}: item {i} ({cov.w_lo[i]:.6g}..{cov.w_hi[i]:.6g} rad/s) "
+                          f"does not exclude zero (margin {res['margin'][i]:.3g})")
+        return CertificateCheck(True, f"stable over {self.box} x{self.scale:.4g} at all "
+                                      f"{len(self.covers)} gear segments ({self.items} items)",
+                                self.items, time.perf_counter() - t0)
+
+    # -- storage -----------------------------------------------------------------
+    def to_dict(self) -> dict:
+        """JSON-ready form (arrays as lists; float64 values round-trip exactly)."""
+        return {"format": FORMAT, "controller": self.controller, "box": self.box,
+                "controller_digest": self.controller_digest, "plant_digest": self.plant_digest,
+                "ranges": {k: list(v) for k, v in self.ranges.items()}, "scale": self.scale,
+                "delay": self.delay, "slopes": list(self.slopes),
+                "critical_omega": self.critical_omega, "seconds": round(self.seconds, 3),
+                "assumptions": list(self.assumptions),
+                "segments": [{"w_lo": c.w_lo.tolist(), "w_hi": c.w_hi.tolist(),
+                              "frac_lo": c.frac_lo.tolist(), "frac_hi": c.frac_hi.tolist(),
+                              "angle": c.angle.tolist()} for c in self.covers]}
+
+    @classmethod
+    def from_dict(cls, data: dict, where: str = "certificate") -> "BoxCertificate":
+        """Inverse of :meth:`to_dict`; a malformed one raises ``ValueError`` naming ``where``."""
+        try:
+            if data.get("format") != FORMAT:
+                raise ValueError(f"not a {FORMAT!r} file")
+            covers = tuple(zx.SegmentCover(*(np.asarray(s[k], dtype=float) for k in
+                                             ("w_lo", "w_hi", "frac_lo", "frac_hi", "angle")))
+                           for s in data["segments"])
+            for c in covers:
+                n = len(c.w_lo)
+                if not (c.w_hi.shape == (n,) and c.frac_lo.shape == (n, 14)
+                        and c.frac_hi.shape == (n, 14) and c.angle.shape == (n,)):
+                    raise ValueError("segment arrays of inconsistent shapes")
+            return cls(str(data["controller"]), str(data["box"]),
+                       str(data["controller_digest"]), str(data["plant_digest"]),
+                       {k: tuple(float(x) for x in v) for k, v in data["ranges"].items()},
+                       float(data["scale"]), int(data["delay"]),
+                       tuple(float(x) for x in data["slopes"]), covers,
+                       float(data.get("critical_omega", math.nan)),
+                       float(data.get("seconds", 0.0)), tuple(data.get("assumptions", ())))
+        except (KeyError, TypeError, AttributeError) as exc:
+            raise ValueError(f"{where}: malformed certificate ({exc})") from None
+        except ValueError as exc:
+            raise ValueError(f"{where}: malformed certificate ({exc})") from None
+
+    def save(self, path) -> None:
+        """Write the certificate as JSON."""
+        Path(path).write_text(json.dumps(self.to_dict()) + "\n")
+
+
+def load_certificate(path) -> BoxCertificate:
+    """Read a certificate written by :meth:`BoxCertificate.save`."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: cannot read certificate ({exc})") from None
+    return BoxCertificate.from_dict(data, str(path))
+
+
+def _coverage_gap(cov, w_end: float) -> str:
+    """'' when the items cover ``[0, w_end] x [0, 1]^14``, else what is missing.
+
+    Between consecutive frequency end points the sub-boxes of the items
+    spanning them must have total volume 1 and pairwise disjoint interiors
+    (finitely many closed boxes then cover the unit cube).
+    """
+    if len(cov) == 0:
+        return "no items"
+    if np.any(cov.frac_lo < 0) or np.any(cov.frac_hi > 1) or np.any(cov.frac_lo >= cov.frac_hi):
+        return "a sub-box outside the box or empty"
+    if np.any(cov.w_lo >= cov.w_hi) or cov.w_lo.min() != 0 or cov.w_hi.max() < w_end:
+        return f"the frequency intervals do not span [0, {w_end:.6g}] rad/s"
+    # dyadic fractions (halvings) make every volume, and their sum, exact in floating point
+    dyadic = lambda x, bits: np.all(np.mod(np.ldexp(x, bits), 1.0) == 0)
+    if not (dyadic(cov.frac_lo, 26) and dyadic(cov.frac_hi, 26)):
+        return "a sub-box that is not a repeated halving of the box"
+    vol = np.prod(cov.frac_hi - cov.frac_lo, axis=1)
+    if not dyadic(vol, 52):
+        return "sub-boxes halved too often (more than 52 times)"
+    ends = np.unique(np.concatenate([cov.w_lo, cov.w_hi]))
+    for a, b in zip(ends[:-1], ends[1:]):
+        on = np.flatnonzero((cov.w_lo <= a) & (cov.w_hi >= b))
+        if vol[on].sum() != 1.0:
+            return f"the sub-boxes over {a:.6g}..{b:.6g} rad/s have volume {vol[on].sum():.12g}"
+        lo, hi = cov.frac_lo[on], cov.frac_hi[on]
+        overlap = (np.minimum(hi[:, None], hi[None]) > np.maximum(lo[:, None], lo[None])).all(axis=2)
+        np.fill_diagonal(overlap, False)
+        if overlap.any():
+            return f"overlapping sub-boxes over {a:.6g}..{b:.6g} rad/s"
+    return ""
+
+
+# -- finding -------------------------------------------------------------------------
+
+def find_certificate(ctrl, box, scale: float, delay: int | None = None,
+                     budget: int = 20000) -> tuple[BoxCertificate | None, dict]:
+    """A certificate of ``box.scaled(scale)``, or ``(None, info)`` with the reason.
+
+    Parameters
+    ----------
+    ctrl : DiscreteController
+    box : UncertaintyBox
+    scale : float
+    delay : int, optional
+        Measurement delay in samples (default: the definition's).
+    budget : int
+        Items evaluated per gear segment before giving up.
+
+    Raises
+    ------
+    CertificateError
+        The controller or the scaled box is outside what the test handles.
+    """
+    t0 = time.perf_counter()
+    bench = box.bench
+    delay = bench.control.delay_samples if delay is None else int(delay)
+    qf = zx.ControllerFactor(ctrl, delay)
+    w_end = math.pi / bench.h * (1 + 1e-12)
+    from .robust import BoxLoop
+
+    r, _ = BoxLoop(ctrl, box.scaled(scale), delay).radii(np.zeros((1, box.dim)))
+    if not np.all(r < 1 - zx.LAPACK_TOL):
+        return None, {"reason": "the nominal loop is unstable", "items": 0}
+    covers, crit, items = [], (math.inf, math.nan), 0
+    for seg, slope in enumerate(bench.gear.slopes):
+        cb = zx.chain_box(bench, box, scale, slope)
+        cov, info = zx.cover_segment(qf, cb, w_end, budget=budget)
+        items += info["items"]
+        if cov is None:
+            return None, {"reason": f"segment {seg}: {info['reason']}", "items": items,
+                          "critical_omega": info["critical_omega"]}
+        covers.append(cov)
+        if info["relative_margin"] < crit[0]:
+            crit = (info["relative_margin"], info["critical_omega"])
+    cert = BoxCertificate(ctrl.name, box.name, controller_digest(ctrl), plant_digest(bench, delay),
+                          {p.name: (p.lower, p.upper, p.nominal) for p in box.parameters},
+                          float(scale), delay, tuple(float(s) for s in bench.gear.slopes),
+                          tuple(covers), float(crit[1]), time.perf_counter() - t0)
+    return cert, {"items": items, "critical_omega": crit[1]}
+
+
+def certified_margin(ctrl, box, k_max: float, delay: int | None = None, steps: int = 4,
+                     budget: int = 20000, first: float = 0.8):
+    """The largest scale certified in ``steps`` attempts, and its certificate.
+
+    Tries ``first * k_max``, then bisects: up towards ``k_max`` after a
+    success, down towards 0 after a failure.  Every value returned was
+    certified (the proof does not depend on the search).
+
+    Returns
+    -------
+    (float or None, BoxCertificate or None, dict)
+        The scale, the certificate, and ``attempts``: ``[(scale, ok), ...]``.
+    """
+    k_max = min(float(k_max), box.max_scale * (1 - 1e-9))
+    lo, hi = 0.0, k_max
+    k = first * k_max
+    best, attempts = None, []
+    for _ in range(steps):
+        try:
+            cert, info = find_certificate(ctrl, box, k, delay, budget)
+        except zx.CertificateError as exc:
+            attempts.append((k, False, str(exc)))
+            cert = None
+        else:
+            attempts.append((k, cert is not None, info.get("reason", "")))
+        if cert is not None:
+            best, lo = cert, k
+        else:
+            hi = k
+        k = 0.5 * (lo + hi)
+    return (best.scale if best else None), best, {"attempts": attempts}

@@ -1,0 +1,171 @@
+"""The zero-exclusion certificate, piece by piece, against independent references.
+
+References: ``np.linalg.det`` of the 4x4 impedance matrix at every corner
+(not the continuant), the exact ZOH frequency response of ``FamilyMember``
+(scipy ``expm``), finite differences and dense grids of the controller's
+response, and the closed-loop poles of points drawn inside a certified box.
+"""
+from __future__ import annotations
+
+import itertools
+import json
+import math
+
+import numpy as np
+import pytest
+
+from robustdesign import DiscreteController, Plant, load_controller
+from robustdesign.analysis import zero_exclusion as zx
+from robustdesign.analysis.box_certificate import (BoxCertificate, find_certificate,
+                                                   load_certificate)
+from robustdesign.analysis.family import FamilyMember
+from robustdesign.analysis.uncertainty import UncertaintyBox
+from robustdesign.plant import _chain
+
+SHIPPED = ["hinf", "lmi", "loopshape", "mu", "qft", "sliding", "tuned"]
+
+
+def _c2(name):
+    return load_controller(f"designs/controllers/{name}_C2.json")
+
+
+def _impedance(lo_hi, s):
+    """``Z(s) = M s^2 + C s + K`` of one parameter vector (order of ``PHYS``)."""
+    p = lo_hi
+    return (np.diag(p[:4]) * s * s + np.diag(p[4:8]) * s + _chain(*p[8:11])
+            + s * _chain(*p[11:14]))
+
+
+@pytest.mark.parametrize("name", ["pid", "mu", "qft", "tuned"])
+def test_controller_factor_matches_its_definition_and_bounds_its_change(name, pid):
+    ctrl = pid if name == "pid" else _c2(name)
+    h = ctrl.dt
+    for d in (1, 4):
+        qf = zx.ControllerFactor(ctrl, d)
+        w = np.array([0.3, 7.0, 95.0, 2500.0])
+        z = np.exp(1j * w * h)
+        direct = ctrl.freqresp(w) * (1 - 1 / z) * z ** -d / (1j * w) ** qf.m
+        assert np.allclose(qf.values(w), direct, rtol=1e-8)
+        for wc in (0.02, 3.0, 95.0, 6000.0):
+            delta = 0.01 * wc
+            q, qd, rq = qf.variation([wc], [delta])
+            fd = (qf.values([wc * (1 + 1e-6)]) - qf.values([wc * (1 - 1e-6)])) / (2e-6 * wc)
+            assert abs(fd[0] - qd[0]) <= 1e-4 * abs(qd[0]) + 1e-12
+            t = np.linspace(-delta, delta, 201)
+            rest = np.abs(qf.values(wc + t) - q[0] - t * qd[0]).max()
+            assert rest <= rq[0]                   # the second-order bound holds on a dense grid
+
+
+def test_controller_with_two_integrators_is_refused(pid):
+    double = DiscreteController.from_tf([1.0, 0.0, 0.0], [1.0, -2.0, 1.0], pid.dt, "double")
+    with pytest.raises(zx.CertificateError, match="2 pole"):
+        zx.ControllerFactor(double, 1)
+
+
+def test_corner_values_are_determinants_of_the_impedance_matrix(bench):
+    """Every corner of a box: the kernel's G_0 against det(Z) and its cofactor, by numpy."""
+    ctrl = _c2("mu")
+    qf = zx.ControllerFactor(ctrl, 1)
+    box = UncertaintyBox.from_benchmark(bench, "M2")
+    cb = zx.chain_box(bench, box, 0.7, 58.35)
+    w = 93.0
+    s = 1j * w
+    g, _ = zx.corner_arrays(qf, w, w, cb.lo, cb.hi)
+    q = qf.values([w])[0]
+    # the kernel's order: (z3, c4, z2, c3, z1, c2, c1), each (first, second) parameter
+    pairs = [(10, 13), (3, 7), (9, 12), (2, 6), (8, 11), (1, 5), (0, 4)]
+    rng = np.random.default_rng(3)
+    for v in rng.choice(len(g), 40, replace=False):
+        bits = [(v >> (13 - k)) & 1 for k in range(14)]
+        p = cb.lo.copy()
+        for (a, b), (ba, bb) in zip(pairs, zip(bits[::2], bits[1::2])):
+            p[a] = cb.hi[a] if ba else cb.lo[a]
+            p[b] = cb.hi[b] if bb else cb.lo[b]
+        Z = _impedance(p, s)
+        D, N = np.linalg.det(Z), np.linalg.det(Z[1:, 1:])
+        assert g[v] == pytest.approx(bench.h * s * D + q * N, rel=1e-9)
+
+
+def test_characteristic_function_is_the_sampled_loop_within_the_alias_bound(bench):
+    """G_0 + E = h s D (1 + C P_d) with P_d the exact ZOH response (FamilyMember)."""
+    ctrl = _c2("hinf")
+    qf = zx.ControllerFactor(ctrl, 1)
+    plant = Plant.from_benchmark(bench)
+    m = FamilyMember.from_plant("nom", plant.linear(37.525), 1, bench.h, 1)
+    p = np.array([bench.plant.Jm, bench.plant.Ja1, bench.plant.Ja2, bench.plant.Ja3,
+                  bench.plant.fm, bench.plant.fa1, bench.plant.fa2, bench.plant.fa3,
+                  37.525, bench.plant.k2, bench.plant.k3, bench.plant.d1, bench.plant.d2,
+                  bench.plant.d3])
+    for w in (1.0, 95.0, 800.0, 3000.0, 6200.0):
+        s = 1j * w
+        L = ctrl.freqresp([w])[0] * np.ravel(m.freqresp([w]))[0]
+        exact = bench.h * s * np.linalg.det(_impedance(p, s)) * (1 + L)
+        g, _ = zx.corner_arrays(qf, w, w, p, p)
+        alias = zx.item_margins(qf, [w], [w], p[None], p[None])["parts"]["alias"][0]
+        # the reference (expm near the double pole z = 1) is good to ~1e-8 at 1 rad/s
+        assert abs(exact - g[0]) <= alias + 1e-7 * abs(exact)
+        if w > 1000:                                  # where the aliases matter, the bound is
+            assert abs(exact - g[0]) >= 0.05 * alias  # within a factor 20 of the truth
+
+
+def test_coefficient_bounds_dominate_every_corner(bench):
+    box = UncertaintyBox.from_benchmark(bench, "M2")
+    cb = zx.chain_box(bench, box, 1.0, 100.0)
+    aD, aN = zx.polynomials(cb.lo[None], cb.hi[None])
+    assert np.all(aD >= 0) and np.all(aN >= 0)
+    for w in (10.0, 90.0, 900.0):
+        s = 1j * w
+        for bits in itertools.islice(itertools.product((0, 1), repeat=14), 0, 16384, 997):
+            p = np.where(np.array(bits) == 1, cb.hi, cb.lo)
+            Z = _impedance(p, s)
+            assert abs(np.linalg.det(Z)) <= np.polyval(aD[0][::-1], w)
+            assert abs(np.linalg.det(Z[1:, 1:])) <= np.polyval(aN[0][::-1], w)
+
+
+def test_a_box_with_a_non_positive_parameter_is_refused(bench):
+    box = UncertaintyBox.from_benchmark(bench, "M2")
+    with pytest.raises(zx.CertificateError, match="not certifiable at scale 2.5"):
+        zx.chain_box(bench, box, 2.5, 16.7)
+
+
+@pytest.fixture(scope="module")
+def lightly_damped(bench, pid):
+    """The gear damper down to 2 % of nominal: a sharp gear resonance."""
+    box = UncertaintyBox.from_ranges({"d1": (0.02, 1.0)}, bench, "d1")
+    cert, info = find_certificate(pid, box, 1.0)
+    return box, cert, info
+
+
+def test_lightly_damped_box_is_proven_and_every_point_inside_is_stable(bench, pid,
+                                                                       lightly_damped):
+    box, cert, info = lightly_damped
+    assert cert is not None, info
+    assert cert.check(pid, box)
+    plant_pts = np.vstack([box.corners(), box.sample(24, seed=5)])
+    for t in plant_pts:
+        plant = Plant.from_factors(bench, "ref", box.factors(t))
+        for i, k in enumerate(plant.gear.slopes):
+            m = FamilyMember.from_plant("ref", plant.linear(k), i, bench.h, 1)
+            assert np.abs(m.closed_loop_poles(pid)).max() < 1
+
+
+def test_a_stored_certificate_round_trips_and_rejects_tampering(tmp_path, pid, lightly_damped):
+    box, cert, _ = lightly_damped
+    path = tmp_path / "cert.json"
+    cert.save(path)
+    back = load_certificate(path)
+    assert back.check(pid, box).ok and back.items == cert.items
+    data = json.loads(path.read_text())
+    seg = data["segments"][2]
+    i = len(seg["angle"]) // 2
+    seg["angle"][i] += math.pi                      # that item's test now points away
+    bad = BoxCertificate.from_dict(data).check(pid, box)
+    assert not bad and "does not exclude zero" in bad.reason
+    data = json.loads(path.read_text())
+    for k in ("w_lo", "w_hi", "frac_lo", "frac_hi", "angle"):
+        del data["segments"][0][k][3]               # a hole in the cover
+    assert "segment 0" in BoxCertificate.from_dict(data).check(pid, box).reason
+    other = DiscreteController(pid.A, pid.B, pid.C * 1.001, pid.D, pid.dt, pid.name)
+    assert "stale" in back.check(other, box).reason
+    with pytest.raises(ValueError, match="malformed"):
+        BoxCertificate.from_dict({"format": data["format"], "segments": [{}]}, "x.json")

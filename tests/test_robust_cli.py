@@ -32,7 +32,8 @@ def test_robust_json_keys_and_exit_1_on_an_unstable_box(capsys):
     assert doc["worst"]["radius"] > 1 and isinstance(doc["worst"]["k1"], float)
     assert set(doc["worst"]["parameters"]) == {"Jm", "Ja1", "Ja2", "Ja3", "k1", "k2", "k3",
                                                "d1", "d2", "d3", "fm", "fa"}
-    assert set(doc["margin"]) == {"lower", "upper"} and doc["margin"]["upper"] < 1
+    assert set(doc["margin"]) == {"lower", "upper", "proven", "certificate_check"}
+    assert doc["margin"]["upper"] < 1 and doc["margin"]["proven"] is False
     assert doc["margin"]["lower"] is None or doc["margin"]["lower"] <= doc["margin"]["upper"]
     req = doc["requirements"]
     assert req["met"] is False and req["failures"][0].startswith("unstable: linearized loop")
@@ -322,3 +323,35 @@ def test_rows_without_a_limit_have_no_verdict_and_the_limit_cycle_shows_its_rule
         assert rows["Ts1"][2:5] == ["never", "3", "FAIL"]
         assert rows["limit_cycle"][2:5] == ["27.21", "10*", word]
         assert "not decaying" in wp.table()
+
+
+def test_a_stored_certificate_is_checked_and_a_tampered_one_proves_nothing(capsys, tmp_path):
+    from robustdesign import load_benchmark, reference_pid
+    from robustdesign.analysis.box_certificate import find_certificate
+
+    bench = load_benchmark()
+    box = UncertaintyBox.from_ranges({"k1": 0.3, "d1": 0.5}, bench, "custom")
+    cert, info = find_certificate(reference_pid(bench), box, 1.0)
+    assert cert is not None, info
+    good = tmp_path / "pid_custom.json"
+    cert.save(good)
+    argv = ["robust", "pid", "--box", "k1=0.3,d1=0.5", "--samples", "8", "--runs", "0",
+            "--json", "--no-progress", "--certificate"]
+    rc, out, _ = _run(capsys, *argv, str(good))
+    doc = json.loads(out)
+    assert rc == 0 and doc["margin"]["proven"] is True and doc["margin"]["lower"] == 1.0
+    assert doc["margin"]["certificate_check"]["ok"] is True
+    data = json.loads(good.read_text())
+    data["segments"][0]["angle"] = [a + 3.141592653589793 for a in data["segments"][0]["angle"]]
+    bad = tmp_path / "tampered.json"
+    bad.write_text(json.dumps(data))
+    rc, out, _ = _run(capsys, *argv, str(bad))
+    doc = json.loads(out)
+    assert doc["margin"]["proven"] is False and doc["margin"]["lower"] is None
+    assert "does not exclude zero" in doc["margin"]["certificate_check"]["reason"]
+    table = [a for a in argv if a != "--json"]
+    rc, out, err = _run(capsys, *table, str(bad))
+    assert "certificate REJECTED" in out and "proven stable" not in out
+    (tmp_path / "junk.json").write_text("{}")
+    rc, _, err = _run(capsys, *argv, str(tmp_path / "junk.json"))
+    assert rc == 2 and "--certificate:" in err and "malformed" in err

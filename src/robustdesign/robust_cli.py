@@ -12,7 +12,10 @@ search.  The evaluator's stability tests of C2 on Mnom (loop gain x2.5,
 requirements of the user's (``--min-gm``, ``--min-pm``, ``--min-dm``,
 ``--min-disk``) are judged on the worst margins found over the box.
 ``--no-certify`` leaves out the certified lower bound of the margin (JSON
-``linear.margin.lower_computed`` false; the table says "not computed").  The
+``linear.margin.lower_computed`` false; the table says "not computed");
+``--certify-steps`` searches it longer; ``--certificate FILE`` checks a
+stored certificate instead (``analysis.box_certificate``): the verdict says
+"proven stable over the box" only when a certified margin is at least 1.  The
 verdict line names every rule checked and every rule left out.  Exit
 status: 0 when nothing found violates a checked requirement, 1 when
 something does, 2 for bad input.
@@ -92,6 +95,12 @@ def add_parser(sub, func) -> None:
     p.add_argument("--certify", action=argparse.BooleanOptionalAction, default=True,
                    help="compute the certified lower bound of the margin beside the nonlinear "
                         "runs (default; --no-certify: the searches alone, faster)")
+    p.add_argument("--certify-steps", type=whole_number, default=1, metavar="N",
+                   help="attempts of the certified margin's bisection (default 1: half the "
+                        "destabilizing scale found; each more halves the gap, at more time)")
+    p.add_argument("--certificate", metavar="FILE",
+                   help="check this stored certificate (analysis.box_certificate) instead of "
+                        "computing one; a rejected one is reported and proves nothing")
     p.add_argument("--json", action="store_true", help="print the JSON document")
     p.add_argument("--definition", help="a benchmark.toml (default: the shipped one)")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
@@ -303,6 +312,18 @@ def rules_checked(lin, nl, bench, set_name: str, tests: dict, margins: dict) -> 
     return out
 
 
+def _stored_certificate(path):
+    """The certificate file of ``--certificate`` (None without one); bad files are bad input."""
+    if path is None:
+        return None
+    from .analysis.box_certificate import load_certificate
+
+    try:
+        return load_certificate(path)
+    except ValueError as exc:
+        raise OptionError(f"--certificate: {exc}") from None
+
+
 def _set_of(text: str, bench, own_box: bool) -> str:
     """``--set`` matched to the definition's names in any case ("m2" -> "M2")."""
     from .evaluation.worstcase import set_rule
@@ -340,17 +361,26 @@ def run_robust(args, load_controller) -> int:
     except UncertaintyError as exc:
         raise OptionError(f"--box: {exc}") from None
     ctrl = load_controller(args.controller, bench)
+    stored = _stored_certificate(args.certificate)
     line = ProgressLine.for_command(args.progress, args.quiet)
     try:
         # settling worst cases sit at corners the samples miss: --corners adds them
         lin, nl = search_box(ctrl, box, args.set, samples=args.samples, runs=args.runs,
-                             seed=args.seed, certify=args.certify,
+                             seed=args.seed, certify=args.certify and stored is None,
+                             certify_steps=args.certify_steps,
                              nonlinear=bool(args.runs or args.corners),
                              points=list(box.corners()) if args.corners else [],
                              backend=args.backend, workers=args.workers,
                              progress=stages(line, STAGES))
     finally:
         line.close()
+    check = None
+    if stored is not None:
+        from dataclasses import replace
+
+        check = stored.check(ctrl, box, bench)
+        lin = replace(lin, margin_lower=stored.scale if check else None,
+                      certificate=stored if check else False)
     tests = stability_tests(ctrl, bench)
     margins = margin_checks(lin, args)
     failures = _failures(lin, nl) + _extra_failures(tests, margins)
@@ -359,7 +389,10 @@ def run_robust(args, load_controller) -> int:
     doc = {"set": args.set, "box": box.name, "controller": ctrl.name, "stable": lin.stable,
            "worst": {"radius": w.value, "k1": w.k1,
                      "parameters": {k: round(v, 6) for k, v in w.factors.items()}},
-           "margin": {"lower": _num(lin.margin_lower), "upper": _num(lin.margin_upper)},
+           "margin": {"lower": _num(lin.margin_lower), "upper": _num(lin.margin_upper),
+                      "proven": lin.proven,
+                      "certificate_check": None if check is None else
+                      {"ok": check.ok, "reason": check.reason, "file": args.certificate}},
            "requirements": {"met": not failures, "failures": failures, "checked": rules,
                             "stability_tests": tests, "margins": margins},
            "units": UNITS,
@@ -367,6 +400,8 @@ def run_robust(args, load_controller) -> int:
     if args.json:
         print(json.dumps(doc, indent=1, allow_nan=False))
     else:
+        if check is not None:
+            print(f"{args.certificate}: {check}")
         print(lin.table())
         if nl is not None:
             print()

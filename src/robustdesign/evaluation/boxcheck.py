@@ -219,7 +219,7 @@ def check_box(ctrl, box, set: str | None = None, settings: BoxSettings = BoxSett
 def search_box(ctrl, box, set: str | None = None, *, samples: int = 1024, runs: int = 32,
                seed: int = 0, max_corners: int = 4096, margins: bool = True,
                certify: bool = True, nonlinear: bool = True, points=(), backend="serial",
-               workers: int | None = None, progress=None):
+               workers: int | None = None, progress=None, certify_steps: int = 1):
     """The linear search over ``box``, then the nonlinear one with the certification beside it.
 
     :func:`~robustdesign.analysis.robust.robust_stability` without the
@@ -250,6 +250,8 @@ def search_box(ctrl, box, set: str | None = None, *, samples: int = 1024, runs: 
     points : sequence
         Normalized points the nonlinear search evaluates besides the linear
         worst points (e.g. the box's corners).
+    certify_steps : int
+        Attempts of the certificate's scale search (``certify_result``).
 
     Returns
     -------
@@ -262,7 +264,7 @@ def search_box(ctrl, box, set: str | None = None, *, samples: int = 1024, runs: 
     tick = progress or (lambda stage, fraction=0.0: None)
     lin = robust_stability(ctrl, box, samples=samples, seed=seed, max_corners=max_corners,
                            margins=margins, certify=False, progress=progress)
-    cert = _start(lin.loop.threads, certify_result, lin) if certify else None
+    cert = _start(lin.loop.threads, certify_result, lin, certify_steps) if certify else None
     nl = None
     if nonlinear:
         tick("nonlinear runs", 0.0)

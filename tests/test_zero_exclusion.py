@@ -162,7 +162,7 @@ def test_a_stored_certificate_round_trips_and_rejects_tampering(tmp_path, pid, l
     bad = BoxCertificate.from_dict(data).check(pid, box)
     assert not bad and "does not exclude zero" in bad.reason
     data = json.loads(path.read_text())
-    for k in ("w_lo", "w_hi", "frac_lo", "frac_hi", "angle"):
+    for k in ("w_lo", "w_hi", "splits", "angle"):
         del data["segments"][0][k][3]               # a hole in the cover
     assert "segment 0" in BoxCertificate.from_dict(data).check(pid, box).reason
     other = DiscreteController(pid.A, pid.B, pid.C * 1.001, pid.D, pid.dt, pid.name)

@@ -183,8 +183,8 @@ class BoxCertificate:
                 "critical_omega": self.critical_omega, "seconds": round(self.seconds, 3),
                 "assumptions": list(self.assumptions),
                 "segments": [{"w_lo": c.w_lo.tolist(), "w_hi": c.w_hi.tolist(),
-                              "frac_lo": c.frac_lo.tolist(), "frac_hi": c.frac_hi.tolist(),
-                              "angle": c.angle.tolist()} for c in self.covers]}
+                              "angle": c.angle.tolist(), "splits": _splits(c)}
+                             for c in self.covers]}
 
     @classmethod
     def from_dict(cls, data: dict, where: str = "certificate") -> "BoxCertificate":
@@ -192,9 +192,7 @@ class BoxCertificate:
         try:
             if data.get("format") != FORMAT:
                 raise ValueError(f"not a {FORMAT!r} file")
-            covers = tuple(zx.SegmentCover(*(np.asarray(s[k], dtype=float) for k in
-                                             ("w_lo", "w_hi", "frac_lo", "frac_hi", "angle")))
-                           for s in data["segments"])
+            covers = tuple(_cover(s) for s in data["segments"])
             for c in covers:
                 n = len(c.w_lo)
                 if not (c.w_hi.shape == (n,) and c.frac_lo.shape == (n, 14)
@@ -207,7 +205,7 @@ class BoxCertificate:
                        tuple(float(x) for x in data["slopes"]), covers,
                        float(data.get("critical_omega", math.nan)),
                        float(data.get("seconds", 0.0)), tuple(data.get("assumptions", ())))
-        except (KeyError, TypeError, AttributeError) as exc:
+        except (KeyError, TypeError, AttributeError, IndexError) as exc:
             raise ValueError(f"{where}: malformed certificate ({exc})") from None
         except ValueError as exc:
             raise ValueError(f"{where}: malformed certificate ({exc})") from None
@@ -215,6 +213,29 @@ class BoxCertificate:
     def save(self, path) -> None:
         """Write the certificate as JSON."""
         Path(path).write_text(json.dumps(self.to_dict()) + "\n")
+
+
+def _splits(cov) -> list:
+    """Each item's sub-box as ``[[parameter index, lower, upper], ...]`` (the halved ones only)."""
+    out = []
+    for lo, hi in zip(cov.frac_lo, cov.frac_hi):
+        cut = np.flatnonzero((lo != 0) | (hi != 1))
+        out.append([[int(a), float(lo[a]), float(hi[a])] for a in cut])
+    return out
+
+
+def _cover(seg: dict):
+    """Inverse of the stored form of one segment (:func:`_splits`)."""
+    n = len(seg["w_lo"])
+    lo, hi = np.zeros((n, len(zx.PHYS))), np.ones((n, len(zx.PHYS)))
+    if len(seg["splits"]) != n:
+        raise ValueError("segment arrays of inconsistent lengths")
+    for i, cuts in enumerate(seg["splits"]):
+        for a, l, u in cuts:
+            lo[i, int(a)], hi[i, int(a)] = float(l), float(u)
+    return zx.SegmentCover(np.asarray(seg["w_lo"], dtype=float),
+                           np.asarray(seg["w_hi"], dtype=float), lo, hi,
+                           np.asarray(seg["angle"], dtype=float))
 
 
 def load_certificate(path) -> BoxCertificate:

@@ -142,7 +142,8 @@ def _row(r: BoxResult) -> list:
             Cell(f"{w.value:.6f}", "fail" if w.value >= 1 else "",
                  f"k1 = {w.k1:.4g} Nm/rad; {_where(w.factors)}"),
             Cell(_bound(lin.margin_lower, "not computed" if lin.certificate is None
-                        else "none certified")),
+                        else "none certified") + (" (proven over the box)" if lin.proven else ""),
+                 "pass" if lin.proven else ""),
             Cell(_bound(lin.margin_upper, f"none up to x{lin.searched_scale:.3g}")),
             Cell("\u2013" if disk is None else f"{disk.value:.3g}"),
             Cell(ts), Cell("\u2013" if tn is None else f"{tn[0]:.2f} Nm")]
@@ -161,8 +162,11 @@ def robustness_section(results: list[BoxResult], settings: BoxSettings,
             "instability or violation is certain; 'holds' means the search found none.  The "
             "margin k is the factor by which the box can grow about the nominal before the "
             "loop goes unstable: the upper bound is a destabilizing point found, the lower "
-            "bound is proven (small gain on the sampled loop, see analysis.certify) and "
-            "conservative.  The cost V stays on the listed models.  ")
+            "bound is proven (zero exclusion on the sampled loop over frequency intervals "
+            "and sub-boxes, analysis.zero_exclusion; here a quick one, one attempt at half "
+            "the upper bound: `robustdesign robust --certify-steps N` searches it closer).  A "
+            "lower bound of at least 1 proves the whole box stable; 'holds' otherwise means "
+            "no instability or violation was found.  The cost V stays on the listed models.  ")
     from .verdict import RATIO_DEFINITION
 
     note += RATIO_DEFINITION

@@ -107,7 +107,7 @@ class BoxCertificate:
     slopes: tuple
     covers: tuple
     critical_omega: float = math.nan
-    seconds: float = 0.0
+    seconds: float = field(default=0.0, compare=False)
     assumptions: tuple = field(default=ASSUMPTIONS)
 
     @property
@@ -147,15 +147,9 @@ class BoxCertificate:
             qf = zx.ControllerFactor(ctrl, self.delay)
         except zx.CertificateError as exc:
             return no(str(exc))
-        from .robust import BoxLoop
-
-        try:
-            scaled = box.scaled(self.scale)
-        except ValueError as exc:
-            return no(str(exc))
-        r, _ = BoxLoop(ctrl, scaled, self.delay).radii(np.zeros((1, box.dim)))
-        if not np.all(r < 1 - zx.LAPACK_TOL):
-            return no(f"the nominal loop is not stable (spectral radius {r.max():.12g})")
+        r = _nominal_radius(ctrl, box, self.delay)
+        if not r < 1 - zx.LAPACK_TOL:
+            return no(f"the nominal loop is not stable (spectral radius {r:.12g})")
         w_end = math.pi / bench.h
         for seg, (slope, cov) in enumerate(zip(bench.gear.slopes, self.covers)):
             gap = _coverage_gap(cov, w_end)
@@ -248,6 +242,12 @@ def load_certificate(path) -> BoxCertificate:
     return BoxCertificate.from_dict(data, str(path))
 
 
+def _nominal_radius(ctrl, box, delay: int) -> float:
+    """Largest closed-loop pole modulus of the box's nominal point over the gear slopes."""
+    members = box.members(box.coordinates({p.name: p.nominal for p in box.parameters}), delay)
+    return max(float(np.abs(m.closed_loop_poles(ctrl)).max()) for m in members)
+
+
 def _coverage_gap(cov, w_end: float) -> str:
     """'' when the items cover ``[0, w_end] x [0, 1]^14``, else what is missing.
 
@@ -307,10 +307,7 @@ def find_certificate(ctrl, box, scale: float, delay: int | None = None,
     delay = bench.control.delay_samples if delay is None else int(delay)
     qf = zx.ControllerFactor(ctrl, delay)
     w_end = math.pi / bench.h * (1 + 1e-12)
-    from .robust import BoxLoop
-
-    r, _ = BoxLoop(ctrl, box.scaled(scale), delay).radii(np.zeros((1, box.dim)))
-    if not np.all(r < 1 - zx.LAPACK_TOL):
+    if not _nominal_radius(ctrl, box, delay) < 1 - zx.LAPACK_TOL:
         return None, {"reason": "the nominal loop is unstable", "items": 0}
     covers, crit, items = [], (math.inf, math.nan), 0
     for seg, slope in enumerate(bench.gear.slopes):

@@ -185,6 +185,13 @@ class ControllerFactor:
             A, (sc, perm) = matrix_balance(A, permute=False, separate=True)
             B, C = B / sc[:, None], C * sc[None, :]
         self.A, self.B, self.C = A, B, C
+        # partial fractions of C_r (when its eigenvectors are well conditioned)
+        self.poles = self.residues = None
+        if A.size:
+            ev, V = np.linalg.eig(A)
+            if np.linalg.cond(V) < 1e8:
+                self.poles = ev
+                self.residues = (C @ V)[0] * np.linalg.solve(V, B)[:, 0]
 
     def _resolvents(self, z: np.ndarray) -> np.ndarray:
         n = self.A.shape[0]
@@ -217,9 +224,12 @@ class ControllerFactor:
         For ``|w - w_c| <= delta``.  The resolvent identity, twice, gives
         ``C_r(z) - C_r(z_c) - (z - z_c) C_r'(z_c) = (z - z_c)^2 c R_c^2 R(z) b``,
         ``||R(z) b|| <= ||R_c b|| / (1 - eps ||R_c||)`` with ``eps = delta h
-        >= |z - z_c|``; ``z(w)``'s own curvature adds ``|C_r'| (delta h)^2 / 2``;
+        >= |z - z_c|``; with well-conditioned eigenvectors, the partial
+        fractions ``r_i / (z - p_i)`` bound it term by term,
+        ``eps^2 sum |r_i| / (|z_c - p_i|^2 (|z_c - p_i| - eps))`` (the smaller
+        is used); ``z(w)``'s own curvature adds ``|C_r'| (delta h)^2 / 2``;
         the factors ``phi`` have explicit derivative bounds.  Infinite where
-        ``eps ||R_c|| >= 1/2``.
+        neither applies.
         """
         center = np.atleast_1d(np.asarray(center, dtype=float))
         delta = np.atleast_1d(np.asarray(delta, dtype=float))
@@ -239,8 +249,16 @@ class ControllerFactor:
             nR = np.linalg.norm(R, ord=2, axis=(1, 2))
             ok = eps * nR < 0.5
             rc = np.where(ok, eps ** 2 * np.linalg.norm(cRR[:, 0, :], axis=1)
-                          * np.linalg.norm(Rb[:, :, 0], axis=1) / np.where(ok, 1 - eps * nR, 1)
-                          + np.abs(dz) * eps ** 2 / 2, np.inf)
+                          * np.linalg.norm(Rb[:, :, 0], axis=1) / np.where(ok, 1 - eps * nR, 1),
+                          np.inf)
+            if self.poles is not None:
+                # C_r = D + sum r_i / (z - p_i): the remainder of each term, exactly bounded
+                dist = np.abs(z[:, None] - self.poles[None, :])
+                near = eps[:, None] < dist
+                terms = np.abs(self.residues)[None, :] / (dist ** 2 * np.where(near, dist - eps[:, None], 1))
+                pf = np.where(near.all(axis=1), eps ** 2 * terms.sum(axis=1) * (1 + 1e-9), np.inf)
+                rc = np.minimum(rc, pf)
+            rc = rc + np.abs(dz) * eps ** 2 / 2
         zi = np.exp(-1j * center * h)
         phi1, phi2 = self._phi(center)
         if self.integrator:
@@ -505,7 +523,7 @@ AXES_TRIED = 2
 _CORNER_AXES = (10, 13, 3, 7, 9, 12, 2, 6, 8, 11, 1, 5, 0, 4)
 
 
-@dataclass
+@dataclass(eq=False)
 class SegmentCover:
     """Items that together cover ``[0, w_max] x box`` at one gear segment.
 
@@ -522,6 +540,11 @@ class SegmentCover:
 
     def __len__(self) -> int:
         return len(self.w_lo)
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, SegmentCover) and all(
+            np.array_equal(getattr(self, k), getattr(other, k))
+            for k in ("w_lo", "w_hi", "frac_lo", "frac_hi", "angle"))
 
 
 def _closest_direction(points: np.ndarray) -> complex | None:

@@ -42,6 +42,7 @@ bench: $(STAMP) kernel
 	$(BIN)/python benchmarks/bench.py
 	$(BIN)/python benchmarks/bench_tune.py
 	$(BIN)/python benchmarks/bench_robust.py
+	$(BIN)/python benchmarks/bench_certificate.py
 	$(BIN)/python benchmarks/bench_cli.py
 	$(BIN)/python benchmarks/bench_report.py
 

@@ -178,7 +178,7 @@ def _sampled_offenders(lin, box, settings: BoxSettings, limit: int) -> tuple:
 
 
 def check_box(ctrl, box, set: str | None = None, settings: BoxSettings = BoxSettings(),
-              name: str | None = None, offenders: int = 0) -> BoxResult:
+              name: str | None = None, offenders: int = 0, certificate=None) -> BoxResult:
     """Search ``box`` for a point where ``ctrl`` breaks its set's requirements.
 
     Parameters
@@ -193,6 +193,8 @@ def check_box(ctrl, box, set: str | None = None, settings: BoxSettings = BoxSett
     offenders : int
         Also collect up to this many sampled points breaking ``radius_limit``
         (for :meth:`BoxResult.offending`).
+    certificate : BoxCertificate, optional
+        A stored certificate of the margin, checked instead of computed.
 
     Returns
     -------
@@ -210,16 +212,29 @@ def check_box(ctrl, box, set: str | None = None, settings: BoxSettings = BoxSett
     """
     lin, nl = search_box(ctrl, box, set, samples=settings.samples, runs=settings.runs,
                          seed=settings.seed, max_corners=settings.max_corners,
-                         margins=settings.margins, certify=settings.certify)
+                         margins=settings.margins, certify=settings.certify,
+                         certificate=certificate)
     extra = _sampled_offenders(lin, box, settings, offenders) if offenders else ()
     return BoxResult(name or ctrl.name, box.name, lin, nl, settings=settings,
                      linear_offenders=extra)
 
 
+def _stored_or_computed(lin, certificate, steps: int):
+    """``lin`` with the stored certificate's margin when it checks, else a computed one."""
+    from dataclasses import replace
+
+    from ..analysis.robust import certify_result
+
+    if certificate.check(lin.loop.ctrl, lin.loop.box, lin.loop.bench):
+        return replace(lin, margin_lower=certificate.scale, certificate=certificate)
+    return certify_result(lin, steps)
+
+
 def search_box(ctrl, box, set: str | None = None, *, samples: int = 1024, runs: int = 32,
                seed: int = 0, max_corners: int = 4096, margins: bool = True,
                certify: bool = True, nonlinear: bool = True, points=(), backend="serial",
-               workers: int | None = None, progress=None, certify_steps: int = 1):
+               workers: int | None = None, progress=None, certify_steps: int = 1,
+               certificate=None):
     """The linear search over ``box``, then the nonlinear one with the certification beside it.
 
     :func:`~robustdesign.analysis.robust.robust_stability` without the
@@ -252,6 +267,9 @@ def search_box(ctrl, box, set: str | None = None, *, samples: int = 1024, runs: 
         worst points (e.g. the box's corners).
     certify_steps : int
         Attempts of the certificate's scale search (``certify_result``).
+    certificate : BoxCertificate, optional
+        A stored certificate: checked instead of computing one (computed
+        anyway when it is rejected).
 
     Returns
     -------
@@ -264,7 +282,10 @@ def search_box(ctrl, box, set: str | None = None, *, samples: int = 1024, runs: 
     tick = progress or (lambda stage, fraction=0.0: None)
     lin = robust_stability(ctrl, box, samples=samples, seed=seed, max_corners=max_corners,
                            margins=margins, certify=False, progress=progress)
-    cert = _start(lin.loop.threads, certify_result, lin, certify_steps) if certify else None
+    if certify and certificate is not None:
+        cert = _start(lin.loop.threads, _stored_or_computed, lin, certificate, certify_steps)
+    else:
+        cert = _start(lin.loop.threads, certify_result, lin, certify_steps) if certify else None
     nl = None
     if nonlinear:
         tick("nonlinear runs", 0.0)

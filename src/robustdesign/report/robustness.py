@@ -49,9 +49,11 @@ def box_robustness(data, settings: BoxSettings = BoxSettings(),
     from .cache import key
 
     bench = data.bench
-    jobs = [(d.name, d.c2, s) for d in data.designs for s in bench.uncertainty]
-    keys = [key(c2, bench, "box analysis", _box(bench, s).parameters, s, settings, name)
-            if cache is not None else None for name, c2, s in jobs]
+    jobs = [(d.name, d.c2, s, _stored(data.designs_dir, d.name, s))
+            for d in data.designs for s in bench.uncertainty]
+    keys = [key(c2, bench, "box analysis", _box(bench, s).parameters, s, settings, name,
+                None if cert is None else cert.to_dict())
+            if cache is not None else None for name, c2, s, cert in jobs]
     out: list = [_read(cache, k) for k in keys]
     todo = [i for i, r in enumerate(out) if r is None]
     done = 0
@@ -74,6 +76,21 @@ def box_robustness(data, settings: BoxSettings = BoxSettings(),
     return out
 
 
+def _stored(designs_dir, name: str, set: str):
+    """The shipped certificate ``certificates/<name>_C2_<set>.json`` beside the controllers, if any."""
+    from pathlib import Path
+
+    from ..analysis.box_certificate import load_certificate
+
+    if not designs_dir:
+        return None
+    path = Path(designs_dir).parent / "certificates" / f"{name}_C2_{set}.json"
+    try:
+        return load_certificate(path) if path.is_file() else None
+    except ValueError:
+        return None                      # unreadable: computed instead, like a missing one
+
+
 def _read(cache, k):
     """The stored box analysis of key ``k`` marked as read back, or None."""
     res = cache.get(k) if cache is not None else None
@@ -93,9 +110,10 @@ class _BoxJob:
         self.bench, self.settings = bench, settings
 
     def __call__(self, item) -> BoxResult:
-        name, c2, s = item
+        name, c2, s, cert = item
         try:
-            return check_box(c2, _box(self.bench, s), s, self.settings, name=name)
+            return check_box(c2, _box(self.bench, s), s, self.settings, name=name,
+                             certificate=cert)
         except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
             # one design the analysis cannot handle (e.g. a loop with a pole on the
             # frequency grid) is reported as such; the others are still analysed

@@ -64,8 +64,10 @@ def test_no_certify_leaves_out_the_lower_bound_and_nothing_else(capsys):
     assert plain["margin"]["lower"] is None     # certified: a bound, or None if none is
     assert cert["linear"]["margin"].pop("lower_computed") is True
     assert plain["linear"]["margin"].pop("lower_computed") is False
+    assert plain["margin"]["proven"] is False and plain["linear"]["margin"]["certificate"] is None
     for d in (cert, plain):
-        d["margin"].pop("lower"), d["linear"]["margin"].pop("lower")
+        for m in (d["margin"], d["linear"]["margin"]):
+            m.pop("lower"), m.pop("proven"), m.pop("certificate", None)
     assert rc_c == rc_n and cert == plain
     rc, out, _ = _run(capsys, *argv[:-2], "--no-progress", "--no-certify")
     assert "lower not computed, upper" in out

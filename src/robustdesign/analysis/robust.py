@@ -277,7 +277,7 @@ def _certificate_summary(cert):
     if not cert:
         return None
     out = {"scale": _num(getattr(cert, "scale", None))}
-    for key in ("items", "critical_omega", "seconds"):
+    for key in ("items", "critical_omega"):
         if hasattr(cert, key):
             out[key] = _num(getattr(cert, key))
     if hasattr(cert, "assumptions"):

@@ -169,3 +169,24 @@ def test_a_stored_certificate_round_trips_and_rejects_tampering(tmp_path, pid, l
     assert "stale" in back.check(other, box).reason
     with pytest.raises(ValueError, match="malformed"):
         BoxCertificate.from_dict({"format": data["format"], "segments": [{}]}, "x.json")
+
+
+def test_shipped_certificates_are_of_the_shipped_controllers_and_one_checks_in_full(bench):
+    """Every stored certificate names its controller's digest; loopshape's (the one nearest
+    its destabilizing scale) is recomputed item by item."""
+    from pathlib import Path
+
+    from robustdesign.analysis.box_certificate import controller_digest, plant_digest
+
+    files = sorted(Path("designs/certificates").glob("*_C2_*.json.gz"))
+    assert len(files) >= 3
+    for f in files:
+        cert = load_certificate(f)
+        name, st = f.name.split("_C2_")[0], f.name.split("_C2_")[1].split(".")[0]
+        assert cert.controller_digest == controller_digest(_c2(name)), f.name
+        assert cert.plant_digest == plant_digest(bench, bench.control.delay_samples)
+        assert cert.box == st and cert.scale > 0.8
+    box = UncertaintyBox.from_benchmark(bench, "M2")
+    check = load_certificate("designs/certificates/loopshape_C2_M2.json.gz").check(
+        _c2("loopshape"), box)
+    assert check.ok, check.reason

@@ -14,7 +14,9 @@ requirements of the user's (``--min-gm``, ``--min-pm``, ``--min-dm``,
 ``--no-certify`` leaves out the certified lower bound of the margin (JSON
 ``linear.margin.lower_computed`` false; the table says "not computed");
 ``--certify-steps`` searches it longer; ``--certificate FILE`` checks a
-stored certificate instead (``analysis.box_certificate``): the verdict says
+stored certificate instead (``analysis.box_certificate``; by default the one
+of ``../certificates/<controller>_<set>.json.gz`` beside the controller's
+folder, if there is one, as for the shipped C2s): the verdict says
 "proven stable over the box" only when a certified margin is at least 1.  The
 verdict line names every rule checked and every rule left out.  Exit
 status: 0 when nothing found violates a checked requirement, 1 when
@@ -312,6 +314,15 @@ def rules_checked(lin, nl, bench, set_name: str, tests: dict, margins: dict) -> 
     return out
 
 
+def _beside(controller: str, set_name: str):
+    """``../certificates/<stem>_<set>.json.gz`` beside a controller file, if it exists."""
+    from pathlib import Path
+
+    path = Path(controller)
+    cand = path.parent.parent / "certificates" / f"{path.stem}_{set_name}.json.gz"
+    return str(cand) if path.suffix == ".json" and cand.is_file() else None
+
+
 def _stored_certificate(path):
     """The certificate file of ``--certificate`` (None without one); bad files are bad input."""
     if path is None:
@@ -361,6 +372,8 @@ def run_robust(args, load_controller) -> int:
     except UncertaintyError as exc:
         raise OptionError(f"--box: {exc}") from None
     ctrl = load_controller(args.controller, bench)
+    if args.certificate is None and args.certify and args.box is None:
+        args.certificate = _beside(args.controller, args.set)
     stored = _stored_certificate(args.certificate)
     line = ProgressLine.for_command(args.progress, args.quiet)
     try:

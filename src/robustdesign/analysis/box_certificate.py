@@ -205,8 +205,14 @@ class BoxCertificate:
             raise ValueError(f"{where}: malformed certificate ({exc})") from None
 
     def save(self, path) -> None:
-        """Write the certificate as JSON."""
-        Path(path).write_text(json.dumps(self.to_dict()) + "\n")
+        """Write the certificate as JSON (gzip-compressed when ``path`` ends in ``.gz``)."""
+        text = (json.dumps(self.to_dict()) + "\n").encode()
+        path = Path(path)
+        if path.suffix == ".gz":
+            import gzip
+
+            text = gzip.compress(text, mtime=0)
+        path.write_bytes(text)
 
 
 def _splits(cov) -> list:
@@ -234,10 +240,13 @@ def _cover(seg: dict):
 
 def load_certificate(path) -> BoxCertificate:
     """Read a certificate written by :meth:`BoxCertificate.save`."""
+    import gzip
+
     path = Path(path)
     try:
-        data = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
+        raw = path.read_bytes()
+        data = json.loads(gzip.decompress(raw) if raw[:2] == b"\x1f\x8b" else raw)
+    except (OSError, EOFError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ValueError(f"{path}: cannot read certificate ({exc})") from None
     return BoxCertificate.from_dict(data, str(path))
 

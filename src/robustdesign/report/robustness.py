@@ -77,14 +77,14 @@ def box_robustness(data, settings: BoxSettings = BoxSettings(),
 
 
 def _stored(designs_dir, name: str, set: str):
-    """The shipped certificate ``certificates/<name>_C2_<set>.json`` beside the controllers, if any."""
+    """The shipped certificate ``certificates/<name>_C2_<set>.json.gz`` beside the controllers, if any."""
     from pathlib import Path
 
     from ..analysis.box_certificate import load_certificate
 
     if not designs_dir:
         return None
-    path = Path(designs_dir).parent / "certificates" / f"{name}_C2_{set}.json"
+    path = Path(designs_dir).parent / "certificates" / f"{name}_C2_{set}.json.gz"
     try:
         return load_certificate(path) if path.is_file() else None
     except ValueError:

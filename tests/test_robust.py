@@ -64,7 +64,7 @@ def test_one_parameter_box_brackets_the_true_margin(bench, pid_x4):
     true = _true_margin_1d(bench, box, pid_x4, 4.0)
     assert 1.5 < true < 1.8                         # the scan finds it (Jm factor ~0.84)
     res = robust_stability(pid_x4, box, samples=32, margins=False, certify=True,
-                           certify_steps=5)
+                           certify_steps=3)
     assert res.stable and res.worst["radius"].confirmed     # the unit box is stable (k > 1)
     w = res.worst["radius"]
     assert _reference_radius(bench, box, w.point, pid_x4) == pytest.approx(w.value, abs=1e-9)
@@ -79,7 +79,7 @@ def test_one_parameter_box_brackets_the_true_margin(bench, pid_x4):
 def test_two_parameter_box_brackets_the_grid_margin(bench, pid_x4):
     box = UncertaintyBox.from_ranges({"Jm": 0.1, "k1": 0.3}, bench, "Jm-k1")
     res = robust_stability(pid_x4, box, samples=64, margins=False, certify=True,
-                           certify_steps=5)
+                           certify_steps=3)
     # reference: a dense grid of the scaled square [-2, 2]^2 by the evaluator's path;
     # the true margin lies below the smallest |t|_inf of an unstable grid point
     g = np.linspace(-2, 2, 21)

@@ -17,8 +17,12 @@
 ``model_box``          ``ModelBox``: a box of named parameters of the user's plant
                        (``UncertaintyBox.from_model``)
 ``model_robust``       the same search over a ``ModelBox``; ``robust_stability`` takes both
-``certify``            ``certify_box``, ``certified_margin``: guaranteed lower bound
-                       (branch and bound, small-gain test of the sampled loop)
+``zero_exclusion``     the robust stability test of the sampled loop over a box: mapping
+                       theorem on frequency intervals x sub-boxes (branch and bound)
+``box_certificate``    ``find_certificate``, ``BoxCertificate`` (stored, checked),
+                       ``certified_margin``: the guaranteed lower bound of ``robust``
+``certify``            ``certify_box``, ``certified_margin``: the small-gain bound, the
+                       fallback for loops zero exclusion does not take
 =====================  ==============================================================
 """
 from .convert import (Reduction, balanced_truncation, c2d, d2c, feedback, fractional_delay,
@@ -32,6 +36,7 @@ from .robust import RobustStability, WorstCase
 from .model_box import ModelBox, ModelParameter
 from .model_robust import ModelRobustStability, robust_stability, robust_stability_models
 from .certify import Certificate, certified_margin, certify_box
+from .box_certificate import BoxCertificate, find_certificate, load_certificate
 
 __all__ = ["closed_loop_matrix", "spectral_radius", "zoh",
            "FamilyMember", "FamilyResponse", "PlantFamily",
@@ -42,4 +47,5 @@ __all__ = ["closed_loop_matrix", "spectral_radius", "zoh",
            "UncertainParameter", "UncertaintyBox", "UncertaintyError",
            "RobustStability", "WorstCase", "robust_stability",
            "ModelBox", "ModelParameter", "ModelRobustStability", "robust_stability_models",
-           "Certificate", "certified_margin", "certify_box"]
+           "Certificate", "certified_margin", "certify_box",
+           "BoxCertificate", "find_certificate", "load_certificate"]

@@ -190,3 +190,19 @@ def test_shipped_certificates_are_of_the_shipped_controllers_and_one_checks_in_f
     check = load_certificate("designs/certificates/loopshape_C2_M2.json.gz").check(
         _c2("loopshape"), box)
     assert check.ok, check.reason
+
+
+def test_a_certificate_proves_a_smaller_box_up_to_the_scale_that_fits(bench, pid, lightly_damped):
+    box, cert, _ = lightly_damped                       # d1 in [0.02, 1] x nominal, proven
+    inner = UncertaintyBox.from_ranges({"d1": (0.51, 1.0)}, bench, "inner")
+    assert cert.implied_scale(inner) == pytest.approx(0.98 / 0.49)
+    scale, check = cert.margin_for(pid, inner)
+    assert check.ok and scale == pytest.approx(2.0) and "inner up to x2" in check.reason
+    # the implied box is indeed stable: its scaled end point, by the closed-loop poles
+    plant = Plant.from_factors(bench, "ref", {**{k: 1.0 for k in bench.factors("nom")},
+                                               "d1": 1.0 - 2.0 * 0.49})
+    for i, k in enumerate(plant.gear.slopes):
+        m = FamilyMember.from_plant("ref", plant.linear(k), i, bench.h, 1)
+        assert np.abs(m.closed_loop_poles(pid)).max() < 1
+    other = UncertaintyBox.from_ranges({"d1": (0.51, 1.0), "k2": 0.1}, bench, "other")
+    assert cert.margin_for(pid, other)[0] is None        # k2 was not in the certified box

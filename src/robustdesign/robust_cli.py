@@ -315,12 +315,19 @@ def rules_checked(lin, nl, bench, set_name: str, tests: dict, margins: dict) -> 
 
 
 def _beside(controller: str, set_name: str):
-    """``../certificates/<stem>_<set>.json.gz`` beside a controller file, if it exists."""
+    """``../certificates/<stem>_<set>.json.gz`` beside a controller file, if it exists
+    (else one of a larger set that may contain it: ``<stem>_*.json.gz``)."""
     from pathlib import Path
 
     path = Path(controller)
-    cand = path.parent.parent / "certificates" / f"{path.stem}_{set_name}.json.gz"
-    return str(cand) if path.suffix == ".json" and cand.is_file() else None
+    where = path.parent.parent / "certificates"
+    if path.suffix != ".json" or not where.is_dir():
+        return None
+    cand = where / f"{path.stem}_{set_name}.json.gz"
+    if cand.is_file():
+        return str(cand)
+    others = sorted(where.glob(f"{path.stem}_*.json.gz"))
+    return str(others[0]) if others else None
 
 
 def _stored_certificate(path):
@@ -391,9 +398,8 @@ def run_robust(args, load_controller) -> int:
     if stored is not None:
         from dataclasses import replace
 
-        check = stored.check(ctrl, box, bench)
-        lin = replace(lin, margin_lower=stored.scale if check else None,
-                      certificate=stored if check else False)
+        scale, check = stored.margin_for(ctrl, box, bench)
+        lin = replace(lin, margin_lower=scale, certificate=stored if scale else False)
     tests = stability_tests(ctrl, bench)
     margins = margin_checks(lin, args)
     failures = _failures(lin, nl) + _extra_failures(tests, margins)

@@ -62,7 +62,7 @@ def _item(cv, cd, zv, zd, a0, a1, qc, qd, lam, u, delta, n, out_g, out_dg, store
                             a2d = cd[1, i_c2] + z1d + z2d
                             e2 = a2 * e3 - z2 * z2 * e4
                             e2d = a2d * e3 + a2 * e3d - 2.0 * z2 * z2d * e4 - z2 * z2 * e4d
-                            n_abs = abs(e2)
+                            n_abs = e2.real * e2.real + e2.imag * e2.imag
                             if n_abs > nmax:
                                 nmax = n_abs
                             for i_c1 in range(n[0]):
@@ -81,15 +81,20 @@ def _item(cv, cd, zv, zd, a0, a1, qc, qd, lam, u, delta, n, out_g, out_dg, store
                                     best = r
                                 if r0 < best0:
                                     best0 = r0
-                                d_abs = abs(d)
+                                d_abs = d.real * d.real + d.imag * d.imag
                                 if d_abs > dmax:
                                     dmax = d_abs
-                                if abs(g) > gmax:
-                                    gmax = abs(g)
-                                if abs(dg) > dgmax:
-                                    dgmax = abs(dg)
+                                g_abs = g.real * g.real + g.imag * g.imag
+                                if g_abs > gmax:
+                                    gmax = g_abs
+                                dg_abs = dg.real * dg.real + dg.imag * dg.imag
+                                if dg_abs > dgmax:
+                                    dgmax = dg_abs
                                 v += 1
-    return best, best0, nmax, dmax, gmax, dgmax
+    # squared moduli compared above; rounded up by a few ulps for the square roots
+    up = 1.0 + 1e-15
+    return (best, best0, np.sqrt(nmax) * up, np.sqrt(dmax) * up, np.sqrt(gmax) * up,
+            np.sqrt(dgmax) * up)
 
 
 @njit(**_OPTS)

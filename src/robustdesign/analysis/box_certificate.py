@@ -167,6 +167,52 @@ class BoxCertificate:
                                       f"{len(self.covers)} gear segments ({self.items} items)",
                                 self.items, time.perf_counter() - t0)
 
+    def own_box(self, bench):
+        """The (unscaled) box the certificate was made for, rebuilt from its ranges."""
+        from .uncertainty import UncertainParameter, UncertaintyBox
+
+        return UncertaintyBox([UncertainParameter(k, *v) for k, v in self.ranges.items()],
+                              bench, self.box)
+
+    def implied_scale(self, box) -> float:
+        """The largest ``t`` with ``box.scaled(t)`` inside the certified box (0 if none).
+
+        A box of fewer or narrower ranges about the same nominal (M1 inside M2)
+        is proven stable up to that scale by this certificate.
+        """
+        t = math.inf
+        for p in box.parameters:
+            if p.name not in self.ranges:
+                return 0.0
+            lo, hi, nom = self.ranges[p.name]
+            if nom != p.nominal:
+                return 0.0
+            if p.nominal > p.lower:
+                t = min(t, self.scale * (nom - lo) / (p.nominal - p.lower))
+            if p.upper > p.nominal:
+                t = min(t, self.scale * (hi - nom) / (p.upper - p.nominal))
+        return t if math.isfinite(t) else 0.0
+
+    def margin_for(self, ctrl, box, bench=None) -> tuple[float | None, CertificateCheck]:
+        """The certified margin of ``box`` this certificate proves, after checking it in full.
+
+        ``(scale, check)``: ``scale`` None when the check fails or the box is
+        not inside the certified one; the certificate's own box gives its scale.
+        """
+        bench = bench or box.bench
+        check = self.check(ctrl, self.own_box(bench), bench)
+        if not check:
+            return None, check
+        t = self.implied_scale(box)
+        if not t > 0:
+            return None, CertificateCheck(False, f"box {box.name!r} is not inside the "
+                                                 f"certified {self.box} x{self.scale:.4g}",
+                                          check.items, check.seconds)
+        if box.name != self.box:
+            check = CertificateCheck(True, check.reason + f"; it holds {box.name} up to x{t:.4g}",
+                                     check.items, check.seconds)
+        return t, check
+
     # -- storage -----------------------------------------------------------------
     def to_dict(self) -> dict:
         """JSON-ready form (arrays as lists; float64 values round-trip exactly)."""

@@ -225,8 +225,9 @@ def _stored_or_computed(lin, certificate, steps: int):
 
     from ..analysis.robust import certify_result
 
-    if certificate.check(lin.loop.ctrl, lin.loop.box, lin.loop.bench):
-        return replace(lin, margin_lower=certificate.scale, certificate=certificate)
+    scale, _ = certificate.margin_for(lin.loop.ctrl, lin.loop.box, lin.loop.bench)
+    if scale is not None:
+        return replace(lin, margin_lower=scale, certificate=certificate)
     return certify_result(lin, steps)
 
 

@@ -84,9 +84,15 @@ def _stored(designs_dir, name: str, set: str):
 
     if not designs_dir:
         return None
-    path = Path(designs_dir).parent / "certificates" / f"{name}_C2_{set}.json.gz"
+    where = Path(designs_dir).parent / "certificates"
+    path = where / f"{name}_C2_{set}.json.gz"
+    if not path.is_file():                # one of another (larger) set may hold this one
+        others = sorted(where.glob(f"{name}_C2_*.json.gz")) if where.is_dir() else []
+        if not others:
+            return None
+        path = others[0]
     try:
-        return load_certificate(path) if path.is_file() else None
+        return load_certificate(path)
     except ValueError:
         return None                      # unreadable: computed instead, like a missing one
 

@@ -206,3 +206,23 @@ def test_a_certificate_proves_a_smaller_box_up_to_the_scale_that_fits(bench, pid
         assert np.abs(m.closed_loop_poles(pid)).max() < 1
     other = UncertaintyBox.from_ranges({"d1": (0.51, 1.0), "k2": 0.1}, bench, "other")
     assert cert.margin_for(pid, other)[0] is None        # k2 was not in the certified box
+
+
+def test_the_readme_table_of_proven_margins_is_the_shipped_certificates(bench):
+    """Each row's proven M2 margin is its certificate's scale, M1's the scale it implies."""
+    from pathlib import Path
+
+    rows = [r for r in Path("README.md").read_text().splitlines()
+            if r.startswith("| ") and "M2 margin proven" not in r and r.count("|") == 7]
+    m1 = UncertaintyBox.from_benchmark(bench, "M1")
+    seen = 0
+    for row in rows:
+        name, m2, _, _, m1_cell, _ = [c.strip() for c in row.strip("|").split("|")]
+        path = Path(f"designs/certificates/{name}_C2_M2.json.gz")
+        if name not in SHIPPED or not path.is_file():
+            continue
+        cert = load_certificate(path)
+        assert float(m2) == pytest.approx(cert.scale, abs=6e-4), name
+        assert float(m1_cell) == pytest.approx(cert.implied_scale(m1), abs=6e-3), name
+        seen += 1
+    assert seen >= 6

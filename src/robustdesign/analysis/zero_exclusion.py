@@ -63,7 +63,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._valueset_kernel import corner_stats, corner_values
+
+
+def corner_stats(*args):
+    """:func:`._valueset_kernel.corner_stats` (numba, imported on first use)."""
+    from ._valueset_kernel import corner_stats as kernel
+
+    return kernel(*args)
+
+
+def corner_values(*args):
+    """:func:`._valueset_kernel.corner_values` (numba, imported on first use)."""
+    from ._valueset_kernel import corner_values as kernel
+
+    return kernel(*args)
+
 
 __all__ = ["PHYS", "CertificateError", "ControllerFactor", "ChainBox", "SegmentCover",
            "item_margins", "chain_box", "polynomials", "corner_arrays", "cover_segment"]

@@ -386,20 +386,19 @@ def run_robust(args, load_controller) -> int:
     try:
         # settling worst cases sit at corners the samples miss: --corners adds them
         lin, nl = search_box(ctrl, box, args.set, samples=args.samples, runs=args.runs,
-                             seed=args.seed, certify=args.certify and stored is None,
-                             certify_steps=args.certify_steps,
+                             seed=args.seed, certify=args.certify or stored is not None,
+                             certify_steps=args.certify_steps, certificate=stored,
                              nonlinear=bool(args.runs or args.corners),
                              points=list(box.corners()) if args.corners else [],
                              backend=args.backend, workers=args.workers,
                              progress=stages(line, STAGES))
     finally:
         line.close()
-    check = None
-    if stored is not None:
+    check = lin.certificate_check                 # the stored certificate's, checked beside the runs
+    if stored is not None and lin.certificate is not stored:
         from dataclasses import replace
 
-        scale, check = stored.margin_for(ctrl, box, bench)
-        lin = replace(lin, margin_lower=scale, certificate=stored if scale else False)
+        lin = replace(lin, margin_lower=None, certificate=False)   # rejected: it proves nothing
     tests = stability_tests(ctrl, bench)
     margins = margin_checks(lin, args)
     failures = _failures(lin, nl) + _extra_failures(tests, margins)

@@ -363,6 +363,7 @@ class RobustStability:
     influence: dict = field(default_factory=dict)
     loop: BoxLoop = field(default=None, repr=False)
     samples: tuple = field(default=None, repr=False)
+    certificate_check: object = field(default=None, repr=False, compare=False)
 
     def to_dict(self) -> dict:
         """JSON-ready summary (``"stable"``, ``"worst"``, ``"margin"``, ...)."""

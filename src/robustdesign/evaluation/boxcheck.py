@@ -225,10 +225,10 @@ def _stored_or_computed(lin, certificate, steps: int):
 
     from ..analysis.robust import certify_result
 
-    scale, _ = certificate.margin_for(lin.loop.ctrl, lin.loop.box, lin.loop.bench)
+    scale, check = certificate.margin_for(lin.loop.ctrl, lin.loop.box, lin.loop.bench)
     if scale is not None:
-        return replace(lin, margin_lower=scale, certificate=certificate)
-    return certify_result(lin, steps)
+        return replace(lin, margin_lower=scale, certificate=certificate, certificate_check=check)
+    return replace(certify_result(lin, steps), certificate_check=check)
 
 
 def search_box(ctrl, box, set: str | None = None, *, samples: int = 1024, runs: int = 32,

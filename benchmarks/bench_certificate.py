@@ -36,7 +36,7 @@ def main() -> None:
     from robustdesign.analysis.uncertainty import UncertaintyBox
 
     bench = load_benchmark()
-    ctrl = load_controller(ROOT / "designs" / "controllers" / f"{args.design}_C2.json", bench)
+    ctrl = load_controller(ROOT / "designs" / "controllers" / f"{args.design}_C2.json")
     box = UncertaintyBox.from_benchmark(bench, args.set)
     print(f"certificate of {args.design} C2 over {args.set}; load average "
           f"{os.getloadavg()[0]:.2f}")

@@ -63,21 +63,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-
-
-def corner_stats(*args):
-    """:func:`._valueset_kernel.corner_stats` (numba, imported on first use)."""
-    from ._valueset_kernel import corner_stats as kernel
-
-    return kernel(*args)
-
-
-def corner_values(*args):
-    """:func:`._valueset_kernel.corner_values` (numba, imported on first use)."""
-    from ._valueset_kernel import corner_values as kernel
-
-    return kernel(*args)
-
+from ._box_loops import physical
 
 __all__ = ["PHYS", "CertificateError", "ControllerFactor", "ChainBox", "SegmentCover",
            "item_margins", "chain_box", "polynomials", "corner_arrays", "cover_segment"]
@@ -94,6 +80,20 @@ INTEGRATOR_TOL = 1e-9
 ROUNDING = 1e-11
 #: sum over odd n >= 3 of 1/n^3 (= 7 zeta(3)/8 - 1 = 0.05179...), rounded up.
 _ODD_CUBES = 0.0518
+
+
+def corner_stats(*args):
+    """:func:`._valueset_kernel.corner_stats` (numba, imported on first use)."""
+    from ._valueset_kernel import corner_stats as kernel
+
+    return kernel(*args)
+
+
+def corner_values(*args):
+    """:func:`._valueset_kernel.corner_values` (numba, imported on first use)."""
+    from ._valueset_kernel import corner_values as kernel
+
+    return kernel(*args)
 
 
 class CertificateError(ValueError):
@@ -127,14 +127,10 @@ def chain_box(bench, box, scale: float, slope: float) -> ChainBox:
         scaled = box.scaled(scale)
     except UncertaintyError as exc:
         raise CertificateError(f"not certifiable at scale {scale:g}: {exc}") from None
-    rng = {p.name: (p.lower, p.upper) for p in scaled.parameters}
-    p = bench.plant
-    nominal = {"Jm": p.Jm, "Ja1": p.Ja1, "Ja2": p.Ja2, "Ja3": p.Ja3, "fm": p.fm,
-               "fa1": p.fa1, "fa2": p.fa2, "fa3": p.fa3, "k1": slope, "k2": p.k2,
-               "k3": p.k3, "d1": p.d1, "d2": p.d2, "d3": p.d3}
-    factor = {name: ("fa" if name.startswith("fa") else name) for name in PHYS}
-    lo = np.array([nominal[n] * rng.get(factor[n], (1.0, 1.0))[0] for n in PHYS])
-    hi = np.array([nominal[n] * rng.get(factor[n], (1.0, 1.0))[1] for n in PHYS])
+    # the scaled box's lower and upper corners (every factor is monotone in its coordinate)
+    ph = physical(bench, scaled.factor_array(np.array([-np.ones(box.dim), np.ones(box.dim)])))
+    lo, hi = (np.concatenate([ph["J"][i], ph["f"][i], [slope * ph["k1"][i], ph["k2"][i],
+                                                     ph["k3"][i]], ph["d"][i]]) for i in (0, 1))
     if not np.all(lo > 0):
         bad = PHYS[int(np.argmin(lo))]
         raise CertificateError(f"not certifiable at scale {scale:g}: {bad} reaches {lo.min():g}")
@@ -493,7 +489,7 @@ def item_margins(qf: ControllerFactor, w_lo, w_hi, lo, hi, u=None):
     freq = rot + grow * (qn + r2) + (best0 - best)
     penalty = rot + rest
     return {"margin": best - penalty, "hull": best, "hull0": best0, "penalty": penalty,
-            "freq_penalty": freq, "u": u, "lam": lam, "parts": {"dq": qn, "r2": r2, "alias": esup,
+            "freq_penalty": freq, "u": u, "lam": lam, "parts": {"controller": qn, "r2": r2, "alias": esup,
                                                     "round": err}}
 
 

@@ -219,8 +219,9 @@ def check_box(ctrl, box, set: str | None = None, settings: BoxSettings = BoxSett
                      linear_offenders=extra)
 
 
-def _stored_or_computed(lin, certificate, steps: int):
-    """``lin`` with the stored certificate's margin when it checks, else a computed one."""
+def _stored_or_computed(lin, certificate, steps: int, recompute: bool):
+    """``lin`` with the stored certificate's margin when it checks, else a computed one
+    (``recompute``) or none."""
     from dataclasses import replace
 
     from ..analysis.robust import certify_result
@@ -228,6 +229,8 @@ def _stored_or_computed(lin, certificate, steps: int):
     scale, check = certificate.margin_for(lin.loop.ctrl, lin.loop.box, lin.loop.bench)
     if scale is not None:
         return replace(lin, margin_lower=scale, certificate=certificate, certificate_check=check)
+    if not recompute:
+        return replace(lin, margin_lower=None, certificate=False, certificate_check=check)
     return replace(certify_result(lin, steps), certificate_check=check)
 
 
@@ -235,7 +238,7 @@ def search_box(ctrl, box, set: str | None = None, *, samples: int = 1024, runs: 
                seed: int = 0, max_corners: int = 4096, margins: bool = True,
                certify: bool = True, nonlinear: bool = True, points=(), backend="serial",
                workers: int | None = None, progress=None, certify_steps: int = 1,
-               certificate=None):
+               certificate=None, recompute: bool = True):
     """The linear search over ``box``, then the nonlinear one with the certification beside it.
 
     :func:`~robustdesign.analysis.robust.robust_stability` without the
@@ -269,8 +272,9 @@ def search_box(ctrl, box, set: str | None = None, *, samples: int = 1024, runs: 
     certify_steps : int
         Attempts of the certificate's scale search (``certify_result``).
     certificate : BoxCertificate, optional
-        A stored certificate: checked instead of computing one (computed
-        anyway when it is rejected).
+        A stored certificate: checked instead of computing one.
+    recompute : bool
+        Compute one when the stored certificate is rejected (else no lower bound).
 
     Returns
     -------
@@ -284,7 +288,8 @@ def search_box(ctrl, box, set: str | None = None, *, samples: int = 1024, runs: 
     lin = robust_stability(ctrl, box, samples=samples, seed=seed, max_corners=max_corners,
                            margins=margins, certify=False, progress=progress)
     if certify and certificate is not None:
-        cert = _start(lin.loop.threads, _stored_or_computed, lin, certificate, certify_steps)
+        cert = _start(lin.loop.threads, _stored_or_computed, lin, certificate, certify_steps,
+                      recompute)
     else:
         cert = _start(lin.loop.threads, certify_result, lin, certify_steps) if certify else None
     nl = None

@@ -28,8 +28,9 @@ setup: $(STAMP) kernel
 # compiles only when missing or stale; without it the JIT kernel runs, the same numbers
 kernel: $(STAMP)
 	$(BIN)/python -m robustdesign.simulate.aot || echo "robustdesign: no ahead-of-time kernel (the JIT one will run)"
-	@# the JIT kernel into numba's cache: worker processes then load it instead of compiling it
+	@# the JIT kernels into numba's cache: worker processes then load them instead of compiling
 	$(BIN)/python -c "from robustdesign.simulate.simulator import warm_up; warm_up()"
+	$(BIN)/python -c "from robustdesign.analysis._response_kernel import warm_up; warm_up()"
 
 test: $(STAMP) kernel
 	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadgroup --durations=10

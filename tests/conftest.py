@@ -157,11 +157,20 @@ def definition_copy(tmp_path):
 
 
 @pytest.fixture(scope="session", autouse=True)
-def report_cache(tmp_path_factory):
-    """The report's cache (robustdesign.report.cache) in a temporary folder, never the user's."""
+def report_cache(tmp_path_factory, worker_id):
+    """The report's cache (robustdesign.report.cache) in a temporary folder, never the user's.
+
+    One folder for the whole run, shared by the xdist workers (the cache writes each file
+    atomically): an analysis one test made is read back by the others.  The cache's own
+    tests (``test_report_cache.py``) point it to an empty folder of their own.
+    """
     import os
 
-    folder = tmp_path_factory.mktemp("report-cache")
+    if worker_id == "master":
+        folder = tmp_path_factory.mktemp("report-cache")
+    else:
+        folder = tmp_path_factory.getbasetemp().parent / "report-cache"
+        folder.mkdir(exist_ok=True)
     saved = os.environ.get("ROBUSTDESIGN_REPORT_CACHE")
     os.environ["ROBUSTDESIGN_REPORT_CACHE"] = str(folder)
     yield folder

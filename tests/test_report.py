@@ -18,6 +18,7 @@ import pytest
 
 import robustdesign as rd
 from robustdesign.cli import main as cli_main
+from robustdesign.report.cache import BoxCache
 from robustdesign.report import (BoxSettings, build_report, collect, discover_designs, report_figures,
                                  write_report)
 
@@ -58,7 +59,7 @@ def designs(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def data(designs):
-    return collect(designs)
+    return collect(designs, cache=BoxCache())          # the run's cache (conftest)
 
 
 @pytest.fixture(scope="module")

@@ -16,6 +16,7 @@ import robustdesign as rd
 from robustdesign.evaluation.checks import linearized_radii
 from robustdesign.plant import Plant
 from robustdesign.report import BoxSettings, box_robustness, collect, robustness_section
+from robustdesign.report.cache import BoxCache
 from robustdesign.report.html import write_report
 from robustdesign.report.robustness import robustness_figure
 
@@ -37,8 +38,8 @@ def results(tmp_path_factory):
     pid = rd.reference_pid()
     pid.save(d / "zero_C1.json")
     rd.DiscreteController.from_tf([0.0], [1.0], pid.dt, "zero").save(d / "zero_C2.json")
-    data = collect(d)
-    return data, box_robustness(data, SMALL)
+    data = collect(d, cache=BoxCache())                  # the run's cache (conftest)
+    return data, box_robustness(data, SMALL, cache=BoxCache())
 
 
 def _radius(bench, ctrl, factors, k1):

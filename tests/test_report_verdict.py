@@ -14,6 +14,7 @@ matplotlib.use("Agg")
 import pytest  # noqa: E402
 
 from robustdesign.report import BoxSettings, box_robustness, robustness_section  # noqa: E402
+from robustdesign.report.cache import BoxCache  # noqa: E402
 from robustdesign.report.collect import collect  # noqa: E402
 from robustdesign.report.html import write_report  # noqa: E402
 from robustdesign.report.robustness import robustness_figures  # noqa: E402
@@ -30,8 +31,8 @@ def report(tmp_path_factory):
     for name in ("tuned", "lmi"):
         for c in ("C1", "C2"):
             shutil.copy(SHIPPED / f"{name}_{c}.json", d / f"{name}_{c}.json")
-    data = collect(d)
-    return data, box_robustness(data, SMALL)
+    data = collect(d, cache=BoxCache())                  # the run's cache (conftest)
+    return data, box_robustness(data, SMALL, cache=BoxCache())
 
 
 def test_the_ranking_is_by_v_among_the_acceptable_designs(report):

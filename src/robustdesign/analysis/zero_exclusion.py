@@ -557,6 +557,28 @@ class SegmentCover:
             for k in ("w_lo", "w_hi", "frac_lo", "frac_hi", "angle"))
 
 
+def _hull_candidates(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Indices of the points ``(x, y)`` not strictly inside the quadrilateral of their
+    extreme points (leftmost, lowest, rightmost, highest).
+
+    That quadrilateral lies inside the hull, so a point strictly inside it is no
+    hull vertex (Akl & Toussaint, Inf. Proc. Letters 7(5), 1978): the hull of the
+    points kept is the hull of all.  The indices are in increasing order.
+    """
+    if x.size < 64:
+        return np.arange(x.size)
+    corner = [int(np.argmin(x)), int(np.argmin(y)), int(np.argmax(x)), int(np.argmax(y))]
+    ax, ay = x[corner], y[corner]                       # counter-clockwise
+    ex, ey = np.roll(ax, -1) - ax, np.roll(ay, -1) - ay
+    edges = [k for k in range(4) if ex[k] != 0 or ey[k] != 0]
+    if len(edges) < 3:                                  # degenerate: keep every point
+        return np.arange(x.size)
+    inside = np.ones(x.size, dtype=bool)
+    for k in edges:
+        inside &= ex[k] * (y - ay[k]) > ey[k] * (x - ax[k])
+    return np.flatnonzero(~inside)
+
+
 def _closest_direction(points: np.ndarray) -> complex | None:
     """``conj(x)/|x|`` of the point ``x`` of ``hull(points)`` closest to 0; None if 0 is inside.
 
@@ -565,7 +587,9 @@ def _closest_direction(points: np.ndarray) -> complex | None:
     """
     from scipy.spatial import ConvexHull, QhullError
 
-    xy = np.column_stack([points.real, points.imag])
+    x, y = points.real, points.imag
+    keep = _hull_candidates(x, y)
+    xy = np.column_stack([x[keep], y[keep]])
     try:
         ring = xy[ConvexHull(xy).vertices]            # counter-clockwise
     except (QhullError, ValueError):

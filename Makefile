@@ -10,6 +10,10 @@ PIP_C  := $(if $(CONSTRAINTS),-c $(CONSTRAINTS),)
 # test workers (pytest-xdist): one per core
 TEST_WORKERS ?= auto
 
+# bytecode caches (gitignored __pycache__ folders) are written even where the environment
+# says not to: without them every command, test worker and subprocess compiles the sources again
+unexport PYTHONDONTWRITEBYTECODE
+
 # small matrices everywhere: one BLAS thread each (the simulator runs its own threads)
 export OPENBLAS_NUM_THREADS ?= 1
 export OMP_NUM_THREADS ?= 1
@@ -31,6 +35,8 @@ kernel: $(STAMP)
 	@# the JIT kernels into numba's cache: worker processes then load them instead of compiling
 	$(BIN)/python -c "from robustdesign.simulate.simulator import warm_up; warm_up()"
 	$(BIN)/python -c "from robustdesign.analysis._response_kernel import warm_up; warm_up()"
+	@# the package's bytecode, before parallel test workers would each compile it
+	$(BIN)/python -m compileall -q src
 
 test: $(STAMP) kernel
 	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadgroup --durations=10

@@ -11,6 +11,7 @@ model.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,6 +22,8 @@ from robustdesign.analysis.family import FamilyMember
 from robustdesign.analysis.robust import BoxLoop, grid_margins, robust_stability
 from robustdesign.analysis.uncertainty import UncertaintyBox
 from robustdesign.analysis.margins import loop_margins
+
+SHIPPED = Path(__file__).resolve().parent.parent / "designs" / "controllers"
 
 
 def _scaled(ctrl, g):
@@ -154,6 +157,27 @@ def test_margin_screen_agrees_with_loop_margins(bench, pid):
         assert g["disk"][0, s] == pytest.approx(lm.disk_alpha, rel=2e-3)
         assert g["gain_upper"][0, s] == pytest.approx(lm.gm_upper, rel=2e-3)
         assert g["delay"][0, s] == pytest.approx(lm.dm, rel=2e-3)
+
+
+@pytest.mark.parametrize("design", ["sliding", "qft"])
+def test_screen_kernel_is_grid_margins_of_the_responses(bench, design):
+    """The screen's compiled margins against :func:`grid_margins` of the loop responses
+    formed here with numpy (partial fractions summed on the grid), on points of M2 x1.5
+    (stable and unstable loops): the same crossings, the same values to rounding."""
+    ctrl = load_controller(SHIPPED / f"{design}_C2.json")
+    box = UncertaintyBox.from_benchmark(bench, "M2")
+    loop = BoxLoop(ctrl, box, threads=1)
+    pts = np.concatenate([np.zeros((1, box.dim)), 1.5 * box.sample(40, 3, "sobol")])
+    _, _, poles, res = loop._sampled(pts, modal=True)
+    G = np.einsum("...k,...kf->...f", res, 1.0 / (loop.zgrid - poles[..., None]))
+    ref = grid_margins(loop.ctrl_resp * G * loop.zgrid ** (-loop.delay), loop.omega)
+    got = loop._grid_margins(poles, res)
+    for q in ("disk", "gain_upper", "gain_lower", "delay"):
+        a, b = ref[q], got[q]
+        assert np.array_equal(np.isfinite(a), np.isfinite(b)) and np.array_equal(a == 0, b == 0)
+        fin = np.isfinite(a) & (a != 0)
+        assert fin.sum() > 100
+        np.testing.assert_allclose(b[fin], a[fin], rtol=1e-10)
 
 
 def test_worst_margins_are_confirmed_by_loop_margins(bench, pid):

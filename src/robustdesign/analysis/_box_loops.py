@@ -21,7 +21,7 @@ from ..controller import DiscreteController
 from .discrete import closed_loop_matrix
 
 __all__ = ["physical", "continuous_stack", "zoh_stack", "LoopStructure", "radii",
-           "loop_response", "thread_map"]
+           "thread_map"]
 
 _IDX = {f: i for i, f in enumerate(FACTOR_FIELDS)}
 
@@ -78,10 +78,10 @@ def zoh_stack(A: np.ndarray, B: np.ndarray, h: float, modal: bool = False):
     ``A = V diag(lam) V^-1``, ``Ad = V diag(e^{lam h}) V^-1`` and
     ``Bd = V diag(phi(lam)) V^-1 B``, ``phi(lam) = (e^{lam h} - 1) / lam``
     (``h`` at ``lam = 0``).  The chain's eight modes are distinct; a stack
-    whose eigenvector matrix is ill-conditioned (``cond > 1e6``) falls back
-    to ``scipy.linalg.expm`` of the block matrix (eq. 4.58).  With ``modal``
+    whose eigenvector matrix is ill-conditioned (1-norm condition number above
+    1e6) falls back to ``scipy.linalg.expm`` of the block matrix (eq. 4.58).  With ``modal``
     also the discrete poles ``e^{lam h}`` and the residues of ``qm / u``
-    (``(V)_{0k} (V^-1 Bd)_k``), for :func:`loop_response`.
+    (``(V)_{0k} (V^-1 Bd)_k``): ``qm / u = sum_k res_k / (z - p_k)``.
     """
     n = A.shape[-1]
     Bb = np.broadcast_to(B, A.shape[:-2] + (n,))
@@ -92,7 +92,8 @@ def zoh_stack(A: np.ndarray, B: np.ndarray, h: float, modal: bool = False):
     Vinv = np.linalg.inv(V)
     Ad = np.einsum("...ik,...k,...kj->...ij", V, np.exp(x), Vinv).real
     Bd = np.einsum("...ik,...k,...kj,...j->...i", V, phi, Vinv, Bb).real
-    bad = np.linalg.cond(V) > 1e6
+    # 1-norm condition number of V (exact, from V^-1 at hand; within a factor n of the 2-norm's)
+    bad = np.abs(V).sum(axis=-2).max(axis=-1) * np.abs(Vinv).sum(axis=-2).max(axis=-1) > 1e6
     if np.any(bad):
         M = np.zeros(A[bad].shape[:-2] + (n + 1, n + 1))
         M[..., :n, :n] = A[bad] * h
@@ -150,17 +151,6 @@ def radii(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     i = np.argmax(mod + 1e-12 * (ev.imag >= 0), axis=-1)
     crit = np.take_along_axis(ev, i[..., None], axis=-1)[..., 0]
     return mod.max(axis=-1), np.where(crit.imag < 0, crit.conj(), crit)
-
-
-def loop_response(poles: np.ndarray, residues: np.ndarray, ctrl_resp: np.ndarray,
-                  zgrid: np.ndarray, delay: int) -> np.ndarray:
-    """``L(e^{jwh}) = C G z^-d`` on a grid for stacked plants, shape ``(..., F)``.
-
-    ``G(z) = qm / u = sum_k res_k / (z - p_k)``: the partial fractions of
-    :func:`zoh_stack` with ``modal=True`` (the plant's eight poles are distinct).
-    """
-    G = np.einsum("...k,...kf->...f", residues, 1.0 / (zgrid - poles[..., None]))
-    return ctrl_resp * G * zgrid ** (-delay)
 
 
 @lru_cache(maxsize=None)

@@ -103,6 +103,7 @@ class BoxLoop:
         self.omega = np.logspace(0, math.log10(math.pi / self.h), n_omega)
         self.zgrid = np.exp(1j * self.omega * self.h)
         self.ctrl_resp = ctrl.freqresp(self.omega)
+        self.cz = np.ascontiguousarray(self.ctrl_resp * self.zgrid ** (-self.delay))
         self.chunk = chunk
         self.threads = min(2, os.cpu_count() or 1) if threads is None else max(1, int(threads))
         self.evaluations = 0
@@ -157,8 +158,7 @@ class BoxLoop:
             Ad, Bd, poles, res = self._sampled(part, modal=True, segment=segment)
             ev = np.linalg.eigvals(self.structure.matrices(Ad, Bd))
             r = np.abs(ev).max(axis=-1)
-            L = bl.loop_response(poles, res, self.ctrl_resp, self.zgrid, self.delay)
-            g = grid_margins(L, self.omega)
+            g = self._grid_margins(poles, res)
             g["disk"] = np.minimum(g["disk"], self._disk_at_poles(ev, poles, res))
             out = {"radius": r}
             for q in ("disk", "gain_upper", "gain_lower", "delay"):
@@ -170,6 +170,18 @@ class BoxLoop:
         if not parts:
             return {q: np.empty(shape) for q in QUANTITIES}
         return {q: np.concatenate([p[q] for p in parts]) for q in QUANTITIES}
+
+    def _grid_margins(self, poles, res) -> dict[str, np.ndarray]:
+        """:func:`grid_margins` of the loops with plant partial fractions ``(poles, res)``
+        (stacked ``(..., 8)``), computed without forming their responses on the grid."""
+        from ._margins_kernel import grid_margins_from_fractions  # numba, on first use
+
+        shape = poles.shape[:-1]
+        flat = [np.ascontiguousarray(a.reshape(-1, a.shape[-1]), dtype=complex)
+                for a in (poles, res)]
+        out = grid_margins_from_fractions(*flat, self.cz, self.zgrid, self.omega)
+        return {q: v.reshape(shape) for q, v in zip(("disk", "gain_upper", "gain_lower",
+                                                     "delay"), out)}
 
     def _disk_at_poles(self, ev, poles, res, n: int = 8) -> np.ndarray:
         """Disk margin from ``|S - 1/2|`` at the angles of the slowest-decaying poles.

@@ -47,9 +47,13 @@ on 422 frequencies (the 150 plus 0.25 rad/s steps over 95-145 rad/s and
 most 0.328 (margin >= 3.05).  Below 1 on the grid, so no point of the box
 destabilizes the sampled-LFT loop at those frequencies: a grid figure, not
 a certificate between grid points, and the LFT is the ZOH approximation of
-the uncertain channels.  That the whole box holds rests on the worst-case
-search as well (``robustdesign robust``: largest radius 0.999605 over M2,
-0.999231 over M1, at seed 0 and at seed 1 with 2048 samples).  The robust
+the uncertain channels.  The proof is the zero-exclusion certificate of the
+exact sampled loop (``designs/certificates/mu_C2_M2.json.gz``, checked by
+``designs/mu_box.py`` and ``robustdesign robust``): the M2 box is proven
+stable up to x1.139 and M1 up to x2.278 (by inclusion); the worst-case
+search finds an instability at x1.340 (largest radius on the box itself
+0.999605 over M2, 0.999231 over M1, at seed 0 and at seed 1 with 2048
+samples).  The robust
 performance level (complex, the weighted loop) is 473: with these weights
 the performance block is not met over the box as complex blocks, and the
 benchmark's cost is the evaluator's.

@@ -61,6 +61,27 @@ def test_corrupted_design_fails_verify(quick):
     assert not replace(quick, dk=replace(dk, steps=steps)).verify()
 
 
+def test_box_margin_is_the_certificate_not_the_grid(quick, bench):
+    """``MuResult.box_margin``: the shipped certificate checked in full proves the shipped
+    C2 stable over M2 up to its stored scale (and M1 by inclusion), and the same
+    certificate is refused for another controller (the quick design): never a proof
+    borrowed from a grid or from another loop."""
+    from pathlib import Path
+
+    from robustdesign.analysis.box_certificate import load_certificate
+    from robustdesign.controller import load_controller
+
+    root = Path(__file__).resolve().parents[1] / "designs"
+    path = root / "certificates" / "mu_C2_M2.json.gz"
+    shipped = replace(quick, controller=load_controller(root / "controllers" / "mu_C2.json"))
+    scale, line = shipped.box_margin("M2", path)
+    assert scale == load_certificate(path).scale and scale >= 1 and line.startswith("proven")
+    m1, _ = shipped.box_margin("M1", path)
+    assert m1 > 1.9 * scale                     # M1 lies inside M2 x0.5 (its ranges halved)
+    none, why = quick.box_margin("M2", path)
+    assert none is None and why.startswith("not proven") and "controller" in why
+
+
 def test_bad_inputs(bench):
     with pytest.raises(StructureError, match="no uncertain parameter"):
         uncertain_plant(bench, replace(_spec(), factors=()))

@@ -371,12 +371,15 @@ def sampling_error(lft: FourMassLFT, ctrl, bench, delta) -> tuple[float, float]:
 
 @dataclass(frozen=True, eq=False)
 class BoxStability:
-    """Mixed-mu robust stability of a controller over a box, per gear slope.
+    """Mixed-mu robust stability of a controller over a box, per gear slope: an estimate.
 
-    ``margin_lower = 1 / peak``: the box scaled about its centre by any factor
-    below it keeps the (sampled-LFT) loop stable (Packard & Doyle 1993,
-    Theorem 9.1, on the grid); a peak below 1 certifies the whole box at that
-    slope, for the sampled LFT (module docstring) at the grid's frequencies.
+    ``1 / peak`` is the scale of the box about its centre up to which the
+    sampled-LFT loop (module docstring) keeps ``det(I - M Delta) != 0`` at the
+    grid's frequencies (Packard & Doyle 1993, Theorem 9.1).  Between grid
+    points and for the ZOH approximation of the uncertain channels nothing is
+    proven: the proof over all frequencies and the exact sampled loop is the
+    zero-exclusion certificate (``analysis.box_certificate``,
+    ``MuResult.box_margin``).
     """
 
     controller: str
@@ -403,8 +406,9 @@ class BoxStability:
         >>> isinstance(BoxStability.table, object)
         True
         """
-        lines = [f"robust stability of {self.controller} over the {self.box} box (mixed mu)",
-                 "   k1 [Nm/rad]  mu upper  at omega [rad/s]  margin >="]
+        lines = [f"robust stability of {self.controller} over the {self.box} box (mixed mu on "
+                 f"a frequency grid: an estimate, not a proof)",
+                 "   k1 [Nm/rad]  mu upper  at omega [rad/s]  grid margin"]
         for k1, a in zip(self.slopes, self.analyses):
             lines.append(f"  {k1:12.4g}  {a.peak:8.4g}  {a.peak_omega:16.4g}  {1 / a.peak:9.3g}")
         return "\n".join(lines)

@@ -194,6 +194,38 @@ class MuResult(DesignResult):
                            "of the weighted loop over the box (robust performance when "
                            "below 1)")
 
+    def box_margin(self, box: str = "M2", certificate=None, budget: int = 20000):
+        """The proven robust-stability margin of :attr:`controller` over a box of the definition.
+
+        Not the D-K iteration's grid figure: the zero-exclusion certificate of
+        the sampled loop (:mod:`robustdesign.analysis.box_certificate`), over
+        all frequencies and the whole box.  With ``certificate`` (a stored
+        ``BoxCertificate`` or a path to one) it is checked in full and the
+        margin it proves is returned; without one, a certificate of the box
+        itself (scale 1) is searched with ``budget`` items per gear segment.
+
+        Returns
+        -------
+        (float or None, str)
+            The scale of the box proven stable (``>= 1``: the whole box), or
+            None, and one line saying what was checked or why nothing is proven.
+        """
+        from ...analysis.box_certificate import find_certificate, load_certificate
+        from ...analysis.uncertainty import UncertaintyBox
+
+        ubox = UncertaintyBox.from_benchmark(set=box)
+        if certificate is not None:
+            cert = (certificate if hasattr(certificate, "margin_for")
+                    else load_certificate(certificate))
+            scale, check = cert.margin_for(self.controller, ubox)
+            if scale is None:
+                return None, f"not proven: {check.reason}"
+            return scale, f"proven stable over {box} x{scale:.4g} ({check.reason})"
+        cert, info = find_certificate(self.controller, ubox, 1.0, budget=budget)
+        if cert is None:
+            return None, f"not proven over {box}: {info['reason']}"
+        return 1.0, f"proven stable over {box} ({cert.items} items)"
+
     def verify(self, family=None):
         """Re-check by independent means (a ``design.result.Verification``).
 

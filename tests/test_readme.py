@@ -156,3 +156,41 @@ def test_the_benchmark_paper_is_cited_by_its_title():
         assert title in " ".join(text.replace("#", " ").split())
         assert "multivariable nonlinear" not in text and "seed/" not in text
         assert "Gunnarsson" not in text
+
+
+def _design_rows() -> dict[str, list[str]]:
+    """The README's design table: ``{design: [cells]}``."""
+    head = "| design | order C1 / C2 | V_nom | V1 | V2 | V | requirements |"
+    lines = README.splitlines()
+    i = next(k for k, ln in enumerate(lines) if ln.startswith(head))
+    rows = {}
+    for ln in lines[i + 2:]:
+        if not ln.startswith("|"):
+            break
+        cells = [c.strip() for c in ln.strip("|").split("|")]
+        rows[cells[0]] = cells[1:]
+    return rows
+
+
+def test_the_readme_design_table_is_the_shipped_report():
+    """Every figure of the README's design table is the one in ``reports/results.json``
+    (the report ``make report`` wrote and the repository ships), as it rounds them."""
+    import json
+
+    results = json.loads((ROOT / "reports" / "results.json").read_text())
+    rows = _design_rows()
+    assert set(rows) == set(results["designs"])
+    for name, d in results["designs"].items():
+        ev, box = d["evaluation"], results["box"][name]
+        failed = len(ev["requirements"]["failures"])
+        pm, dm = d["margins"]["PM [deg]"]["value"], d["margins"]["DM [ms]"]["value"]
+
+        def holds(s):
+            return (f"{'holds' if box[s]['holds'] else 'fails'} "
+                    f"({box[s]['worst_radius']:.6f})")
+
+        expected = [f"{d['orders']['C1']} / {d['orders']['C2']}", f"{ev['nom']['V']:.1f}",
+                    f"{ev['M1']['V']:.1f}", f"{ev['M2']['V']:.1f}", f"{ev['V']:.1f}",
+                    "all met" if ev["requirements"]["met"] else f"{failed} not met",
+                    holds("M1"), holds("M2"), f"{pm:.1f} deg / {dm:.2f} ms"]
+        assert rows[name] == expected, name

@@ -86,3 +86,25 @@ def test_a_settling_time_at_its_window_reads_never(report, tmp_path):
     assert cell.text == "never" and "not settled in its 5 s window" in cell.note
     tuned = row[1 + [d.name for d in data.designs].index("tuned")]
     assert tuned.text not in ("never", "5.00")
+
+
+def test_the_trade_off_figure_draws_each_design_at_its_v_and_margins(report):
+    """One segment per design at its V, from its proven to its found margin over M2 (the
+    box analysis' own numbers), and the box itself marked at scale 1."""
+    from robustdesign.report.robustness import trade_off_figure
+
+    data, box = report
+    stem, fig, caption = trade_off_figure(data, box)
+    assert stem == "trade_off" and "proven stable" in caption
+    ax = fig.axes[0]
+    segments = [ln for ln in ax.lines if len(ln.get_xdata()) == 2 and
+                ln.get_ydata()[0] == ln.get_ydata()[1]]
+    m2 = {r.design: r.linear for r in box if r.box == "M2"}
+    assert len(segments) == len(data.designs) == len(m2)
+    for d, ln in zip(data.designs, segments):
+        lin = m2[d.name]
+        right = lin.margin_upper if lin.margin_upper is not None else lin.searched_scale
+        left = lin.margin_lower if lin.margin_lower is not None else right
+        assert list(ln.get_ydata()) == [d.evaluation.V] * 2
+        assert list(ln.get_xdata()) == [left, right]
+    assert any(list(ln.get_xdata()) == [1.0, 1.0] for ln in ax.lines)    # the box itself

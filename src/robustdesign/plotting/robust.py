@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["plot_radius_map"]
+__all__ = ["plot_radius_map", "plot_trade_off"]
 
 
 def plot_radius_map(rmap, ax=None):
@@ -51,4 +51,56 @@ def plot_radius_map(rmap, ax=None):
     ax.set_title(f"{rmap.controller} over box {rmap.box}: gear segment {rmap.segment + 1} "
                  "(red: |p| = 1)", fontsize=9)
     ax.legend(loc="upper right", fontsize=8)
+    return fig
+
+
+def plot_trade_off(points, box: str = "M2", ax=None):
+    """Cost against robust-stability margin, one point per design.
+
+    Parameters
+    ----------
+    points : sequence of ``(name, V, lower, upper, searched)``
+        ``V`` the benchmark cost; ``lower`` the proven margin (None: none),
+        ``upper`` the destabilizing scale found (None: none found up to
+        ``searched``).  Each design is a segment from its proven to its found
+        margin (an arrow where none was found), at its V.
+    box : str
+        The box's name, for the labels.
+    ax : matplotlib Axes, optional
+
+    Returns
+    -------
+    matplotlib Figure
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> fig = plot_trade_off([("a", 130.0, 1.1, 1.3, 2.0), ("b", 125.0, 0.9, None, 2.0)])
+    >>> len(fig.axes[0].lines) >= 4
+    True
+    """
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7.2, 4.8), layout="constrained")
+    else:
+        fig = ax.figure
+    for k, (name, V, lower, upper, searched) in enumerate(points):
+        color = f"C{k % 10}"
+        right = upper if upper is not None else searched
+        left = lower if lower is not None else right
+        ax.plot([left, right], [V, V], color=color, lw=2, alpha=0.7)
+        if lower is not None:
+            ax.plot([lower], [V], marker="o", color=color, ls="none")
+        ax.plot([right], [V], marker="x" if upper is not None else ">", color=color, ls="none",
+                markersize=8)
+        ax.annotate(name, (right, V), textcoords="offset points", xytext=(6, -3), fontsize=8)
+    ax.axvline(1.0, color="0.4", lw=1, ls="--")
+    ax.set_xlabel(f"scale of the {box} box about the nominal (o proven stable, x destabilized, "
+                  "> none found up to)", fontsize=8)
+    ax.set_ylabel("V (benchmark cost)")
+    ax.set_title(f"What robustness costs: V against the robust-stability margin over {box}",
+                 fontsize=9)
+    ax.grid(True, alpha=0.3)
     return fig

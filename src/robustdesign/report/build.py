@@ -7,7 +7,8 @@ from typing import Callable
 from ..benchmark import Benchmark
 from .collect import ReportData, collect
 from .html import write_report
-from .robustness import BoxSettings, box_robustness, robustness_figures, robustness_section
+from .robustness import (BoxSettings, box_robustness, robustness_figures, robustness_section,
+                         trade_off_figure)
 from .verdict import verdict_section
 
 __all__ = ["report_figures", "build_report"]
@@ -90,6 +91,8 @@ def build_report(out: str | Path = "reports", designs_dir: str | Path = "designs
     # every figure stays open until written (and is closed then): no warning for the count
     with matplotlib.rc_context({"figure.max_open_warning": 0}):
         if robust is not None:
-            sections.append(robustness_section(results, robust, robustness_figures(results)))
+            trade = [f for f in (trade_off_figure(data, results),) if f is not None]
+            sections.append(robustness_section(results, robust,
+                                               trade + robustness_figures(results)))
         sections.insert(0, verdict_section(data, results))
         return write_report(data, report_figures(data), out, sections, box=results)

@@ -21,7 +21,7 @@ from ..evaluation.boxcheck import BoxResult, BoxSettings, check_box
 from .html import Cell, Section, Table
 
 __all__ = ["BoxSettings", "BoxResult", "box_robustness", "robustness_section",
-           "robustness_figure", "robustness_figures"]
+           "robustness_figure", "robustness_figures", "trade_off_figure"]
 
 
 def box_robustness(data, settings: BoxSettings = BoxSettings(),
@@ -229,3 +229,28 @@ def robustness_figures(results: list[BoxResult]) -> list:
         if fig is not None:
             out.append(fig)
     return out
+
+
+def trade_off_figure(data, results: list[BoxResult], box: str = "M2"):
+    """``(stem, figure, caption)``: each design's V against its margin over ``box``
+    (proven and found, :func:`robustdesign.plotting.robust.plot_trade_off`); None
+    when no design has both."""
+    from ..plotting.robust import plot_trade_off
+
+    by_name = {r.design: r for r in results if r.box == box and r.error is None}
+    points = []
+    for d in data.designs:
+        r = by_name.get(d.name)
+        if r is None or d.evaluation.V is None:
+            continue
+        lin = r.linear
+        points.append((d.name, float(d.evaluation.V), lin.margin_lower, lin.margin_upper,
+                       float(lin.searched_scale)))
+    if not points:
+        return None
+    caption = (f"Cost against robustness: each design's V (the benchmark cost of its pair) "
+               f"against the scale of the {box} box about the nominal up to which its C2 is "
+               f"proven stable (o, the certificate) and at which the search found an unstable "
+               f"model (x; an arrow: none found up to that scale).  Right of the dashed line "
+               f"the box itself holds.")
+    return "trade_off", plot_trade_off(points, box), caption

@@ -100,8 +100,9 @@ def test_the_trade_off_figure_draws_each_design_at_its_v_and_margins(report):
     segments = [ln for ln in ax.lines if len(ln.get_xdata()) == 2 and
                 ln.get_ydata()[0] == ln.get_ydata()[1]]
     m2 = {r.design: r.linear for r in box if r.box == "M2"}
-    assert len(segments) == len(data.designs) == len(m2)
-    for d, ln in zip(data.designs, segments):
+    drawn = [d for d in data.designs if d.name != "reference PID"]   # named in the caption
+    assert len(segments) == len(drawn) == len(m2) - 1 and "The reference PID (V" in caption
+    for d, ln in zip(drawn, segments):
         lin = m2[d.name]
         right = lin.margin_upper if lin.margin_upper is not None else lin.searched_scale
         left = lin.margin_lower if lin.margin_lower is not None else right

@@ -95,7 +95,8 @@ def plot_trade_off(points, box: str = "M2", ax=None):
             ax.plot([lower], [V], marker="o", color=color, ls="none")
         ax.plot([right], [V], marker="x" if upper is not None else ">", color=color, ls="none",
                 markersize=8)
-        ax.annotate(name, (right, V), textcoords="offset points", xytext=(6, -3), fontsize=8)
+        ax.annotate(name, (right, V), textcoords="offset points",
+                    xytext=(6, -3 + 7 * (k % 3 - 1)), fontsize=8)
     ax.axvline(1.0, color="0.4", lw=1, ls="--")
     ax.set_xlabel(f"scale of the {box} box about the nominal (o proven stable, x destabilized, "
                   "> none found up to)", fontsize=8)

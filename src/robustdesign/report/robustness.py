@@ -238,10 +238,16 @@ def trade_off_figure(data, results: list[BoxResult], box: str = "M2"):
     from ..plotting.robust import plot_trade_off
 
     by_name = {r.design: r for r in results if r.box == box and r.error is None}
-    points = []
+    points, left_out = [], ""
     for d in data.designs:
         r = by_name.get(d.name)
         if r is None or d.evaluation.V is None:
+            continue
+        if d.name == "reference PID":         # the reference, far above: named, not drawn
+            lin = r.linear
+            left_out = (f"  The reference PID (V {d.evaluation.V:.1f}, proven x"
+                        f"{_bound(lin.margin_lower, 'none')}, destabilized x"
+                        f"{_bound(lin.margin_upper, 'none found')}) is left off the axes.")
             continue
         lin = r.linear
         points.append((d.name, float(d.evaluation.V), lin.margin_lower, lin.margin_upper,
@@ -252,5 +258,5 @@ def trade_off_figure(data, results: list[BoxResult], box: str = "M2"):
                f"against the scale of the {box} box about the nominal up to which its C2 is "
                f"proven stable (o, the certificate) and at which the search found an unstable "
                f"model (x; an arrow: none found up to that scale).  Right of the dashed line "
-               f"the box itself holds.")
+               f"the box itself holds.{left_out}")
     return "trade_off", plot_trade_off(points, box), caption

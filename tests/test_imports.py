@@ -33,3 +33,25 @@ def test_an_evaluation_imports_no_design_tools():
     # the kernel ran: the JIT one or the one compiled ahead of time (simulate.aot)
     assert any(m.startswith("robustdesign.simulate._kernel") for m in loaded)
     assert not [m for m in loaded if any(m == h or m.startswith(h + ".") for h in HEAVY)]
+
+
+def test_a_box_analysis_imports_no_python_control():
+    """``robust`` over a box (margins, their exact confirmation by ``loop_margins``, the
+    transmission zeros) reads the members' matrices: python-control (and the matplotlib
+    it imports) is not loaded, though a member still gives its ``StateSpace`` on request."""
+    code = ("import sys, json\n"
+            "from robustdesign import reference_pid\n"
+            "from robustdesign.analysis import UncertaintyBox, robust_stability\n"
+            "box = UncertaintyBox.from_ranges({'k1': 0.2, 'Jm': 0.1})\n"
+            "res = robust_stability(reference_pid(), box, samples=4, starts=1, maxiter=2,\n"
+            "                       certify=False)\n"
+            "assert res.worst['disk'].confirmed is not None\n"
+            "before = sorted(sys.modules)\n"
+            "box.members(res.worst['radius'].point)[0].discrete.nstates\n"
+            "print(json.dumps([before, 'control' in sys.modules]))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    loaded, later = json.loads(out.splitlines()[-1])
+    assert not [m for m in loaded if m in ("control", "matplotlib") or
+                m.startswith(("control.", "matplotlib."))]
+    assert later                      # the StateSpace is built when asked for

@@ -146,8 +146,6 @@ def series(*systems, name: str | None = None):
     ...                          a.freqresp([100.0])[0] * b.freqresp([100.0])[0]))
     (2, True)
     """
-    import control
-
     systems = list(systems)
     if len(systems) > 1 and all(isinstance(x, DiscreteController) for x in systems):
         if len({x.dt for x in systems}) > 1:
@@ -157,6 +155,8 @@ def series(*systems, name: str | None = None):
         for x in systems[1:]:
             out = cascade(out, x)
         return out.with_name(name or " * ".join(x.name for x in systems))
+    import control
+
     return _combine(lambda x, y: control.series(x, y), systems, name)
 
 
@@ -819,11 +819,11 @@ def zeros(sys) -> np.ndarray:
     >>> np.round(zeros(c).real, 6)
     array([0.5])
     """
-    s = as_statespace(sys)
-    if s.ninputs != 1 or s.noutputs != 1:
-        raise ValueError("zeros() handles SISO systems")
+    s = sys if isinstance(sys, DiscreteController) else as_statespace(sys)
     A, B, C, D = (np.atleast_2d(np.asarray(M, dtype=float)) for M in (s.A, s.B, s.C, s.D))
-    if s.nstates == 0:
+    if B.shape[1] != 1 or C.shape[0] != 1:
+        raise ValueError("zeros() handles SISO systems")
+    if A.size == 0:
         return np.zeros(0, complex)
     return _zeros_ss(A, B, C, D)
 

@@ -49,7 +49,7 @@ Outputs for ``freqresp``: ``"y"`` (motor angle; the delayed measurement when
 from __future__ import annotations
 
 import builtins
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable, Iterable, Iterator, Sequence
 
 import numpy as np
@@ -61,7 +61,7 @@ from ._response import SisoResponse, grid_points, ss_response
 from .discrete import closed_loop_matrix, delay_line, zoh
 from .zeros import transmission_zeros
 
-__all__ = ["FamilyMember", "PlantFamily", "FamilyResponse", "INPUTS", "OUTPUTS",
+__all__ = ["FamilyMember", "PlantFamily", "FamilyResponse", "StateSpaceModel", "INPUTS", "OUTPUTS",
            "find_member"]
 
 #: Input names of the models, in order.
@@ -131,6 +131,50 @@ def _discrete_matrices(plant: LinearPlant, h: float, delay: int):
     return A, B, C, np.zeros((2, B.shape[1]))
 
 
+class StateSpaceModel:
+    """A member's state-space matrices; the python-control ``StateSpace`` made on first use.
+
+    ``A, B, C, D`` (arrays), ``dt`` (None: continuous), inputs ``u, w, v`` and
+    outputs ``y, z``.  The numerical code reads the matrices; the python-control
+    object (and python-control's import) is built only when asked for.
+
+    Examples
+    --------
+    >>> m = StateSpaceModel(np.zeros((1, 1)), np.ones((1, 3)), np.ones((2, 1)),
+    ...                     np.zeros((2, 3)), 0.001, "one")
+    >>> m.A.shape, m.statespace().dt
+    ((1, 1), 0.001)
+    """
+
+    __slots__ = ("A", "B", "C", "D", "dt", "name", "_ss")
+
+    def __init__(self, A, B, C, D, dt=None, name: str = ""):
+        self.A, self.B, self.C, self.D = A, B, C, D
+        self.dt, self.name, self._ss = dt, name, None
+
+    def statespace(self):
+        """The python-control ``StateSpace`` (built once).
+
+        Examples
+        --------
+        >>> m = StateSpaceModel(np.zeros((1, 1)), np.ones((1, 3)), np.ones((2, 1)),
+        ...                     np.zeros((2, 3)), None, "one")
+        >>> m.statespace().input_labels, m.statespace() is m.statespace()
+        (['u', 'w', 'v'], True)
+        """
+        if self._ss is None:
+            import control
+
+            args = (self.A, self.B, self.C, self.D) + (() if self.dt is None else (self.dt,))
+            self._ss = control.ss(*args, inputs=list(INPUTS), outputs=list(OUTPUTS),
+                                  name=self.name)
+        return self._ss
+
+
+def _statespace(model):
+    return model.statespace() if isinstance(model, StateSpaceModel) else model
+
+
 @dataclass(frozen=True, eq=False)
 class FamilyMember:
     """One linear model of the family: a plant model at one gear slope.
@@ -156,13 +200,46 @@ class FamilyMember:
     plant: LinearPlant
     h: float
     delay: int
-    continuous: object
-    discrete: object
+    models: tuple = field(repr=False)
     n_segments: int = 0
 
     def __post_init__(self):
         if self.n_segments <= self.segment:
             object.__setattr__(self, "n_segments", self.segment + 1)
+
+    @property
+    def continuous(self):
+        """The continuous model (python-control ``StateSpace``; inputs u, w, v; outputs y, z).
+
+        Examples
+        --------
+        >>> PlantFamily.from_benchmark(sets=("nom",))[0].continuous.nstates
+        8
+        """
+        return _statespace(self.models[0])
+
+    @property
+    def discrete(self):
+        """The sampled model with the measurement delay (python-control ``StateSpace``).
+
+        Examples
+        --------
+        >>> PlantFamily.from_benchmark(sets=("nom",))[0].discrete.dt
+        0.0005
+        """
+        return _statespace(self.models[1])
+
+    def matrices(self, discrete: bool = True) -> tuple:
+        """``(A, B, C, D)`` of the sampled (or the continuous) model, without python-control.
+
+        Examples
+        --------
+        >>> m = PlantFamily.from_benchmark(sets=("nom",))[0]
+        >>> [x.shape for x in m.matrices()]
+        [(9, 9), (9, 3), (2, 9), (2, 3)]
+        """
+        sys = self.models[1 if discrete else 0]
+        return tuple(np.asarray(x, dtype=float) for x in (sys.A, sys.B, sys.C, sys.D))
 
     @property
     def is_k1_low(self) -> bool:
@@ -201,8 +278,6 @@ class FamilyMember:
         >>> m.name, m.discrete.dt
         ('nom / k1=100', 0.0005)
         """
-        import control
-
         if not (isinstance(delay, (int, np.integer)) and delay >= 0):
             raise ValueError(f"delay must be a whole number of samples >= 0, got {delay!r}")
         if not h > 0:
@@ -210,12 +285,10 @@ class FamilyMember:
         label = f"{model} / k1={plant.k1:.4g}"
         safe = label.replace(".", "_")
         Cc = np.vstack([plant.C, plant.E])
-        cont = control.ss(plant.A, plant.B, Cc, np.zeros((2, 3)), inputs=list(INPUTS),
-                          outputs=list(OUTPUTS), name=safe)
-        disc = control.ss(*_discrete_matrices(plant, h, int(delay)), h, inputs=list(INPUTS),
-                          outputs=list(OUTPUTS), name=safe)
+        cont = StateSpaceModel(plant.A, plant.B, Cc, np.zeros((2, 3)), None, safe)
+        disc = StateSpaceModel(*_discrete_matrices(plant, h, int(delay)), h, safe)
         return cls(label, model, _set_of(model), float(plant.k1), int(segment), plant,
-                   float(h), int(delay), cont, disc, int(n_segments))
+                   float(h), int(delay), (cont, disc), int(n_segments))
 
     # -- models ---------------------------------------------------------------
     def zoh(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -231,7 +304,7 @@ class FamilyMember:
         [(8, 8), (8, 1), (1, 8)]
         """
         n = self.plant.A.shape[0]
-        d = self.discrete
+        d = self.models[1]
         return np.array(d.A[:n, :n]), np.array(d.B[:n, :1]), np.array(self.plant.C)
 
     def closed_loop_matrix(self, ctrl: DiscreteController, gain: float = 1.0,
@@ -312,7 +385,7 @@ class FamilyMember:
         """The channel ``input j -> output i`` as a :class:`SisoResponse`, made once."""
         cache = self.__dict__.setdefault("_siso_cache", {})
         if (discrete, i, j) not in cache:
-            sys = self.discrete if discrete else self.continuous
+            sys = self.models[1 if discrete else 0]
             cache[discrete, i, j] = SisoResponse(sys.A, sys.B[:, j:j + 1], sys.C[i:i + 1],
                                                  sys.D[i:i + 1, j:j + 1])
         return cache[discrete, i, j]
@@ -369,7 +442,7 @@ class FamilyMember:
         """
         if output not in OUTPUTS:
             raise ValueError(f"unknown output {output!r}; use 'y' or 'z'")
-        c = self.continuous
+        c = self.models[0]
         i = OUTPUTS.index(output)
         return transmission_zeros(c.A, c.B[:, :1], c.C[i:i + 1], c.D[i:i + 1, :1])
 

@@ -573,7 +573,7 @@ def _resonant_points(ctrl, member) -> np.ndarray:
     from .convert import zeros
 
     plant_zeros = np.exp(np.concatenate([member.antiresonance_zeros()]) * member.h)
-    return np.concatenate([np.linalg.eigvals(member.discrete.A), plant_zeros, ctrl.poles(),
+    return np.concatenate([np.linalg.eigvals(member.matrices()[0]), plant_zeros, ctrl.poles(),
                            zeros(ctrl) if ctrl.order else np.zeros(0)])
 
 

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..plant import LinearPlant
 from .discrete import delay_line, zoh
-from .family import INPUTS, OUTPUTS, FamilyMember, PlantFamily
+from .family import INPUTS, OUTPUTS, FamilyMember, PlantFamily, StateSpaceModel
 
 __all__ = ["PlantError", "plant_member", "as_family", "PLANT_HELP"]
 
@@ -157,8 +157,6 @@ def plant_member(model, h: float, delay: int = 0, name: str = "P") -> FamilyMemb
 
 def _member(name, Ac, Bc, C, Ad, Bd, h, delay) -> FamilyMember:
     """The member's continuous and sampled models, inputs (u, w, v), outputs (y, z)."""
-    import control
-
     n = Ac.shape[0]
     B3 = np.hstack([Bc, Bc, np.zeros((n, 1))])
     plant = LinearPlant(name, math.nan, Ac, B3, C, C.copy())
@@ -168,11 +166,9 @@ def _member(name, Ac, Bc, C, Ad, Bd, h, delay) -> FamilyMember:
     Cd = np.zeros((2, Ad_.shape[0]))
     Cd[0], Cd[1, :n] = c[0], C[0]
     safe = name.replace(".", "_")
-    cont = control.ss(Ac, B3, np.vstack([C, C]), np.zeros((2, 3)), inputs=list(INPUTS),
-                      outputs=list(OUTPUTS), name=safe)
-    disc = control.ss(Ad_, Bd_, Cd, np.zeros((2, 3)), h, inputs=list(INPUTS),
-                      outputs=list(OUTPUTS), name=safe)
-    return FamilyMember(name, name, "own", math.nan, 0, plant, float(h), delay, cont, disc, 1)
+    cont = StateSpaceModel(Ac, B3, np.vstack([C, C]), np.zeros((2, 3)), None, safe)
+    disc = StateSpaceModel(Ad_, Bd_, Cd, np.zeros((2, 3)), h, safe)
+    return FamilyMember(name, name, "own", math.nan, 0, plant, float(h), delay, (cont, disc), 1)
 
 
 def as_family(plant, h: float, delay: int | None = None) -> PlantFamily:

@@ -710,7 +710,7 @@ def robust_stability(ctrl: DiscreteController, box: UncertaintyBox, samples: int
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 0:
         raise UncertaintyError(f"samples must be an integer >= 0, got {samples!r}")
     tick = progress or (lambda stage, fraction=0.0: None)
-    _prefetch("scipy.optimize", "control")    # imported while the screen computes
+    _prefetch("scipy.optimize")    # imported while the screen computes
     tick("screen", 0.0)
     loop = BoxLoop(ctrl, box, delay)
     # the samples (scipy.stats.qmc's import, mostly) are drawn while the corners are screened

@@ -34,7 +34,8 @@ kernel: $(STAMP)
 	$(BIN)/python -m robustdesign.simulate.aot || echo "robustdesign: no ahead-of-time kernel (the JIT one will run)"
 	@# the JIT kernels into numba's cache: worker processes then load them instead of compiling
 	$(BIN)/python -c "from robustdesign.simulate.simulator import warm_up; warm_up()"
-	$(BIN)/python -c "from robustdesign.analysis._response_kernel import warm_up; warm_up()"
+	$(BIN)/python -c "from robustdesign.analysis import _margins_kernel, _response_kernel, \
+		zero_exclusion; [m.warm_up() for m in (_response_kernel, _margins_kernel, zero_exclusion)]"
 	@# the package's bytecode, before parallel test workers would each compile it
 	$(BIN)/python -m compileall -q src
 

@@ -16,7 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["grid_margins_from_fractions"]
+__all__ = ["grid_margins_from_fractions", "warm_up"]
 
 
 @njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
@@ -93,3 +93,10 @@ def grid_margins_from_fractions(poles, residues, cz, zgrid, omega):
         disk[m] = np.nan if nan else 1.0 / peak
         up[m], lo[m], dm[m] = g_up, g_lo, tau_min
     return disk, up, lo, dm
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the kernel on two one-pole loops."""
+    z = np.exp(1j * np.linspace(0.1, 3.0, 4))
+    grid_margins_from_fractions(np.full((2, 1), 0.5 + 0j), np.ones((2, 1), dtype=complex),
+                                np.ones(4, dtype=complex), z, np.linspace(1.0, 4.0, 4))

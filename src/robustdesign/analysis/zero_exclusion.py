@@ -96,6 +96,19 @@ def corner_values(*args):
     return kernel(*args)
 
 
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the corner kernel: one item of the reference
+    PID's loop over a small M2 box."""
+    from ..benchmark import load_benchmark
+    from ..controller import reference_pid
+    from .uncertainty import UncertaintyBox
+
+    bench = load_benchmark()
+    qf = ControllerFactor(reference_pid(bench), bench.control.delay_samples)
+    cb = chain_box(bench, UncertaintyBox.from_benchmark(bench, "M2"), 0.1, bench.gear.slopes[0])
+    item_margins(qf, [10.0], [11.0], *cb.sub(np.zeros((1, 14)), np.ones((1, 14))))
+
+
 class CertificateError(ValueError):
     """The loop or the box is outside what the certificate can handle."""
 

@@ -6,7 +6,7 @@ from typing import Callable
 
 from ..benchmark import Benchmark
 from .collect import ReportData, collect
-from .html import write_report
+from .html import save_figures, write_report
 from .robustness import (BoxSettings, box_robustness, robustness_figures, robustness_section,
                          trade_off_figure)
 from .verdict import verdict_section
@@ -86,13 +86,28 @@ def build_report(out: str | Path = "reports", designs_dir: str | Path = "designs
     matplotlib.use("Agg")
     data = collect(designs_dir, bench, progress, cache, workers)
     sections, results = [], []
-    if robust is not None:
-        results = box_robustness(data, robust, progress, cache, workers)
+    # with worker processes the box analyses run there while this process draws and
+    # writes the figures of the evaluations (which do not depend on them)
+    side = (_start(box_robustness, data, robust, progress, cache, workers)
+            if robust is not None and workers > 1 else None)
     # every figure stays open until written (and is closed then): no warning for the count
     with matplotlib.rc_context({"figure.max_open_warning": 0}):
+        saved = save_figures(report_figures(data), out)
         if robust is not None:
+            results = (side.result() if side is not None
+                       else box_robustness(data, robust, progress, cache, workers))
             trade = [f for f in (trade_off_figure(data, results),) if f is not None]
             sections.append(robustness_section(results, robust,
                                                trade + robustness_figures(results)))
         sections.insert(0, verdict_section(data, results))
-        return write_report(data, report_figures(data), out, sections, box=results)
+        return write_report(data, {}, out, sections, box=results, saved=saved)
+
+
+def _start(fn, *args):
+    """``fn(*args)`` on a thread of its own (a future)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    pool = ThreadPoolExecutor(1, thread_name_prefix="robustdesign-report")
+    future = pool.submit(fn, *args)
+    pool.shutdown(wait=False)
+    return future

@@ -345,22 +345,32 @@ def _box_results(box) -> dict:
     return out
 
 
-def write_report(data, figures: dict[str, object], out: str | Path,
-                 sections: list[Section] = (), box=()) -> Path:
-    """Write ``index.html``, ``results.json`` and every figure as PNG and SVG.
-
-    ``figures`` maps file stem -> (matplotlib figure, caption).  A section's
-    ``figures`` may hold ``(stem, matplotlib figure, caption)`` entries: they
-    are written beside the others and shown in their section.  ``box`` (the
-    box checks of the C2s) adds Table 3's "holds on the box" columns and the
-    ``"box"`` entry of ``results.json``.
-    """
+def save_figures(figures: dict[str, tuple], out: str | Path) -> dict[str, str]:
+    """Write each ``stem -> (figure, caption)`` as PNG and SVG in ``out``; ``{stem: caption}``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     captions = {}
     for stem, (fig, caption) in figures.items():
         _save_figure(fig, out, stem)
         captions[stem] = caption
+    return captions
+
+
+def write_report(data, figures: dict[str, object], out: str | Path,
+                 sections: list[Section] = (), box=(), saved: dict[str, str] = {}) -> Path:
+    """Write ``index.html``, ``results.json`` and every figure as PNG and SVG.
+
+    ``figures`` maps file stem -> (matplotlib figure, caption).  A section's
+    ``figures`` may hold ``(stem, matplotlib figure, caption)`` entries: they
+    are written beside the others and shown in their section.  ``box`` (the
+    box checks of the C2s) adds Table 3's "holds on the box" columns and the
+    ``"box"`` entry of ``results.json``.  ``saved`` names the figures
+    :func:`save_figures` already wrote in ``out`` (stem -> caption), shown
+    before the others.
+    """
+    out = Path(out)
+    captions = dict(saved)
+    captions.update(save_figures(figures, out))
     sections = [_with_saved_figures(s, out) for s in sections]
     for paths in data.design_figures.values():
         for p in paths:

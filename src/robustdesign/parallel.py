@@ -35,7 +35,7 @@ import threading
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any, Callable, Iterable, Sequence
 
-__all__ = ["Backend", "SerialBackend", "ProcessBackend", "DaskBackend", "get_backend"]
+__all__ = ["Backend", "SerialBackend", "ProcessBackend", "DaskBackend", "get_backend", "beside"]
 
 
 class Backend:
@@ -318,3 +318,26 @@ def get_backend(backend: str | Backend = "local", workers: int | None = None,
         return DaskBackend(address, workers)
     raise ValueError(f"unknown backend {backend!r}: use 'serial', 'local' or 'dask'")
 
+
+
+def beside(threads: int, fn: Callable, *args):
+    """``fn(*args)`` on a thread of its own when ``threads > 1``, else now; its future.
+
+    For work that waits mostly outside the interpreter (worker processes,
+    numpy's linear algebra) while the caller goes on with something else.
+
+    Examples
+    --------
+    >>> beside(2, sum, [1, 2, 3]).result(), beside(1, max, [4, 5]).result()
+    (6, 5)
+    """
+    from concurrent.futures import Future, ThreadPoolExecutor
+
+    if threads > 1:
+        pool = ThreadPoolExecutor(1, thread_name_prefix="robustdesign-side")
+        future = pool.submit(fn, *args)
+        pool.shutdown(wait=False)
+        return future
+    future = Future()
+    future.set_result(fn(*args))
+    return future

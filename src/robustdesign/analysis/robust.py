@@ -790,17 +790,10 @@ def certify_result(res: RobustStability, steps: int = 1, budget: int = 4000,
 
 
 def _start(threads: int, fn, *args):
-    """``fn(*args)`` on a thread of its own when ``threads > 1``; a future of its result."""
-    from concurrent.futures import Future, ThreadPoolExecutor
+    """:func:`robustdesign.parallel.beside` (a future of ``fn(*args)``)."""
+    from ..parallel import beside
 
-    if threads > 1:
-        pool = ThreadPoolExecutor(1, thread_name_prefix="robustdesign-side")
-        fut = pool.submit(fn, *args)
-        pool.shutdown(wait=False)
-        return fut
-    fut = Future()
-    fut.set_result(fn(*args))
-    return fut
+    return beside(threads, fn, *args)
 
 
 def _prefetch(*modules: str) -> None:

@@ -5,6 +5,7 @@ from pathlib import Path
 from typing import Callable
 
 from ..benchmark import Benchmark
+from ..parallel import beside
 from .collect import ReportData, collect
 from .html import save_figures, write_report
 from .robustness import (BoxSettings, box_robustness, robustness_figures, robustness_section,
@@ -88,7 +89,7 @@ def build_report(out: str | Path = "reports", designs_dir: str | Path = "designs
     sections, results = [], []
     # with worker processes the box analyses run there while this process draws and
     # writes the figures of the evaluations (which do not depend on them)
-    side = (_start(box_robustness, data, robust, progress, cache, workers)
+    side = (beside(2, box_robustness, data, robust, progress, cache, workers)
             if robust is not None and workers > 1 else None)
     # every figure stays open until written (and is closed then): no warning for the count
     with matplotlib.rc_context({"figure.max_open_warning": 0}):
@@ -102,12 +103,3 @@ def build_report(out: str | Path = "reports", designs_dir: str | Path = "designs
         sections.insert(0, verdict_section(data, results))
         return write_report(data, {}, out, sections, box=results, saved=saved)
 
-
-def _start(fn, *args):
-    """``fn(*args)`` on a thread of its own (a future)."""
-    from concurrent.futures import ThreadPoolExecutor
-
-    pool = ThreadPoolExecutor(1, thread_name_prefix="robustdesign-report")
-    future = pool.submit(fn, *args)
-    pool.shutdown(wait=False)
-    return future

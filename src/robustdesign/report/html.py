@@ -357,7 +357,7 @@ def save_figures(figures: dict[str, tuple], out: str | Path) -> dict[str, str]:
 
 
 def write_report(data, figures: dict[str, object], out: str | Path,
-                 sections: list[Section] = (), box=(), saved: dict[str, str] = {}) -> Path:
+                 sections: list[Section] = (), box=(), saved: dict[str, str] | None = None) -> Path:
     """Write ``index.html``, ``results.json`` and every figure as PNG and SVG.
 
     ``figures`` maps file stem -> (matplotlib figure, caption).  A section's
@@ -369,7 +369,7 @@ def write_report(data, figures: dict[str, object], out: str | Path,
     before the others.
     """
     out = Path(out)
-    captions = dict(saved)
+    captions = dict(saved or {})
     captions.update(save_figures(figures, out))
     sections = [_with_saved_figures(s, out) for s in sections]
     for paths in data.design_figures.values():

@@ -47,3 +47,25 @@ def test_family_and_controller_figures_share_the_hz_axis():
     f = np.logspace(0, 2, 10)
     assert plot_controller_bode(f, {"c": c.freqresp(2 * np.pi * f)}).axes[1].get_xlabel() \
         == "frequency [Hz]"
+
+
+def test_m4_points_keep_every_runs_extremes_of_a_noisy_torque():
+    """The time-response panels draw ``m4_points``: on the reference PID's motor torque
+    over M2:1 (94,000 noisy samples) every run of samples keeps its first, last, smallest
+    and largest sample, so every run's range and the whole range are the signal's."""
+    from robustdesign import load_benchmark, reference_pid
+    from robustdesign.evaluation import Evaluator
+    from robustdesign.plotting.report import m4_points
+
+    bench = load_benchmark()
+    res = Evaluator(bench, keep_signals=True).evaluate(reference_pid(bench)).models["M2:1"].result
+    t, y = np.arange(res.u.size) * res.h, res.u
+    tt, yy = m4_points(t, y)
+    assert 4000 < tt.size <= 8000 and np.all(np.diff(tt) > 0)
+    assert set(tt.tolist()) <= set(t.tolist())                  # every point a sample
+    assert np.array_equal(yy, y[np.searchsorted(t, tt)])
+    k = -(-y.size // 2000)
+    for i in range(0, y.size, k):
+        run = (tt >= t[i]) & (tt <= t[min(i + k, y.size) - 1])
+        assert yy[run].min() == y[i:i + k].min() and yy[run].max() == y[i:i + k].max()
+        assert tt[run][0] == t[i] and tt[run][-1] == t[min(i + k, y.size) - 1]

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["plot_time_responses", "plot_controller_bode", "plot_cost_terms"]
+__all__ = ["plot_time_responses", "plot_controller_bode", "plot_cost_terms", "m4_points"]
 
 
 def _fig(nrows: int, ncols: int, width: float = 11.0, height: float = 2.8):
@@ -19,6 +19,38 @@ def _fig(nrows: int, ncols: int, width: float = 11.0, height: float = 2.8):
 
 #: Columns of the time-response figure: (model key or None for the worst, signal).
 _TIME_COLUMNS = (("nom", "z"), ("nom", "u"), (None, "z"), (None, "u"))
+
+
+def m4_points(t: np.ndarray, y: np.ndarray, bins: int = 2000) -> tuple[np.ndarray, np.ndarray]:
+    """The samples a line plot of ``(t, y)`` needs at up to ``bins`` pixel columns.
+
+    M4 aggregation (Jugel, Jerzak, Hackenbroich & Markl, "M4: a
+    visualization-oriented time series data aggregation", PVLDB 7(10), 2014):
+    in each of ``bins`` equal runs of samples the first, the last, the
+    smallest and the largest are kept, in time order.  Drawn on columns of
+    pixels that hold whole runs, the polyline through them covers the same
+    pixels as the one through every sample; with the default 2000 runs over a
+    panel some 250 px wide, a run straddles two columns at most, and every
+    kept point is a sample.
+
+    Examples
+    --------
+    >>> t = np.arange(10.0)
+    >>> tt, yy = m4_points(t, np.array([0, 5, 1, 2, -3, 4, 0, 0, 9, 1.0]), bins=2)
+    >>> tt.tolist(), yy.tolist()
+    ([0.0, 1.0, 4.0, 5.0, 6.0, 8.0, 9.0], [0.0, 5.0, -3.0, 4.0, 0.0, 9.0, 1.0])
+    """
+    n = y.size
+    k = -(-n // bins)                       # samples a run
+    if n <= 4 * bins or k < 2:
+        return t, y
+    starts = np.arange(0, n, k)
+    ends = np.minimum(starts + k, n) - 1
+    pad = np.pad(y, (0, starts.size * k - n), mode="edge").reshape(starts.size, k)
+    lo = starts + np.argmin(pad, axis=1)
+    hi = starts + np.argmax(pad, axis=1)
+    keep = np.unique(np.concatenate([starts, ends, np.minimum(lo, ends), np.minimum(hi, ends)]))
+    return t[keep], y[keep]
 
 
 def plot_time_responses(entries, fig=None):
@@ -48,9 +80,10 @@ def plot_time_responses(entries, fig=None):
             res = d.evaluation.models[key].result
             t = np.arange(res.z.size) * res.h
             y = 1e3 * res.z if signal == "z" else res.u
-            # 94,000 samples a line: rasterized, so that the SVG stays small
-            ax.plot(t, y, lw=0.5, color="C0" if signal == "z" else "C1", rasterized=True,
-                    label=f"{d.name}, {'Mnom' if key == 'nom' else key}")
+            # 94,000 samples a line, a panel 250 px wide: the M4 points draw the same
+            # pixels; rasterized, so that the SVG stays small
+            ax.plot(*m4_points(t, y), lw=0.5, color="C0" if signal == "z" else "C1",
+                    rasterized=True, label=f"{d.name}, {'Mnom' if key == 'nom' else key}")
             ax.text(0.01, 0.95, f"{d.name}: {'Mnom, C1' if key == 'nom' else key + ', C2'}",
                     transform=ax.transAxes, fontsize=8, va="top",
                     bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none",

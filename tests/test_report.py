@@ -138,7 +138,7 @@ def test_figures_have_content(data):
     import matplotlib
 
     matplotlib.use("Agg")
-    from robustdesign.plotting.report import plot_controller_bode, plot_time_responses
+    from robustdesign.plotting.report import m4_points, plot_controller_bode, plot_time_responses
 
     names = [d.name for d in data.designs]
     fig = plot_time_responses(data.designs)
@@ -151,7 +151,12 @@ def test_figures_have_content(data):
             assert ax.texts[0].get_text().startswith(f"{d.name}: ")
             res = d.evaluation.models[model].result
             want = 1e3 * res.z if col % 2 == 0 else res.u
-            np.testing.assert_array_equal(ax.get_lines()[0].get_ydata(), want)
+            # the signal's M4 points (the samples that draw its pixels; test_figures)
+            t, y = m4_points(np.arange(want.size) * res.h, want)
+            line = ax.get_lines()[0]
+            np.testing.assert_array_equal(line.get_ydata(), y)
+            np.testing.assert_array_equal(line.get_xdata(), t)
+            assert line.get_ydata().max() == want.max() and line.get_ydata().min() == want.min()
     # each column shares one scale, so the rows compare at a glance
     assert len({ax.get_ylim() for ax in axes[:, 0]}) == 1
     fig = plot_controller_bode(data.frequency_hz, data.c2_response)

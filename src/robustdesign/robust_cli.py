@@ -315,19 +315,17 @@ def rules_checked(lin, nl, bench, set_name: str, tests: dict, margins: dict) -> 
 
 
 def _beside(controller: str, set_name: str):
-    """``../certificates/<stem>_<set>.json.gz`` beside a controller file, if it exists
-    (else one of a larger set that may contain it: ``<stem>_*.json.gz``)."""
+    """The certificate stored beside a controller file's folder, if any
+    (``analysis.box_certificate.shipped_certificate``)."""
     from pathlib import Path
 
+    from .analysis.box_certificate import shipped_certificate
+
     path = Path(controller)
-    where = path.parent.parent / "certificates"
-    if path.suffix != ".json" or not where.is_dir():
+    if path.suffix != ".json":
         return None
-    cand = where / f"{path.stem}_{set_name}.json.gz"
-    if cand.is_file():
-        return str(cand)
-    others = sorted(where.glob(f"{path.stem}_*.json.gz"))
-    return str(others[0]) if others else None
+    found = shipped_certificate(path.parent, path.stem, set_name)
+    return None if found is None else str(found)
 
 
 def _stored_certificate(path):

@@ -23,7 +23,7 @@ import numpy as np
 from . import zero_exclusion as zx
 
 __all__ = ["BoxCertificate", "CertificateCheck", "find_certificate", "certified_margin",
-           "load_certificate", "controller_digest", "plant_digest"]
+           "load_certificate", "shipped_certificate", "controller_digest", "plant_digest"]
 
 FORMAT = "robustdesign box certificate 1"
 
@@ -295,6 +295,26 @@ def load_certificate(path) -> BoxCertificate:
     except (OSError, EOFError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ValueError(f"{path}: cannot read certificate ({exc})") from None
     return BoxCertificate.from_dict(data, str(path))
+
+
+def shipped_certificate(controllers, stem: str, set: str) -> Path | None:
+    """The certificate file stored beside a folder of controllers, if there is one.
+
+    ``<controllers>/../certificates/<stem>_<set>.json.gz``, else the first
+    ``<stem>_*.json.gz`` there (a certificate of a larger box may hold this
+    one: :meth:`BoxCertificate.margin_for` says how far), else None.
+
+    Examples
+    --------
+    >>> shipped_certificate("/nowhere/controllers", "mu_C2", "M2") is None
+    True
+    """
+    where = Path(controllers).parent / "certificates"
+    path = where / f"{stem}_{set}.json.gz"
+    if path.is_file():
+        return path
+    others = sorted(where.glob(f"{stem}_*.json.gz")) if where.is_dir() else []
+    return others[0] if others else None
 
 
 def _nominal_radius(ctrl, box, delay: int) -> float:

@@ -16,7 +16,10 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 __all__ = ["COEF_MAX", "DT_RTOL", "ControllerError", "DiscreteController", "NonlinearController", "printable",
-           "reference_pid", "load_controller"]
+           "reference_pid", "REFERENCE_NAME", "load_controller"]
+
+#: The name :func:`reference_pid` gives the benchmark's reference controller.
+REFERENCE_NAME = "reference PID"
 
 
 class ControllerError(ValueError):
@@ -479,7 +482,7 @@ def reference_pid(bench=None) -> DiscreteController:
 
         bench = load_benchmark()
     ref = bench.reference_controller
-    return DiscreteController.from_tf(ref.num_z, ref.den_z, bench.control.h, "reference PID")
+    return DiscreteController.from_tf(ref.num_z, ref.den_z, bench.control.h, REFERENCE_NAME)
 
 
 def _tf_to_ss(num: np.ndarray, den: np.ndarray):

@@ -25,7 +25,8 @@ except ModuleNotFoundError:  # pragma: no cover
     import tomli as tomllib
 
 from ..benchmark import Benchmark, load_benchmark
-from ..controller import ControllerError, DiscreteController, load_controller, reference_pid
+from ..controller import (REFERENCE_NAME, ControllerError, DiscreteController, load_controller,
+                          reference_pid)
 from ..analysis import MarginReport, PlantFamily, margins
 from ..evaluation import Evaluation, Evaluator, set_cost
 
@@ -195,7 +196,7 @@ def collect(designs_dir: str | Path, bench: Benchmark | None = None,
     bench = bench if bench is not None else load_benchmark()
     pid = reference_pid(bench)
     pairs: list[tuple[str, DiscreteController, DiscreteController, dict]] = [
-        ("reference PID", pid, pid, {"C1": "built-in", "C2": "built-in"})]
+        (REFERENCE_NAME, pid, pid, {"C1": "built-in", "C2": "built-in"})]
     skipped = []
     for name, paths in discover_designs(designs_dir):
         files = {k: str(p) for k, p in paths.items()}

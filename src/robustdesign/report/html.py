@@ -274,11 +274,12 @@ def render_html(data, figures: dict[str, str], sections: list[Section] = (),
     (:class:`~robustdesign.evaluation.boxcheck.BoxResult` list) adds the
     "holds on the box" columns to Table 3.
     """
+    from ..controller import REFERENCE_NAME
     from ..evaluation.metrics import cost_formula
 
     bench = data.bench
     n = len(data.designs)
-    pid = next((d for d in data.designs if d.name == "reference PID"), None)
+    pid = next((d for d in data.designs if d.name == REFERENCE_NAME), None)
     intro = {"definition": bench.definition, "count": f"{n} design{'s' if n != 1 else ''}",
              "robust_models": len(bench.model_names("M1")) + len(bench.model_names("M2")),
              "gain": f"{bench.requirements.gain_factor:g}",

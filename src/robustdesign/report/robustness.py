@@ -17,6 +17,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..controller import REFERENCE_NAME
 from ..evaluation.boxcheck import BoxResult, BoxSettings, check_box
 from .html import Cell, Section, Table
 
@@ -77,20 +78,13 @@ def box_robustness(data, settings: BoxSettings = BoxSettings(),
 
 
 def _stored(designs_dir, name: str, set: str):
-    """The shipped certificate ``certificates/<name>_C2_<set>.json.gz`` beside the controllers, if any."""
-    from pathlib import Path
+    """The shipped certificate of ``name``'s C2, if any and readable
+    (:func:`~robustdesign.analysis.box_certificate.shipped_certificate`)."""
+    from ..analysis.box_certificate import load_certificate, shipped_certificate
 
-    from ..analysis.box_certificate import load_certificate
-
-    if not designs_dir:
+    path = shipped_certificate(designs_dir, f"{name}_C2", set) if designs_dir else None
+    if path is None:
         return None
-    where = Path(designs_dir).parent / "certificates"
-    path = where / f"{name}_C2_{set}.json.gz"
-    if not path.is_file():                # one of another (larger) set may hold this one
-        others = sorted(where.glob(f"{name}_C2_*.json.gz")) if where.is_dir() else []
-        if not others:
-            return None
-        path = others[0]
     try:
         return load_certificate(path)
     except ValueError:
@@ -243,7 +237,7 @@ def trade_off_figure(data, results: list[BoxResult], box: str = "M2"):
         r = by_name.get(d.name)
         if r is None or d.evaluation.V is None:
             continue
-        if d.name == "reference PID":         # the reference, far above: named, not drawn
+        if d.name == REFERENCE_NAME:          # the reference, far above: named, not drawn
             lin = r.linear
             left_out = (f"  The reference PID (V {d.evaluation.V:.1f}, proven x"
                         f"{_bound(lin.margin_lower, 'none')}, destabilized x"

@@ -21,15 +21,20 @@ def test_every_public_name_resolves_to_what_it_names():
     assert set(rd.__all__) <= set(dir(rd))
 
 
+def _last_json_line(code: str):
+    """Run ``code`` in a fresh interpreter; the JSON of its last printed line."""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    return json.loads(out.splitlines()[-1])
+
+
 def test_an_evaluation_imports_no_design_tools():
     code = ("import sys, io, contextlib, json\n"
             "from robustdesign.cli import main\n"
             "with contextlib.redirect_stdout(io.StringIO()):\n"
             "    main(['evaluate', 'pid', '--quick', '--json'])\n"
             "print(json.dumps(sorted(sys.modules)))\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True).stdout
-    loaded = set(json.loads(out.splitlines()[-1]))
+    loaded = set(_last_json_line(code))
     # the kernel ran: the JIT one or the one compiled ahead of time (simulate.aot)
     assert any(m.startswith("robustdesign.simulate._kernel") for m in loaded)
     assert not [m for m in loaded if any(m == h or m.startswith(h + ".") for h in HEAVY)]
@@ -49,9 +54,7 @@ def test_a_box_analysis_imports_no_python_control():
             "before = sorted(sys.modules)\n"
             "box.members(res.worst['radius'].point)[0].discrete.nstates\n"
             "print(json.dumps([before, 'control' in sys.modules]))\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True).stdout
-    loaded, later = json.loads(out.splitlines()[-1])
+    loaded, later = _last_json_line(code)
     assert not [m for m in loaded if m in ("control", "matplotlib") or
                 m.startswith(("control.", "matplotlib."))]
     assert later                      # the StateSpace is built when asked for

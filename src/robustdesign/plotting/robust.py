@@ -10,6 +10,15 @@ import numpy as np
 __all__ = ["plot_radius_map", "plot_trade_off"]
 
 
+def _axes(ax, figsize):
+    """``(figure, axes)``: those of ``ax``, or a new constrained-layout figure of one axes."""
+    import matplotlib.pyplot as plt
+
+    if ax is not None:
+        return ax.figure, ax
+    return plt.subplots(figsize=figsize, layout="constrained")
+
+
 def plot_radius_map(rmap, ax=None):
     """Closed-loop spectral radius over two parameters, the unit level drawn.
 
@@ -33,12 +42,7 @@ def plot_radius_map(rmap, ax=None):
     >>> len(plot_radius_map(m).axes)
     2
     """
-    import matplotlib.pyplot as plt
-
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(6.4, 4.8), layout="constrained")
-    else:
-        fig = ax.figure
+    fig, ax = _axes(ax, (6.4, 4.8))
     X, Y = np.meshgrid(rmap.x, rmap.y)
     mesh = ax.pcolormesh(X, Y, rmap.radius, shading="auto", cmap="viridis")
     fig.colorbar(mesh, ax=ax, label="closed-loop spectral radius")
@@ -80,12 +84,7 @@ def plot_trade_off(points, box: str = "M2", ax=None):
     >>> len(fig.axes[0].lines) >= 4
     True
     """
-    import matplotlib.pyplot as plt
-
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(7.2, 4.8), layout="constrained")
-    else:
-        fig = ax.figure
+    fig, ax = _axes(ax, (7.2, 4.8))
     for k, (name, V, lower, upper, searched) in enumerate(points):
         color = f"C{k % 10}"
         right = upper if upper is not None else searched

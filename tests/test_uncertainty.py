@@ -87,6 +87,27 @@ def test_corners_and_samples(bench):
     assert dict(zip(FACTOR_FIELDS, f))["d1"] == 1.0
 
 
+@pytest.mark.parametrize("dim", [1, 2, 5, 12, 31, 64, 65])
+def test_sobol_points_are_scipys_bit_for_bit(dim):
+    """The box samples' own Sobol' sequence against ``scipy.stats.qmc.Sobol`` (LMS +
+    digital shift, the same seeds); beyond the shipped direction numbers, scipy itself."""
+    import warnings
+
+    from scipy.stats import qmc
+
+    from robustdesign.analysis._sobol import MAX_DIM, sobol_points
+
+    for n, seed in ((1, 0), (7, 1), (64, 3), (1024, 0), (1500, 123456789)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            ref = qmc.Sobol(d=dim, scramble=True, seed=seed).random(n)
+        assert np.array_equal(sobol_points(dim, n, seed), ref), (dim, n, seed)
+    assert MAX_DIM == 64
+    # a balanced sequence: each half of every coordinate holds half of 2^m points
+    u = sobol_points(dim, 256, 5)
+    assert np.all((u < 0.5).sum(axis=0) == 128)
+
+
 @pytest.mark.parametrize("make, words", [
     (lambda: UncertainParameter("Jx", 0.9, 1.1), "unknown uncertain parameter 'Jx'"),
     (lambda: UncertainParameter("k1", 1.1, 0.9), "empty or inverted"),

@@ -7,7 +7,6 @@ the map from normalized coordinates is stated in the former's docstring.
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 
@@ -32,8 +31,6 @@ def box_corners(dim: int) -> np.ndarray:
 
 def box_samples(dim: int, n: int, seed: int = 0, method: str = "sobol") -> np.ndarray:
     """``n`` seeded points of ``[-1, 1]^dim`` (:meth:`UncertaintyBox.sample`)."""
-    from scipy.stats import qmc
-
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise UncertaintyError(f"number of samples must be a positive integer, got {n!r}")
     if method not in SAMPLING_METHODS:
@@ -42,11 +39,13 @@ def box_samples(dim: int, n: int, seed: int = 0, method: str = "sobol") -> np.nd
     if method == "uniform":
         u = np.random.default_rng(seed).random((int(n), dim))
     elif method == "lhs":
+        from scipy.stats import qmc
+
         u = qmc.LatinHypercube(d=dim, seed=seed).random(int(n))
     else:
-        with warnings.catch_warnings():  # balance warning for n not a power of 2
-            warnings.simplefilter("ignore", UserWarning)
-            u = qmc.Sobol(d=dim, scramble=True, seed=seed).random(int(n))
+        from ._sobol import sobol_points   # scipy.stats.qmc.Sobol's points, without its import
+
+        u = sobol_points(dim, int(n), seed)
     return 2.0 * u - 1.0
 
 

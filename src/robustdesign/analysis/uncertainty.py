@@ -323,8 +323,9 @@ class UncertaintyBox(RangeBox):
             sequence: same seed, same points, bit for bit.
         method : {"uniform", "lhs", "sobol"}
             Independent uniform draws, a Latin hypercube (McKay, Beckman &
-            Conover 1979) or a scrambled Sobol' sequence (Owen scrambling),
-            both from :mod:`scipy.stats.qmc`.
+            Conover 1979, :mod:`scipy.stats.qmc`) or a Sobol' sequence with
+            linear matrix scrambling and a digital shift (the points of
+            ``scipy.stats.qmc.Sobol``; :mod:`._sobol`).
 
         Examples
         --------

@@ -180,6 +180,31 @@ def test_screen_kernel_is_grid_margins_of_the_responses(bench, design):
         np.testing.assert_allclose(b[fin], a[fin], rtol=1e-10)
 
 
+@pytest.mark.parametrize("design", ["mu", "qft"])
+def test_disk_at_the_poles_angles_is_the_sensitivity_there(bench, design):
+    """The screen's disk margin at the angles of the slowest closed-loop poles, against
+    ``|S - 1/2|`` formed here from the members' state-space matrices (a dense solve
+    of the plant's and the controller's resolvents), on stable and unstable points."""
+    ctrl = load_controller(SHIPPED / f"{design}_C2.json")
+    box = UncertaintyBox.from_benchmark(bench, "M2")
+    loop = BoxLoop(ctrl, box, threads=1)
+    pts = np.concatenate([np.zeros((1, box.dim)), 1.5 * box.sample(8, 5, "sobol")])
+    Ad, Bd, poles, res = loop._sampled(pts, modal=True)
+    ev = np.linalg.eigvals(loop.structure.matrices(Ad, Bd))
+    got = loop._disk_at_poles(ev, poles, res)
+    upper = np.where(ev.imag > 0, np.abs(ev), 0.0)
+    for i, s in np.ndindex(got.shape):
+        angles = np.angle(ev[i, s][np.argsort(-upper[i, s])[:8]])
+        z = np.exp(1j * np.clip(angles, 1e-6, math.pi))
+        peak = 0.0
+        for zk in z:
+            g = np.linalg.solve(zk * np.eye(8) - Ad[i, s], Bd[i, s])[0]
+            c = (ctrl.C @ np.linalg.solve(zk * np.eye(ctrl.order) - ctrl.A, ctrl.B))[0, 0]
+            L = (c + ctrl.D[0, 0]) * g * zk ** (-loop.delay)
+            peak = max(peak, abs(1 / (1 + L) - 0.5))
+        assert got[i, s] == pytest.approx(1 / peak, rel=1e-9), (i, s)
+
+
 def test_worst_margins_are_confirmed_by_loop_margins(bench, pid):
     box = UncertaintyBox.from_ranges({"k1": 0.3, "Jm": 0.1}, bench)
     res = robust_stability(pid, box, samples=16, starts=1, maxiter=10, certify=False)

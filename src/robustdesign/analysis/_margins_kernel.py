@@ -3,11 +3,12 @@
 For each loop ``L(z) = C(z) z^-d sum_k r_k / (z - p_k)`` on a frequency grid,
 the response is formed point by point and reduced at once to the four
 screen margins of :func:`robustdesign.analysis.robust.grid_margins`: the
-disk margin ``1 / max |1/(1+L) - 1/2|``, the gain margins from the crossings
+disk margin ``1 / max |1/(1+L) - 1/2|`` (as ``2 |1+L| / |1-L|``, squared
+until the end), the gain margins from the crossings
 of the negative real axis (linear interpolation of ``Im L`` between grid
 points) and the delay margin from the crossings of ``|L| = 1`` (``log |L|``
-interpolated, the phase interpolated along the chord).  No ``(loops, F)``
-array is formed.
+interpolated, the phase interpolated along the chord; the logarithms taken
+only where ``|L|^2 - 1`` changes sign).  No ``(loops, F)`` array is formed.
 """
 from __future__ import annotations
 
@@ -16,7 +17,19 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["grid_margins_from_fractions", "warm_up"]
+__all__ = ["disk_at_points", "grid_margins_from_fractions", "warm_up"]
+
+
+@njit(cache=True, inline="always")
+def _modulus2(v):
+    """``|v|^2``."""
+    return v.real * v.real + v.imag * v.imag
+
+
+@njit(cache=True, inline="always")
+def _over(r, d):
+    """``r / d`` as ``r conj(d) / |d|^2`` (one real division; NaN for ``d = 0``)."""
+    return r * d.conjugate() / _modulus2(d)
 
 
 @njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
@@ -48,21 +61,22 @@ def grid_margins_from_fractions(poles, residues, cz, zgrid, omega):
     dm = np.empty(M)
     two_pi = 2.0 * math.pi
     for m in range(M):
-        peak = 0.0
+        peak2 = 0.0                              # max |1/(1+L) - 1/2|^2 = |1-L|^2 / |2(1+L)|^2
         nan = False
         g_up, g_lo, tau_min = np.inf, 0.0, np.inf
-        prev = 0j
+        prev, prev2 = 0j, 0.0
         for f in range(F):
             z = zgrid[f]
             g = 0j
             for k in range(n):
-                g += residues[m, k] / (z - poles[m, k])
+                g += _over(residues[m, k], z - poles[m, k])
             L = cz[f] * g
-            s = abs(1.0 / (1.0 + L) - 0.5)
-            if s != s:
+            s2 = _modulus2(1.0 - L) / (4.0 * _modulus2(1.0 + L))
+            if s2 != s2:
                 nan = True
-            elif s > peak:
-                peak = s
+            elif s2 > peak2:
+                peak2 = s2
+            L2 = _modulus2(L)
             if f > 0:
                 a, b = prev, L
                 if a.imag * b.imag < 0:
@@ -74,8 +88,8 @@ def grid_margins_from_fractions(poles, residues, cz, zgrid, omega):
                             g_up = kk
                         elif kk < 1 and kk > g_lo:
                             g_lo = kk
-                la, lb = math.log(abs(a)), math.log(abs(b))
-                if la * lb < 0:
+                if (prev2 - 1.0) * (L2 - 1.0) < 0:   # |L| crosses 1 between the two points
+                    la, lb = 0.5 * math.log(prev2), 0.5 * math.log(L2)
                     fx = la / (la - lb)
                     wx = omega[f - 1] * (omega[f] / omega[f - 1]) ** fx
                     q = b / a
@@ -83,20 +97,59 @@ def grid_margins_from_fractions(poles, residues, cz, zgrid, omega):
                     tau = ((ph + math.pi) % two_pi) / wx
                     if tau < tau_min:
                         tau_min = tau
-            prev = L
+            prev, prev2 = L, L2
         if prev.real < 0:                        # z = -1: the last point, L real there
             kk = -1.0 / prev.real
             if kk > 1 and kk < g_up:
                 g_up = kk
             elif kk < 1 and kk > g_lo:
                 g_lo = kk
-        disk[m] = np.nan if nan else 1.0 / peak
+        disk[m] = np.nan if nan else 1.0 / math.sqrt(peak2)
         up[m], lo[m], dm[m] = g_up, g_lo, tau_min
     return disk, up, lo, dm
 
 
+@njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
+def disk_at_points(poles, residues, z, cz):
+    """Disk margin ``1 / max_i |1/(1 + L(z_i)) - 1/2|`` of each loop over its own points.
+
+    Parameters
+    ----------
+    poles, residues : complex (M, n)
+        The plant's partial fractions, one loop per row.
+    z : complex (M, k)
+        The points of each loop (on the unit circle).
+    cz : complex (M, k)
+        ``C(z) z^-d`` at those points.
+
+    Returns
+    -------
+    float (M,)
+        NaN where a response is NaN; 0 where ``L = -1`` at a point.
+    """
+    M, n = poles.shape
+    out = np.empty(M)
+    for m in range(M):
+        peak2 = 0.0
+        nan = False
+        for i in range(z.shape[1]):
+            g = 0j
+            for k in range(n):
+                g += _over(residues[m, k], z[m, i] - poles[m, k])
+            L = cz[m, i] * g
+            s2 = _modulus2(1.0 - L) / (4.0 * _modulus2(1.0 + L))
+            if s2 != s2:
+                nan = True
+            elif s2 > peak2:
+                peak2 = s2
+        out[m] = np.nan if nan else 1.0 / math.sqrt(peak2)
+    return out
+
+
 def warm_up() -> None:
-    """Compile (or load from numba's cache) the kernel on two one-pole loops."""
+    """Compile (or load from numba's cache) the kernels on two one-pole loops."""
     z = np.exp(1j * np.linspace(0.1, 3.0, 4))
     grid_margins_from_fractions(np.full((2, 1), 0.5 + 0j), np.ones((2, 1), dtype=complex),
                                 np.ones(4, dtype=complex), z, np.linspace(1.0, 4.0, 4))
+    disk_at_points(np.full((2, 1), 0.5 + 0j), np.ones((2, 1), dtype=complex),
+                   np.tile(z, (2, 1)), np.ones((2, 4), dtype=complex))

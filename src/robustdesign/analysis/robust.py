@@ -47,6 +47,7 @@ import numpy as np
 
 from ..controller import DiscreteController
 from . import _box_loops as bl
+from ._response import SisoResponse
 from .uncertainty import UncertaintyBox, UncertaintyError, off_nominal
 
 __all__ = ["WorstCase", "RobustStability", "RadiusMap", "BoxLoop", "robust_stability",
@@ -103,6 +104,7 @@ class BoxLoop:
         self.omega = np.logspace(0, math.log10(math.pi / self.h), n_omega)
         self.zgrid = np.exp(1j * self.omega * self.h)
         self.ctrl_resp = ctrl.freqresp(self.omega)
+        self.ctrl_siso = SisoResponse(ctrl.A, ctrl.B, ctrl.C, ctrl.D)
         self.cz = np.ascontiguousarray(self.ctrl_resp * self.zgrid ** (-self.delay))
         self.chunk = chunk
         self.threads = min(2, os.cpu_count() or 1) if threads is None else max(1, int(threads))
@@ -189,25 +191,16 @@ class BoxLoop:
         A lightly damped closed-loop pole puts a peak of ``|S|`` narrower than
         the log grid's spacing at its angle; evaluating there catches it.
         """
+        from ._margins_kernel import disk_at_points  # numba, on first use
+
         upper = np.where(ev.imag > 0, np.abs(ev), 0.0)
         idx = np.argsort(-upper, axis=-1)[..., :n]
         th = np.clip(np.angle(np.take_along_axis(ev, idx, axis=-1)), 1e-6, math.pi)
-        z = np.exp(1j * th)                                             # (..., n)
-        G = np.einsum("...k,...kf->...f", res, 1.0 / (z[..., None, :] - poles[..., :, None]))
-        C = _ctrl_response(self.ctrl, z)
-        L = C * G * z ** (-self.delay)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return 1.0 / np.abs(1.0 / (1.0 + L) - 0.5).max(axis=-1)
-
-
-def _ctrl_response(ctrl: DiscreteController, z: np.ndarray) -> np.ndarray:
-    """``C (zI - A)^-1 B + D`` at an array of points ``z`` (batched solve)."""
-    n = ctrl.order
-    if n == 0:
-        return np.full(z.shape, ctrl.D[0, 0], dtype=complex)
-    M = z[..., None, None] * np.eye(n) - ctrl.A
-    x = np.linalg.solve(M, np.broadcast_to(ctrl.B.astype(complex), z.shape + (n, 1)))
-    return (ctrl.C @ x)[..., 0, 0] + ctrl.D[0, 0]
+        z = np.exp(1j * th).reshape(-1, th.shape[-1])                    # (loops, n)
+        cz = (self.ctrl_siso(z.ravel()) * z.ravel() ** (-self.delay)).reshape(z.shape)
+        flat = [np.ascontiguousarray(a.reshape(-1, a.shape[-1]), dtype=complex)
+                for a in (poles, res)]
+        return disk_at_points(*flat, z, cz).reshape(th.shape[:-1])
 
 
 def grid_margins(L: np.ndarray, omega: np.ndarray) -> dict[str, np.ndarray]:
@@ -710,7 +703,8 @@ def robust_stability(ctrl: DiscreteController, box: UncertaintyBox, samples: int
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 0:
         raise UncertaintyError(f"samples must be an integer >= 0, got {samples!r}")
     tick = progress or (lambda stage, fraction=0.0: None)
-    _prefetch("scipy.optimize")    # imported while the screen computes
+    # imported and loaded from numba's cache while the screen's first eigenvalues compute
+    _prefetch("scipy.optimize", warm=("robustdesign.analysis._margins_kernel",))
     tick("screen", 0.0)
     loop = BoxLoop(ctrl, box, delay)
     # the samples (scipy.stats.qmc's import, mostly) are drawn while the corners are screened
@@ -796,16 +790,28 @@ def _start(threads: int, fn, *args):
     return beside(threads, fn, *args)
 
 
-def _prefetch(*modules: str) -> None:
-    """Import ``modules`` on a background thread (numpy's batches run without the GIL)."""
+_WARMED: set = set()
+
+
+def _prefetch(*modules: str, warm: tuple[str, ...] = ()) -> None:
+    """Import ``modules`` and run the ``warm_up()`` of the kernel modules ``warm`` (once a
+    process) on a background thread: numpy's batches run without the GIL meanwhile."""
     import importlib
     import sys
     import threading
 
     todo = [m for m in modules if m not in sys.modules]
-    if todo:
-        threading.Thread(target=lambda: [importlib.import_module(m) for m in todo],
-                         name="robustdesign-import", daemon=True).start()
+    kernels = [m for m in warm if m not in _WARMED]
+    _WARMED.update(kernels)
+
+    def run():
+        for m in todo:
+            importlib.import_module(m)
+        for m in kernels:
+            importlib.import_module(m).warm_up()
+
+    if todo or kernels:
+        threading.Thread(target=run, name="robustdesign-import", daemon=True).start()
 
 
 def _influence(pts, r, names) -> dict:

@@ -22,6 +22,8 @@ report's section "Robustness over the boxes" is this check on every design.
 """
 from __future__ import annotations
 
+import os
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -219,14 +221,18 @@ def check_box(ctrl, box, set: str | None = None, settings: BoxSettings = BoxSett
                      linear_offenders=extra)
 
 
-def _stored_or_computed(lin, certificate, steps: int, recompute: bool):
-    """``lin`` with the stored certificate's margin when it checks, else a computed one
-    (``recompute``) or none."""
+def _stored_or_computed(lin, certificate, checked, steps: int, recompute: bool):
+    """``lin`` with the stored certificate's margin when it checked, else a computed one
+    (``recompute``) or none.
+
+    ``checked``: the future of ``certificate.margin_for`` on the loop's
+    controller and box, started before the linear search it does not depend on.
+    """
     from dataclasses import replace
 
     from ..analysis.robust import certify_result
 
-    scale, check = certificate.margin_for(lin.loop.ctrl, lin.loop.box, lin.loop.bench)
+    scale, check = checked.result()
     if scale is not None:
         return replace(lin, margin_lower=scale, certificate=certificate, certificate_check=check)
     if not recompute:
@@ -285,11 +291,15 @@ def search_box(ctrl, box, set: str | None = None, *, samples: int = 1024, runs: 
 
     set = set if set is not None else box.name
     tick = progress or (lambda stage, fraction=0.0: None)
+    # checking a stored certificate needs only the controller and the box: it runs on a
+    # thread from the start, where the linear search leaves a core idle
+    checked = (_start(min(2, os.cpu_count() or 1), certificate.margin_for, ctrl, box, box.bench)
+               if certify and certificate is not None else None)
     lin = robust_stability(ctrl, box, samples=samples, seed=seed, max_corners=max_corners,
                            margins=margins, certify=False, progress=progress)
-    if certify and certificate is not None:
-        cert = _start(lin.loop.threads, _stored_or_computed, lin, certificate, certify_steps,
-                      recompute)
+    if checked is not None:
+        cert = _start(lin.loop.threads, _stored_or_computed, lin, certificate, checked,
+                      certify_steps, recompute)
     else:
         cert = _start(lin.loop.threads, certify_result, lin, certify_steps) if certify else None
     nl = None

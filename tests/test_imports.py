@@ -38,6 +38,8 @@ def test_an_evaluation_imports_no_design_tools():
     # the kernel ran: the JIT one or the one compiled ahead of time (simulate.aot)
     assert any(m.startswith("robustdesign.simulate._kernel") for m in loaded)
     assert not [m for m in loaded if any(m == h or m.startswith(h + ".") for h in HEAVY)]
+    # the analysis package is imported for the loop matrix alone, not its box tools
+    assert "robustdesign.analysis.robust" not in loaded
 
 
 def test_a_box_analysis_imports_no_python_control():
@@ -57,4 +59,6 @@ def test_a_box_analysis_imports_no_python_control():
     loaded, later = _last_json_line(code)
     assert not [m for m in loaded if m in ("control", "matplotlib") or
                 m.startswith(("control.", "matplotlib."))]
+    # nor scipy.stats (a second of start-up): the Sobol' samples are drawn without it
+    assert not [m for m in loaded if m == "scipy.stats" or m.startswith("scipy.stats.")]
     assert later                      # the StateSpace is built when asked for

@@ -25,18 +25,43 @@
                        fallback for loops zero exclusion does not take
 =====================  ==============================================================
 """
-from .convert import (Reduction, balanced_truncation, c2d, d2c, feedback, fractional_delay,
-                      loop, minimal_realization, parallel, series)
-from .discrete import closed_loop_matrix, spectral_radius, zoh
-from .family import FamilyMember, FamilyResponse, PlantFamily
+# ``margins`` names both a submodule and its function: imported now, so that the function
+# is the package's attribute whenever the submodule is imported
 from .margins import LoopMargins, MarginReport, loop_margins, margins
-from .models import PlantError, as_family, plant_member
-from .uncertainty import UncertainParameter, UncertaintyBox, UncertaintyError
-from .robust import RobustStability, WorstCase
-from .model_box import ModelBox, ModelParameter
-from .model_robust import ModelRobustStability, robust_stability, robust_stability_models
-from .certify import Certificate, certified_margin, certify_box
-from .box_certificate import BoxCertificate, find_certificate, load_certificate
+
+#: Other public names -> the submodule that defines them, imported on first use (PEP 562):
+#: an evaluation imports this package for ``discrete`` alone.
+_WHERE = {
+    **dict.fromkeys(("Reduction", "balanced_truncation", "c2d", "d2c", "feedback",
+                     "fractional_delay", "loop", "minimal_realization", "parallel", "series"),
+                    "convert"),
+    **dict.fromkeys(("closed_loop_matrix", "spectral_radius", "zoh"), "discrete"),
+    **dict.fromkeys(("FamilyMember", "FamilyResponse", "PlantFamily"), "family"),
+    **dict.fromkeys(("PlantError", "as_family", "plant_member"), "models"),
+    **dict.fromkeys(("UncertainParameter", "UncertaintyBox", "UncertaintyError"), "uncertainty"),
+    **dict.fromkeys(("RobustStability", "WorstCase"), "robust"),
+    **dict.fromkeys(("ModelBox", "ModelParameter"), "model_box"),
+    **dict.fromkeys(("ModelRobustStability", "robust_stability", "robust_stability_models"),
+                    "model_robust"),
+    **dict.fromkeys(("Certificate", "certified_margin", "certify_box"), "certify"),
+    **dict.fromkeys(("BoxCertificate", "find_certificate", "load_certificate"),
+                    "box_certificate"),
+}
+
+
+def __getattr__(name: str):
+    if name in _WHERE:
+        from importlib import import_module
+
+        value = getattr(import_module(f".{_WHERE[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_WHERE))
+
 
 __all__ = ["closed_loop_matrix", "spectral_radius", "zoh",
            "FamilyMember", "FamilyResponse", "PlantFamily",

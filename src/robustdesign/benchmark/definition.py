@@ -11,7 +11,6 @@ from __future__ import annotations
 import csv
 import math
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +18,9 @@ try:  # Python >= 3.11
     import tomllib
 except ModuleNotFoundError:  # pragma: no cover
     import tomli as tomllib
+
+#: The shipped copy of the definition (``benchmark.toml``, ``model_sets.csv``, ``BENCHMARK.md``).
+DATA = Path(__file__).resolve().parent / "data"
 
 __all__ = [
     "DefinitionError",
@@ -492,7 +494,7 @@ def load_benchmark(path: str | Path | None = None) -> Benchmark:
     ('reconstructed-v1', 0.0005, 8)
     """
     if path is None:
-        path = Path(str(resources.files("robustdesign.benchmark") / "data" / "benchmark.toml"))
+        path = DATA / "benchmark.toml"
     path = Path(path)
     try:
         with open(path, "rb") as fh:

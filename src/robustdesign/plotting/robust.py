@@ -44,7 +44,8 @@ def plot_radius_map(rmap, ax=None):
     """
     fig, ax = _axes(ax, (6.4, 4.8))
     X, Y = np.meshgrid(rmap.x, rmap.y)
-    mesh = ax.pcolormesh(X, Y, rmap.radius, shading="auto", cmap="viridis")
+    # rasterized: a 41 x 41 mesh is an image in the SVG, not 1,681 vector quadrilaterals
+    mesh = ax.pcolormesh(X, Y, rmap.radius, shading="auto", cmap="viridis", rasterized=True)
     fig.colorbar(mesh, ax=ax, label="closed-loop spectral radius")
     if rmap.radius.min() < 1 < rmap.radius.max():
         ax.contour(X, Y, rmap.radius, levels=[1.0], colors="red", linewidths=1.5)

@@ -69,3 +69,42 @@ def test_m4_points_keep_every_runs_extremes_of_a_noisy_torque():
         run = (tt >= t[i]) & (tt <= t[min(i + k, y.size) - 1])
         assert yy[run].min() == y[i:i + k].min() and yy[run].max() == y[i:i + k].max()
         assert tt[run][0] == t[i] and tt[run][-1] == t[min(i + k, y.size) - 1]
+
+
+def _three_figures():
+    import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter
+
+    figs = {}
+    for k, n in (("one", 1), ("four", 4), ("two", 2)):
+        fig = plt.figure(figsize=(4, 3))
+        for i, ax in enumerate(fig.subplots(1, n, squeeze=False).flat):
+            ax.plot(np.arange(50.0), np.sin(np.arange(50.0) * (i + 1)))
+        figs[k] = (fig, f"caption {k}")
+    fig = plt.figure(figsize=(4, 3))               # a local function: it does not pickle
+    ax = fig.subplots()
+    ax.plot([0, 1], [1, 0])
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"<{x:g}>"))
+    figs["local"] = (fig, "caption local")
+    return figs
+
+
+def test_a_figure_helper_process_writes_the_same_files(tmp_path):
+    """Half of the figures written by a second process: the same PNG and SVG bytes as
+    all of them written here, the same captions; an unpicklable figure is written here."""
+    from robustdesign.report.html import _shares, figure_helper, save_figures
+
+    here = save_figures(_three_figures(), tmp_path / "here")
+    helper = figure_helper()
+    try:
+        figs = _three_figures()
+        stems_there = {s for s, _, _ in _shares([(s, f) for s, (f, _) in figs.items()])[1]}
+        there = save_figures(figs, tmp_path / "there", helper)
+    finally:
+        helper.shutdown()
+    assert here == there and list(here) == ["one", "four", "two", "local"]
+    assert stems_there and "local" not in stems_there
+    for stem in here:
+        for ext in ("png", "svg"):
+            a = (tmp_path / "here" / f"{stem}.{ext}").read_bytes()
+            assert a == (tmp_path / "there" / f"{stem}.{ext}").read_bytes(), (stem, ext)

@@ -35,7 +35,8 @@ import threading
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any, Callable, Iterable, Sequence
 
-__all__ = ["Backend", "SerialBackend", "ProcessBackend", "DaskBackend", "get_backend", "beside"]
+__all__ = ["Backend", "SerialBackend", "ProcessBackend", "DaskBackend", "get_backend", "beside",
+           "side_process"]
 
 
 class Backend:
@@ -341,3 +342,17 @@ def beside(threads: int, fn: Callable, *args):
     future = Future()
     future.set_result(fn(*args))
     return future
+
+
+def side_process(warm: Callable | None = None) -> ProcessPoolExecutor:
+    """One spawned worker process, started now without waiting for it; its executor.
+
+    For work a process can take off the caller's core (drawing figures while
+    the caller draws others).  The worker starts as the pool's do (spawned,
+    without the parent's ``__main__``) and runs ``warm()`` first if given, so
+    that its imports overlap the caller's work.  Shut it down when done.
+    """
+    with _without_main():
+        pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+        pool.submit(warm if warm is not None else os.getpid)
+    return pool

@@ -7,7 +7,7 @@ from typing import Callable
 from ..benchmark import Benchmark
 from ..parallel import beside
 from .collect import ReportData, collect
-from .html import save_figures, write_report
+from .html import figure_helper, save_figures, write_report
 from .robustness import (BoxSettings, box_robustness, robustness_figures, robustness_section,
                          trade_off_figure)
 from .verdict import verdict_section
@@ -85,6 +85,19 @@ def build_report(out: str | Path = "reports", designs_dir: str | Path = "designs
     import matplotlib
 
     matplotlib.use("Agg")
+    # a second process writes half of the figures; it starts while the designs evaluate
+    helper = figure_helper() if workers > 1 else None
+    try:
+        return _build(out, designs_dir, bench, progress, robust, cache, workers, helper)
+    finally:
+        if helper is not None:
+            helper.shutdown(wait=True, cancel_futures=True)
+
+
+def _build(out, designs_dir, bench, progress, robust, cache, workers, helper) -> Path:
+    """:func:`build_report`'s work, with the figure ``helper`` (or None)."""
+    import matplotlib
+
     data = collect(designs_dir, bench, progress, cache, workers)
     sections, results = [], []
     # with worker processes the box analyses run there while this process draws and
@@ -93,7 +106,7 @@ def build_report(out: str | Path = "reports", designs_dir: str | Path = "designs
             if robust is not None and workers > 1 else None)
     # every figure stays open until written (and is closed then): no warning for the count
     with matplotlib.rc_context({"figure.max_open_warning": 0}):
-        saved = save_figures(report_figures(data), out)
+        saved = save_figures(report_figures(data), out, helper)
         if robust is not None:
             results = (side.result() if side is not None
                        else box_robustness(data, robust, progress, cache, workers))
@@ -101,5 +114,5 @@ def build_report(out: str | Path = "reports", designs_dir: str | Path = "designs
             sections.append(robustness_section(results, robust,
                                                trade + robustness_figures(results)))
         sections.insert(0, verdict_section(data, results))
-        return write_report(data, {}, out, sections, box=results, saved=saved)
+        return write_report(data, {}, out, sections, box=results, saved=saved, helper=helper)
 

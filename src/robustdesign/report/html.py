@@ -318,16 +318,16 @@ def _save_figure(fig, out: Path, stem: str) -> None:
     plt.close(fig)
 
 
-def _with_saved_figures(section: Section, out: Path) -> Section:
-    """The section with its ``(stem, figure, caption)`` entries written and linked."""
-    figs = []
-    for f in section.figures:
-        if isinstance(f, tuple):
-            stem, fig, caption = f
-            _save_figure(fig, out, stem)
-            f = _figure(stem, caption, f"{stem}.svg", f"{stem}.png", f"{stem}.svg")
-        figs.append(f)
-    return Section(section.id, section.title, section.note, section.tables, figs)
+def _with_saved_figures(sections: list[Section], out: Path, helper=None) -> list[Section]:
+    """The sections with their ``(stem, figure, caption)`` entries written and linked."""
+    pending = {f[0]: (f[1], f[2]) for s in sections for f in s.figures if isinstance(f, tuple)}
+    save_figures(pending, out, helper)
+    done = []
+    for s in sections:
+        figs = [_figure(f[0], f[2], f"{f[0]}.svg", f"{f[0]}.png", f"{f[0]}.svg")
+                if isinstance(f, tuple) else f for f in s.figures]
+        done.append(Section(s.id, s.title, s.note, s.tables, figs))
+    return done
 
 
 def _box_results(box) -> dict:
@@ -346,19 +346,76 @@ def _box_results(box) -> dict:
     return out
 
 
-def save_figures(figures: dict[str, tuple], out: str | Path) -> dict[str, str]:
-    """Write each ``stem -> (figure, caption)`` as PNG and SVG in ``out``; ``{stem: caption}``."""
+def save_figures(figures: dict[str, tuple], out: str | Path, helper=None) -> dict[str, str]:
+    """Write each ``stem -> (figure, caption)`` as PNG and SVG in ``out``; ``{stem: caption}``.
+
+    With ``helper`` (an executor of another process, :func:`figure_helper`),
+    about half of the drawing work (by the number of axes) is pickled and
+    written there while this process writes the rest: the same files.
+    """
+    import matplotlib.pyplot as plt
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    captions = {}
-    for stem, (fig, caption) in figures.items():
+    items = [(stem, fig) for stem, (fig, _) in figures.items()]
+    here, there = _shares(items) if helper is not None else (items, [])
+    job = (helper.submit(_save_pickled, [(stem, blob) for stem, _, blob in there], str(out))
+           if there else None)
+    for stem, fig in here:
         _save_figure(fig, out, stem)
-        captions[stem] = caption
-    return captions
+    if job is not None:
+        job.result()
+        for _, fig, _ in there:
+            plt.close(fig)
+    return {stem: caption for stem, (_, caption) in figures.items()}
+
+
+def figure_helper():
+    """A process that writes figures beside this one (:func:`save_figures`); shut it down after."""
+    from ..parallel import side_process
+
+    return side_process(_warm_helper)
+
+
+def _warm_helper() -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot  # noqa: F401
+
+
+def _shares(items) -> tuple[list, list]:
+    """The figures split evenly by their number of axes, heaviest first: ``(stem, fig)``
+    to write here, ``(stem, fig, pickled fig)`` for the helper (one that does not pickle
+    stays here)."""
+    import pickle
+
+    here, there, load = [], [], [0, 0]
+    for stem, fig in sorted(items, key=lambda it: -len(it[1].axes)):
+        side = int(load[1] < load[0])
+        if side:
+            try:
+                there.append((stem, fig, pickle.dumps(fig)))
+            except Exception:            # a figure holding an unpicklable artist
+                side = 0
+        if not side:
+            here.append((stem, fig))
+        load[side] += len(fig.axes) + 1
+    return here, there
+
+
+def _save_pickled(share: list, out: str) -> None:
+    """:func:`_save_figure` of each ``(stem, pickled figure)`` (in the helper process)."""
+    import pickle
+
+    _warm_helper()
+    for stem, blob in share:
+        _save_figure(pickle.loads(blob), Path(out), stem)
 
 
 def write_report(data, figures: dict[str, object], out: str | Path,
-                 sections: list[Section] = (), box=(), saved: dict[str, str] | None = None) -> Path:
+                 sections: list[Section] = (), box=(), saved: dict[str, str] | None = None,
+                 helper=None) -> Path:
     """Write ``index.html``, ``results.json`` and every figure as PNG and SVG.
 
     ``figures`` maps file stem -> (matplotlib figure, caption).  A section's
@@ -367,12 +424,12 @@ def write_report(data, figures: dict[str, object], out: str | Path,
     box checks of the C2s) adds Table 3's "holds on the box" columns and the
     ``"box"`` entry of ``results.json``.  ``saved`` names the figures
     :func:`save_figures` already wrote in ``out`` (stem -> caption), shown
-    before the others.
+    before the others; ``helper`` writes some of the figures (:func:`save_figures`).
     """
     out = Path(out)
     captions = dict(saved or {})
-    captions.update(save_figures(figures, out))
-    sections = [_with_saved_figures(s, out) for s in sections]
+    captions.update(save_figures(figures, out, helper))
+    sections = _with_saved_figures(sections, out, helper)
     for paths in data.design_figures.values():
         for p in paths:
             shutil.copyfile(p, out / p.name)

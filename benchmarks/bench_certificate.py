@@ -9,7 +9,8 @@ bounds, their ratio, the items of the proof, the wall times and the load
 average.  Asserts nothing.
 
 Run: ``.venv/bin/python benchmarks/bench_certificate.py [--design loopshape] [--set M2]
-[--steps 3] [--budget 12000]``.
+[--steps 3] [--budget 12000] [--save FILE]`` (``--save``: store the certificate found, as
+the shipped ones in ``designs/certificates`` were).
 """
 from __future__ import annotations
 
@@ -28,6 +29,9 @@ def main() -> None:
     ap.add_argument("--set", default="M2")
     ap.add_argument("--steps", type=int, default=3)
     ap.add_argument("--budget", type=int, default=12000)
+    ap.add_argument("--save", type=Path, default=None,
+                    help="also store the certificate found there (e.g. designs/certificates/"
+                         "<design>_C2_<set>.json.gz)")
     args = ap.parse_args()
 
     from robustdesign import load_benchmark, load_controller
@@ -63,6 +67,9 @@ def main() -> None:
         t0 = time.perf_counter()
         check = load_certificate(path).check(ctrl, box, bench)
         print(f"  check: {check} in {time.perf_counter() - t0:.2f} s ({size / 1e3:.0f} kB)")
+    if args.save is not None:
+        cert.save(args.save)
+        print(f"  saved to {args.save}")
     print(f"  load average after {os.getloadavg()[0]:.2f}")
 
 

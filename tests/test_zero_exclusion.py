@@ -209,7 +209,8 @@ def test_a_certificate_proves_a_smaller_box_up_to_the_scale_that_fits(bench, pid
 
 
 def test_the_readme_table_of_proven_margins_is_the_shipped_certificates(bench):
-    """Each row's proven M2 margin is its certificate's scale, M1's the scale it implies."""
+    """Each row's proven M2 margin is its certificate's scale; M1's is the scale of the M1
+    certificate where one is shipped, else the scale the M2 certificate implies for M1."""
     from pathlib import Path
 
     rows = [r for r in Path("README.md").read_text().splitlines()
@@ -223,6 +224,24 @@ def test_the_readme_table_of_proven_margins_is_the_shipped_certificates(bench):
             continue
         cert = load_certificate(path)
         assert float(m2) == pytest.approx(cert.scale, abs=6e-4), name
-        assert float(m1_cell) == pytest.approx(cert.implied_scale(m1), abs=6e-3), name
+        own = Path(f"designs/certificates/{name}_C2_M1.json.gz")
+        m1_scale = load_certificate(own).scale if own.is_file() else cert.implied_scale(m1)
+        assert float(m1_cell) == pytest.approx(m1_scale, abs=6e-3), name
         seen += 1
     assert seen >= 6
+
+
+def test_a_shipped_m1_certificate_checks_and_its_box_is_stable_by_poles(bench):
+    """tuned's own M1 certificate: checked in full over M1, and every gear slope of 64
+    Sobol' points and the corners' worst of the box it proves (M1 x its scale) has its
+    closed-loop poles inside the unit circle (eigenvalues of the members, no zero exclusion)."""
+    from pathlib import Path
+
+    cert = load_certificate(Path("designs/certificates/tuned_C2_M1.json.gz"))
+    ctrl, m1 = _c2("tuned"), UncertaintyBox.from_benchmark(bench, "M1")
+    scale, check = cert.margin_for(ctrl, m1)
+    assert check.ok and scale == cert.scale and scale > 1, check.reason
+    proven = m1.scaled(scale)
+    pts = np.concatenate([proven.sample(64, 2), proven.corners()[::97]])
+    radii = [np.abs(m.closed_loop_poles(ctrl)).max() for p in pts for m in proven.members(p)]
+    assert max(radii) < 1

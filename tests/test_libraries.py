@@ -83,3 +83,13 @@ def test_slicot_ab09md_agrees_with_the_square_root_method(full_sliding, order):
 def test_unknown_reduction_method_is_named(full_sliding):
     with pytest.raises(ValueError, match="method must be 'numpy' or 'slicot'"):
         balanced_truncation(full_sliding, 5, method="matlab")
+
+
+def test_the_blas_record_does_not_depend_on_the_loading_order():
+    """The environment's BLAS list is sorted by file: a report written in one run equals
+    the one written in another, whichever library a run happened to load first."""
+    from robustdesign.environment import _blas
+
+    got = _blas()
+    assert got and got == sorted(got, key=lambda d: (str(d.get("filepath")),
+                                                     str(d.get("internal_api"))))

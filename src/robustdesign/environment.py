@@ -61,14 +61,16 @@ def _cpuinfo() -> dict:
 
 
 def _blas() -> list[dict]:
-    """Every BLAS/LAPACK/OpenMP library loaded after numpy and scipy.linalg (threadpoolctl)."""
+    """Every BLAS/LAPACK/OpenMP library loaded after numpy and scipy.linalg (threadpoolctl),
+    in the order of their files (not of their loading, which varies from run to run)."""
     import numpy  # noqa: F401  (their BLAS must be loaded before threadpoolctl looks)
     import scipy.linalg  # noqa: F401
     from threadpoolctl import threadpool_info
 
     keys = ("internal_api", "version", "architecture", "threading_layer", "num_threads",
             "filepath")
-    return [{k: info.get(k) for k in keys if k in info} for info in threadpool_info()]
+    found = [{k: info.get(k) for k in keys if k in info} for info in threadpool_info()]
+    return sorted(found, key=lambda d: (str(d.get("filepath")), str(d.get("internal_api"))))
 
 
 def describe() -> dict:

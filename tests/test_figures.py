@@ -108,3 +108,24 @@ def test_a_figure_helper_process_writes_the_same_files(tmp_path):
         for ext in ("png", "svg"):
             a = (tmp_path / "here" / f"{stem}.{ext}").read_bytes()
             assert a == (tmp_path / "there" / f"{stem}.{ext}").read_bytes(), (stem, ext)
+
+
+def test_a_failed_figure_helper_leaves_its_figures_to_this_process(tmp_path):
+    """A helper whose job fails (a dead process, an error there) costs nothing but time:
+    every figure is still written, the same bytes as without a helper."""
+    from concurrent.futures import Future
+
+    from robustdesign.report.html import save_figures
+
+    class Failing:
+        def submit(self, *args):
+            f = Future()
+            f.set_exception(OSError("helper gone"))
+            return f
+
+    save_figures(_three_figures(), tmp_path / "here")
+    save_figures(_three_figures(), tmp_path / "there", Failing())
+    for stem in ("one", "four", "two", "local"):
+        for ext in ("png", "svg"):
+            assert ((tmp_path / "here" / f"{stem}.{ext}").read_bytes()
+                    == (tmp_path / "there" / f"{stem}.{ext}").read_bytes()), (stem, ext)

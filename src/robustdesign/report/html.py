@@ -351,7 +351,8 @@ def save_figures(figures: dict[str, tuple], out: str | Path, helper=None) -> dic
 
     With ``helper`` (an executor of another process, :func:`figure_helper`),
     about half of the drawing work (by the number of axes) is pickled and
-    written there while this process writes the rest: the same files.
+    written there while this process writes the rest: the same files.  If the
+    helper fails, this process writes its share too.
     """
     import matplotlib.pyplot as plt
 
@@ -364,7 +365,11 @@ def save_figures(figures: dict[str, tuple], out: str | Path, helper=None) -> dic
     for stem, fig in here:
         _save_figure(fig, out, stem)
     if job is not None:
-        job.result()
+        try:
+            job.result()
+        except Exception:                # the helper failed (or died): write them here
+            for stem, fig, _ in there:
+                _save_figure(fig, out, stem)
         for _, fig, _ in there:
             plt.close(fig)
     return {stem: caption for stem, (_, caption) in figures.items()}

@@ -17,19 +17,26 @@ import math
 import numpy as np
 from numba import njit
 
+from ._response_kernel import modulus2
+
 __all__ = ["disk_at_points", "grid_margins_from_fractions", "warm_up"]
 
 
 @njit(cache=True, inline="always")
-def _modulus2(v):
-    """``|v|^2``."""
-    return v.real * v.real + v.imag * v.imag
+def _plant(poles, residues, m, z):
+    """``sum_k r_k / (z - p_k)`` of loop ``m``, each term as ``r conj(d) / |d|^2`` (one real
+    division; NaN for ``z = p_k``)."""
+    g = 0j
+    for k in range(poles.shape[1]):
+        d = z - poles[m, k]
+        g += residues[m, k] * d.conjugate() / modulus2(d)
+    return g
 
 
 @njit(cache=True, inline="always")
-def _over(r, d):
-    """``r / d`` as ``r conj(d) / |d|^2`` (one real division; NaN for ``d = 0``)."""
-    return r * d.conjugate() / _modulus2(d)
+def _disk2(L):
+    """``|1/(1+L) - 1/2|^2 = |1-L|^2 / |2(1+L)|^2`` (``inf`` at ``L = -1``)."""
+    return modulus2(1.0 - L) / (4.0 * modulus2(1.0 + L))
 
 
 @njit(cache=True, nogil=True, fastmath=False, error_model="numpy")
@@ -53,7 +60,7 @@ def grid_margins_from_fractions(poles, residues, cz, zgrid, omega):
         ``inf``/``0``/``inf`` where the loop has no such crossing; a NaN in a
         loop's response makes its disk margin NaN.
     """
-    M, n = poles.shape
+    M = poles.shape[0]
     F = zgrid.size
     disk = np.empty(M)
     up = np.empty(M)
@@ -66,17 +73,13 @@ def grid_margins_from_fractions(poles, residues, cz, zgrid, omega):
         g_up, g_lo, tau_min = np.inf, 0.0, np.inf
         prev, prev2 = 0j, 0.0
         for f in range(F):
-            z = zgrid[f]
-            g = 0j
-            for k in range(n):
-                g += _over(residues[m, k], z - poles[m, k])
-            L = cz[f] * g
-            s2 = _modulus2(1.0 - L) / (4.0 * _modulus2(1.0 + L))
+            L = cz[f] * _plant(poles, residues, m, zgrid[f])
+            s2 = _disk2(L)
             if s2 != s2:
                 nan = True
             elif s2 > peak2:
                 peak2 = s2
-            L2 = _modulus2(L)
+            L2 = modulus2(L)
             if f > 0:
                 a, b = prev, L
                 if a.imag * b.imag < 0:
@@ -127,17 +130,13 @@ def disk_at_points(poles, residues, z, cz):
     float (M,)
         NaN where a response is NaN; 0 where ``L = -1`` at a point.
     """
-    M, n = poles.shape
+    M = poles.shape[0]
     out = np.empty(M)
     for m in range(M):
         peak2 = 0.0
         nan = False
         for i in range(z.shape[1]):
-            g = 0j
-            for k in range(n):
-                g += _over(residues[m, k], z[m, i] - poles[m, k])
-            L = cz[m, i] * g
-            s2 = _modulus2(1.0 - L) / (4.0 * _modulus2(1.0 + L))
+            s2 = _disk2(cz[m, i] * _plant(poles, residues, m, z[m, i]))
             if s2 != s2:
                 nan = True
             elif s2 > peak2:

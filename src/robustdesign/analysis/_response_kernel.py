@@ -12,11 +12,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["hessenberg_response", "warm_up"]
+__all__ = ["hessenberg_response", "modulus2", "warm_up"]
 
 
 @njit(cache=True, inline="always")
-def _modulus2(v):
+def modulus2(v):
     """``|v|^2`` (the pivot test: the same order as ``|v|``, without a hypot call)."""
     return v.real * v.real + v.imag * v.imag
 
@@ -54,7 +54,7 @@ def hessenberg_response(H, b, c, d, p):
                 nxt[j] = -H[k + 1, k + j]
             nxt[1] += s
             r_next = complex(b[k + 1])
-            if _modulus2(nxt[0]) > _modulus2(row[0]):
+            if modulus2(nxt[0]) > modulus2(row[0]):
                 for j in range(w):
                     t = row[j]
                     row[j] = nxt[j]

@@ -54,6 +54,8 @@ __all__ = ["WorstCase", "RobustStability", "RadiusMap", "BoxLoop", "robust_stabi
            "certify_result", "QUANTITIES"]
 
 _COUNTING = threading.Lock()
+#: Threads of a box analysis by default: the screen's chunks, the searches side by side.
+THREADS = min(2, os.cpu_count() or 1)
 
 #: Searched quantities -> (description, unit, True if larger is worse).
 QUANTITIES = {"radius": ("closed-loop spectral radius", "", True),
@@ -107,7 +109,7 @@ class BoxLoop:
         self.ctrl_siso = SisoResponse(ctrl.A, ctrl.B, ctrl.C, ctrl.D)
         self.cz = np.ascontiguousarray(self.ctrl_resp * self.zgrid ** (-self.delay))
         self.chunk = chunk
-        self.threads = min(2, os.cpu_count() or 1) if threads is None else max(1, int(threads))
+        self.threads = THREADS if threads is None else max(1, int(threads))
         self.evaluations = 0
 
     def _sampled(self, points, modal: bool = False, segment: int | None = None):

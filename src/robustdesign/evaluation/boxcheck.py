@@ -22,8 +22,6 @@ report's section "Robustness over the boxes" is this check on every design.
 """
 from __future__ import annotations
 
-import os
-
 from dataclasses import dataclass
 
 import numpy as np
@@ -286,22 +284,23 @@ def search_box(ctrl, box, set: str | None = None, *, samples: int = 1024, runs: 
     -------
     (RobustStability, WorstPerformance or None)
     """
-    from ..analysis.robust import _start, certify_result, robust_stability
+    from ..analysis.robust import THREADS, certify_result, robust_stability
+    from ..parallel import beside
     from .worstcase import worst_case_performance
 
     set = set if set is not None else box.name
     tick = progress or (lambda stage, fraction=0.0: None)
     # checking a stored certificate needs only the controller and the box: it runs on a
     # thread from the start, where the linear search leaves a core idle
-    checked = (_start(min(2, os.cpu_count() or 1), certificate.margin_for, ctrl, box, box.bench)
+    checked = (beside(THREADS, certificate.margin_for, ctrl, box, box.bench)
                if certify and certificate is not None else None)
     lin = robust_stability(ctrl, box, samples=samples, seed=seed, max_corners=max_corners,
                            margins=margins, certify=False, progress=progress)
     if checked is not None:
-        cert = _start(lin.loop.threads, _stored_or_computed, lin, certificate, checked,
+        cert = beside(lin.loop.threads, _stored_or_computed, lin, certificate, checked,
                       certify_steps, recompute)
     else:
-        cert = _start(lin.loop.threads, certify_result, lin, certify_steps) if certify else None
+        cert = beside(lin.loop.threads, certify_result, lin, certify_steps) if certify else None
     nl = None
     if nonlinear:
         tick("nonlinear runs", 0.0)

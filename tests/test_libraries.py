@@ -85,11 +85,22 @@ def test_unknown_reduction_method_is_named(full_sliding):
         balanced_truncation(full_sliding, 5, method="matlab")
 
 
-def test_the_blas_record_does_not_depend_on_the_loading_order():
-    """The environment's BLAS list is sorted by file: a report written in one run equals
-    the one written in another, whichever library a run happened to load first."""
+def test_the_blas_record_does_not_depend_on_the_loading_order(monkeypatch):
+    """The environment's BLAS list is the same whichever library a run loaded first
+    (threadpoolctl lists them in loading order): a report of the same inputs is the same."""
+    import threadpoolctl
+
     from robustdesign.environment import _blas
 
-    got = _blas()
-    assert got and got == sorted(got, key=lambda d: (str(d.get("filepath")),
-                                                     str(d.get("internal_api"))))
+    libs = [{"internal_api": "openblas", "version": "0.3.30", "num_threads": 1,
+             "filepath": "/x/scipy.libs/libscipy_openblas.so"},
+            {"internal_api": "openblas", "version": "0.3.31", "num_threads": 1,
+             "filepath": "/x/numpy.libs/libscipy_openblas64_.so"},
+            {"internal_api": "openmp", "version": None, "num_threads": 2,
+             "filepath": "/x/libgomp.so"}]
+    seen = []
+    for order in (libs, libs[::-1], [libs[1], libs[2], libs[0]]):
+        monkeypatch.setattr(threadpoolctl, "threadpool_info", lambda order=order: list(order))
+        seen.append(_blas())
+    assert seen[0] == seen[1] == seen[2]
+    assert [d["filepath"] for d in seen[0]] == sorted(d["filepath"] for d in libs)

@@ -232,9 +232,10 @@ def test_the_readme_table_of_proven_margins_is_the_shipped_certificates(bench):
 
 
 def test_a_shipped_m1_certificate_checks_and_its_box_is_stable_by_poles(bench):
-    """tuned's own M1 certificate: checked in full over M1, and every gear slope of 64
-    Sobol' points and the corners' worst of the box it proves (M1 x its scale) has its
-    closed-loop poles inside the unit circle (eigenvalues of the members, no zero exclusion)."""
+    """tuned's own M1 certificate: checked in full over M1, and at every gear slope of 64
+    Sobol' points and every 97th corner (43) of the box it proves (M1 x its scale) the
+    closed-loop poles lie inside the unit circle (eigenvalues of the members, no zero
+    exclusion)."""
     from pathlib import Path
 
     cert = load_certificate(Path("designs/certificates/tuned_C2_M1.json.gz"))

@@ -86,3 +86,17 @@ def test_mixed_bound_of_a_benchmark_loop_two_solvers(bench):
     lmi = mu_upper_lmi(G, s, rtol=1e-3)
     assert lmi == pytest.approx(mixed.beta, rel=5e-3)
     assert mixed.beta < 0.3 * cplx.beta
+
+
+def test_box_factors_are_those_of_the_definition_given(definition_copy):
+    """A definition of one's own (M2's k1 half-range 0.3 -> 0.2): the LFT's box follows
+    that file, not the shipped one."""
+    from robustdesign import load_benchmark
+
+    text = definition_copy.read_text()
+    old = "M2 = { Jm = 0.10, Ja1 = 0.30, Ja2 = 0.30, Ja3 = 0.30, k1 = 0.30,"
+    assert old in text
+    definition_copy.write_text(text.replace(old, old.replace("k1 = 0.30", "k1 = 0.20")))
+    own = {f.name: f for f in box_factors(load_benchmark(definition_copy), "M2")}
+    assert (own["k1"].lower, own["k1"].upper) == pytest.approx((0.8, 1.2))
+    assert (own["k2"].lower, own["k2"].upper) == pytest.approx((0.7, 1.3))

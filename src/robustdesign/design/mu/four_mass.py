@@ -111,15 +111,11 @@ def box_factors(bench, set_name: str) -> list[UncertainFactor]:
     >>> len(f), f[4].name, round(f[4].lower, 3), round(f[4].upper, 3)
     (12, 'k1', 0.7, 1.3)
     """
-    import tomllib
-    from importlib import resources
-
-    path = resources.files("robustdesign.benchmark") / "data" / "benchmark.toml"
-    table = tomllib.loads(path.read_text()).get("uncertainty", {})
+    table = bench.uncertainty
     if set_name not in table:
         raise StructureError(f"no uncertainty box {set_name!r} in the definition "
                              f"(boxes: {', '.join(sorted(table)) or 'none'})")
-    return [UncertainFactor(k, 1 - r, 1 + r) for k, r in table[set_name].items()]
+    return [UncertainFactor(k, 1 - r, 1 + r) for k, r in table[set_name].half_ranges.items()]
 
 
 @dataclass(frozen=True, eq=False)

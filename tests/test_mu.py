@@ -12,7 +12,8 @@ from scipy.optimize import linprog
 
 from robustdesign.design.hinf import hinfsyn
 from robustdesign.design.mu import (Block, BlockStructure, MuPoint, StructureError,
-                                    certificate_holds, mu_lower, mu_upper, mu_upper_lmi)
+                                    certificate_holds, mu_lower, mu_upper, mu_upper_lmi,
+                                    perron_upper)
 from robustdesign.design.mu.analysis import mu_analysis
 from robustdesign.design.mu.dk import UncertainPlant, as_generalized, dk_iteration, scaled_plant
 from robustdesign.design.mu.scales import ScaleFit, ScaleFitError, fit_scale
@@ -103,6 +104,43 @@ def test_rank_one_matrices_bound_equals_mu(kinds):
         assert up == pytest.approx(np.sum(np.abs(u * v)), rel=1e-6)   # closed form
     lb, _ = mu_lower(np.outer(u, v), s)
     assert 0.98 * exact * ref <= lb <= lmi * (1 + 1e-4)      # a local search: within 2 %
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_perron_scaled_bound_is_a_valid_bound_above_ab13md(seed):
+    """sigma_max(D M D^-1) with Perron scales: its own (D, 0) certificate holds, it is
+    never below AB13MD's bound (the optimum over the same scales, to AB13MD's
+    tolerance) nor below a destabilizing Delta's lower bound, and within 25 % of
+    AB13MD on these random structures (complex scalars, a full 2 x 2 block, reals)."""
+    rng = np.random.default_rng(seed)
+    s = BlockStructure([Block.complex(), Block.complex(2), Block.complex(), Block.real()])
+    M = rng.normal(size=(5, 5)) + 1j * rng.normal(size=(5, 5))
+    M[:, 1:3] *= 10.0 ** rng.uniform(-2, 2)           # badly scaled: D matters
+    p = perron_upper(M, s)
+    assert certificate_holds(M, s, p)
+    assert not certificate_holds(M, s, MuPoint(0.99 * p.beta, p.d, p.g))
+    ab = mu_upper(M, s.as_complex()).beta
+    assert ab * (1 - 1e-5) <= p.beta <= 1.25 * ab
+    assert mu_lower(M, s.as_complex())[0] <= p.beta * (1 + 1e-9)
+
+
+def test_peak_only_analysis_has_the_full_analysis_peak():
+    """A lightly damped two-mode loop with three complex scalar blocks: AB13MD only where
+    the Perron bound can set the peak gives the same peak as AB13MD everywhere, and
+    every point keeps a certified bound at or above AB13MD's there."""
+    rng = np.random.default_rng(5)
+    sysd = control.ss(control.tf([1.0], [1.0, 0.02, 1.0]) * control.tf([4.0], [1.0, 0.1, 4.0]))
+    A, B, C = np.asarray(sysd.A), np.asarray(sysd.B), np.asarray(sysd.C)
+    N = control.ss(A, B @ rng.normal(size=(1, 3)), rng.normal(size=(3, 1)) @ C,
+                   0.1 * rng.normal(size=(3, 3)))
+    s = BlockStructure([Block.complex()] * 3)
+    w = np.logspace(-1, 1, 60)
+    full = mu_analysis(N, s, w, lower=False, refine=True)
+    quick = mu_analysis(N, s, w, lower=False, refine=True, peak_only=True)
+    assert quick.peak == full.peak
+    assert np.all(quick.upper >= full.upper * (1 - 1e-6))
+    assert quick.certified(N)
+    assert np.sum(quick.upper != full.upper) > len(w) // 2          # most points skipped
 
 
 def test_repeated_real_scalar_is_the_largest_real_eigenvalue():

@@ -2,8 +2,9 @@
 
 =============  ==========================================================================
 ``structure``  ``Block`` (real repeated scalar, full complex), ``BlockStructure``
-``ssv``        bounds at one matrix: ``mu_upper`` (SLICOT AB13MD), ``mu_upper_lmi``
-               (cvxpy + Clarabel), ``certificate_holds``, ``mu_lower``
+``ssv``        bounds at one matrix: ``mu_upper`` (SLICOT AB13MD), ``perron_upper``
+               (Perron scales, quick), ``mu_upper_lmi`` (cvxpy + Clarabel),
+               ``certificate_holds``, ``mu_lower``
 ``analysis``   ``mu_analysis`` of an N-Delta loop on a frequency grid -> ``MuAnalysis``
 ``scales``     ``fit_scale``: stable minimum-phase rational D scales (the D-step)
 ``dk``         ``UncertainPlant`` (the w/u -> z/y partition), ``dk_iteration`` -> ``DKResult``
@@ -13,11 +14,12 @@
 from .analysis import MuAnalysis, frequency_response, mu_analysis, refined_grid
 from .dk import DKResult, DKStep, UncertainPlant, dk_iteration, scaled_plant
 from .scales import ScaleFit, ScaleFitError, fit_scale
-from .ssv import MuPoint, certificate_holds, mu_lower, mu_upper, mu_upper_lmi, structured_delta
+from .ssv import (MuPoint, certificate_holds, mu_lower, mu_upper, mu_upper_lmi, perron_upper,
+                  structured_delta)
 from .structure import Block, BlockStructure, StructureError
 
 __all__ = ["Block", "BlockStructure", "StructureError",
-           "MuPoint", "mu_upper", "mu_upper_lmi", "certificate_holds", "mu_lower",
+           "MuPoint", "mu_upper", "mu_upper_lmi", "perron_upper", "certificate_holds", "mu_lower",
            "structured_delta",
            "MuAnalysis", "mu_analysis", "frequency_response", "refined_grid",
            "ScaleFit", "ScaleFitError", "fit_scale",

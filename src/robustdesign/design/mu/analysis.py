@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...analysis._response import grid_points, ss_response
-from .ssv import MuPoint, certificate_holds, mu_lower, mu_upper
+from .ssv import MuPoint, certificate_holds, mu_lower, mu_upper, perron_upper
 from .structure import BlockStructure
 
 __all__ = ["MuAnalysis", "mu_analysis", "frequency_response", "refined_grid"]
@@ -196,20 +196,25 @@ class MuAnalysis:
         return plot_mu(self, fig)
 
 
-def _upper_points(G, s: BlockStructure, mixed_points: int | None = None) -> list[MuPoint]:
-    """Upper bounds at every frequency; mixed ones only where they can set the peak.
+def _upper_points(G, s: BlockStructure, mixed_points: int | None = None,
+                  peak_only: bool = False) -> list[MuPoint]:
+    """Upper bounds at every frequency; the slow ones only where they can set the peak.
 
-    With real blocks, the complex bound (``s.as_complex()``, fast) is computed
-    everywhere; the mixed bound (slow for many real blocks) at the frequencies
-    in decreasing order of the complex bound until the next complex bound is
-    below the largest mixed one found.  Each point keeps the bound computed
-    there (the complex one is a valid, larger upper bound of the mixed mu), so
-    the peak is the mixed bound's peak on the grid.
+    A quick, larger bound is computed everywhere first: with real blocks the
+    complex one (``s.as_complex()``), with ``peak_only`` the Perron-scaled
+    one (:func:`.ssv.perron_upper`).  The slow bound (AB13MD) follows at the
+    frequencies in decreasing order of the quick one, until the next quick
+    bound is below the largest slow one found; each point keeps the smaller
+    of its bounds (both valid).  The peak is then the slow bound's peak on
+    the grid, while the points it skipped keep their quick, valid bounds.
+    Without ``peak_only`` a complex structure gets AB13MD everywhere (the
+    D-step fits its scales at every frequency).
     """
-    if s.complex_only:
+    if s.complex_only and not peak_only:
         return [mu_upper(G[i], s) for i in range(G.shape[0])]
-    sc = s.as_complex()
-    points = [mu_upper(G[i], sc) for i in range(G.shape[0])]
+    quick = perron_upper if peak_only else mu_upper
+    sq = s if peak_only else s.as_complex()
+    points = [quick(G[i], sq) for i in range(G.shape[0])]
     best = 0.0
     for n, i in enumerate(np.argsort([-p.beta for p in points])):
         if points[i].beta <= best or (mixed_points is not None and n >= mixed_points):
@@ -222,7 +227,8 @@ def _upper_points(G, s: BlockStructure, mixed_points: int | None = None) -> list
 
 
 def mu_analysis(N, structure, omega, lower: bool = True, refine: bool = False,
-                name: str = "N", seed: int = 0, mixed_points: int | None = None) -> MuAnalysis:
+                name: str = "N", seed: int = 0, mixed_points: int | None = None,
+                peak_only: bool = False) -> MuAnalysis:
     """Mu upper bound of ``N`` on a frequency grid, lower bound at its peak.
 
     Parameters
@@ -244,6 +250,10 @@ def mu_analysis(N, structure, omega, lower: bool = True, refine: bool = False,
         With real blocks: at most this many frequencies get the mixed bound
         (the others keep the complex one, larger and still valid); default:
         as many as can set the peak.
+    peak_only : bool
+        Only the peak is needed (a check of a bound, not the D-step's
+        scales): AB13MD only where it can set the peak, the Perron-scaled
+        bound elsewhere (:func:`_upper_points`); the same peak.
 
     Examples
     --------
@@ -263,7 +273,7 @@ def mu_analysis(N, structure, omega, lower: bool = True, refine: bool = False,
     if G.shape[1:] != s.m_shape:
         raise ValueError(f"N is {G.shape[1]} x {G.shape[2]} but the structure closes "
                          f"{s.m_shape[0]} x {s.m_shape[1]}")
-    points = _upper_points(G, s, mixed_points)
+    points = _upper_points(G, s, mixed_points, peak_only)
     upper = np.array([p.beta for p in points])
     lb, delta = float("nan"), None
     if lower:

@@ -393,7 +393,8 @@ class DKResult:
             return float("inf"), False, False
         grid = self.omega if omega is None else np.asarray(omega, dtype=float)
         s = self.plant.structure.as_complex()
-        check = mu_analysis(N, s, grid, lower=False, refine=True, name="verify")
+        check = mu_analysis(N, s, grid, lower=False, refine=True, name="verify",
+                             peak_only=True)
         return check.peak, bool(check.certified(N)), True
 
     def table(self) -> str:

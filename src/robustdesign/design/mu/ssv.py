@@ -35,7 +35,7 @@ import numpy as np
 
 from .structure import Block, BlockStructure
 
-__all__ = ["MuPoint", "mu_upper", "mu_upper_lmi", "certificate_holds", "mu_lower",
+__all__ = ["MuPoint", "mu_upper", "perron_upper", "mu_upper_lmi", "certificate_holds", "mu_lower",
            "structured_delta"]
 
 
@@ -87,6 +87,58 @@ def mu_upper(M, structure) -> MuPoint:
         raise ValueError("M has NaN or infinite entries")
     beta, d, g, _ = ab13md(Z, np.array(sizes), np.array(types))
     return MuPoint(float(beta), np.asarray(d, dtype=float), np.asarray(g, dtype=float))
+
+
+#: Added to every block norm (relative to the largest) before the Perron vectors are
+#: taken: keeps a reducible block-norm matrix's scales finite.  Any positive scales give
+#: a valid bound, so this shapes only how tight it is.
+PERRON_FLOOR = 1e-9
+
+
+def perron_upper(M, structure) -> MuPoint:
+    """A quick mu upper bound: ``sigma_max(D M D^-1)`` with Perron scales ``D``.
+
+    ``B`` is the matrix of the blocks' spectral norms of ``M`` (on AB13MD's
+    scalar partition); with ``x`` and ``y`` its right and left Perron vectors,
+    ``d_i = sqrt(y_i / x_i)`` makes ``D B D^-1`` have one Perron vector on both
+    sides, so ``||D B D^-1|| = rho(B)`` (Safonov, IEE Proc. D 129, 1982;
+    Skogestad & Postlethwaite 2005, section 8.8.3, "Perron-optimal scaling").
+    Any ``D > 0`` commuting with the structure gives ``mu(M) <= sigma_max(D M D^-1)``
+    (S&P eq. 8.87), computed here exactly; ``G = 0``, so the point's
+    certificate is checked by :func:`certificate_holds` like AB13MD's.  Not
+    below AB13MD's bound on the same structure (to AB13MD's tolerance),
+    usually within a few per cent of it, at a small fraction of the cost.
+
+    Examples
+    --------
+    Rank one, two complex scalars: Perron scaling is optimal here, ``sum |u_i v_i|``:
+
+    >>> u, v = np.array([1.0, 2.0]), np.array([3.0, -1.0])
+    >>> s = BlockStructure([Block.complex(), Block.complex()])
+    >>> round(perron_upper(np.outer(u, v), s).beta, 6)
+    5.0
+    """
+    s = _as_structure(structure)
+    Z = s.square(M)
+    if not np.all(np.isfinite(Z)):
+        raise ValueError("M has NaN or infinite entries")
+    sizes, _ = s.scalar_blocks()
+    edges = np.concatenate(([0], np.cumsum(sizes)))
+    k = len(sizes)
+    B = np.empty((k, k))
+    for i in range(k):
+        for j in range(k):
+            blk = Z[edges[i]:edges[i + 1], edges[j]:edges[j + 1]]
+            B[i, j] = np.linalg.norm(blk, 2)
+    B += PERRON_FLOOR * max(B.max(), 1e-300)
+    w, V = np.linalg.eig(B)
+    x = np.abs(V[:, int(np.argmax(w.real))].real)
+    w, V = np.linalg.eig(B.T)
+    y = np.abs(V[:, int(np.argmax(w.real))].real)
+    scale = np.sqrt(np.maximum(y, 1e-300) / np.maximum(x, 1e-300))
+    d = np.repeat(scale / scale.max(), sizes)
+    beta = float(np.linalg.norm((d[:, None] * Z) / d[None, :], 2))
+    return MuPoint(beta, d, np.zeros_like(d))
 
 
 def certificate_holds(M, structure, point: MuPoint, rtol: float = 1e-6) -> bool:

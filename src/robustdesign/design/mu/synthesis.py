@@ -169,7 +169,8 @@ class MuResult(DesignResult):
         with one_blas_thread():
             N = self.dk.plant.closed_loop(self.dk.K)
             level = mu_analysis(N, self.dk.plant.structure.as_complex(), self.dk.omega,
-                                lower=False, refine=True, name="robust performance level")
+                                lower=False, refine=True, name="robust performance level",
+                                peak_only=True)
         info = dict(self.info)
         info["robust performance mu (refined grid)"] = level.peak
         return replace(self, level=level, info=info)

@@ -76,7 +76,8 @@ def report_dir(data, tmp_path_factory) -> Path:
 def test_build_report_entry_point(tmp_path):
     """``build_report`` on an empty designs folder: the reference PID alone."""
     (tmp_path / "no-designs").mkdir()
-    small = BoxSettings(samples=8, runs=1, max_corners=0, certify=False, margins=False)
+    small = BoxSettings(samples=8, runs=1, max_corners=0, certify=False, margins=False,
+                        local_starts=1, local_iterations=1)
     index = build_report(tmp_path / "out", tmp_path / "no-designs", robust=small)
     results = json.loads((index.parent / "results.json").read_text())
     assert list(results["designs"]) == ["reference PID"]

@@ -25,9 +25,11 @@ from robustdesign.report import BoxSettings, box_robustness, collect, robustness
 from robustdesign.report import cache as box_cache
 
 SHIPPED = Path(__file__).resolve().parent.parent / "designs" / "controllers"
-SMALL = BoxSettings(samples=8, runs=1, max_corners=0, certify=False, margins=False)
+SMALL = BoxSettings(samples=8, runs=1, max_corners=0, certify=False, margins=False,
+                    local_starts=1, local_iterations=1)
 #: Every part of the analysis: corners, margins and the certificate.
-FULL = BoxSettings(samples=8, runs=1, max_corners=4, certify=True, margins=True)
+FULL = BoxSettings(samples=8, runs=1, max_corners=4, certify=True, margins=True,
+                   local_starts=1, local_iterations=1)
 
 
 @pytest.fixture(autouse=True)
@@ -168,7 +170,8 @@ def test_a_changed_definition_file_recomputes(unchanged, designs, definition):
 def test_a_changed_setting_recomputes(unchanged):
     data = unchanged
     box_robustness(data, SMALL, cache=box_cache.BoxCache())
-    other = BoxSettings(samples=9, runs=1, max_corners=0, certify=False, margins=False)
+    other = BoxSettings(samples=9, runs=1, max_corners=0, certify=False, margins=False,
+                        local_starts=1, local_iterations=1)
     res = box_robustness(data, other, cache=box_cache.BoxCache())
     assert not any(r.cached for r in res)
     for r in res:

@@ -21,7 +21,8 @@ from robustdesign.report.html import write_report
 from robustdesign.report.robustness import robustness_figure
 
 SHIPPED = Path(__file__).resolve().parent.parent / "designs" / "controllers"
-SMALL = BoxSettings(samples=64, runs=1, max_corners=0, certify=False, margins=False)
+SMALL = BoxSettings(samples=64, runs=1, max_corners=0, certify=False, margins=False,
+                    local_starts=1, local_iterations=1)
 
 
 @pytest.fixture(scope="module")
@@ -100,3 +101,25 @@ def test_an_unanalysable_design_is_a_row_not_a_crash(results, tmp_path):
     # the zero C2 leaves the rigid-body pole at z = 1: not stable, whichever way it is said
     assert all(not r.holds for r in zero)
     assert page.count("<tr>") >= len(res)
+
+
+@pytest.mark.parametrize("starts, iterations", [(1, 1), (2, 2), (0, 3)])
+def test_local_search_settings_set_the_number_of_nonlinear_runs(starts, iterations):
+    """``local_starts`` compass searches of ``local_iterations`` rounds of ``2 n`` points:
+    the run count is nominal + linear worst points + samples + that, counted by hand
+    on a one-parameter box (n = 1)."""
+    from robustdesign.analysis.uncertainty import UncertaintyBox
+    from robustdesign.evaluation.boxcheck import check_box
+
+    box = UncertaintyBox.from_ranges({"k1": 0.1}, name="M1")
+    s = BoxSettings(samples=2, runs=3, max_corners=0, certify=False, margins=False,
+                    local_starts=starts, local_iterations=iterations)
+    res = check_box(rd.reference_pid(), box, settings=s)
+    linear_worst = len(res.linear.worst)
+    assert res.nonlinear.runs == 1 + linear_worst + 3 + starts * iterations * 2
+
+
+@pytest.mark.parametrize("field", ["local_starts", "local_iterations"])
+def test_negative_local_search_settings_are_refused(field):
+    with pytest.raises(ValueError, match="local_starts and local_iterations must be >= 0"):
+        BoxSettings(**{field: -1})

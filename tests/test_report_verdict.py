@@ -21,7 +21,8 @@ from robustdesign.report.robustness import robustness_figures  # noqa: E402
 from robustdesign.report.verdict import RATIO_DEFINITION, verdict_section, verdict_text  # noqa: E402
 
 SHIPPED = Path(__file__).resolve().parent.parent / "designs" / "controllers"
-SMALL = BoxSettings(samples=16, runs=1, max_corners=0, certify=False, margins=False)
+SMALL = BoxSettings(samples=16, runs=1, max_corners=0, certify=False, margins=False,
+                    local_starts=1, local_iterations=1)
 
 
 @pytest.fixture(scope="module")

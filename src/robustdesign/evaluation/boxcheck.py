@@ -40,6 +40,9 @@ class BoxSettings:
     computes the guaranteed lower bound on the margin, ``margins`` the worst
     disk, gain and delay margins.  ``radius_limit`` and ``ratio_limit`` are
     the margins :attr:`BoxResult.within` asks for (1.0: the requirements).
+    ``local_starts`` and ``local_iterations``: the nonlinear search's compass
+    searches from its worst points (``starts`` and ``iterations`` of
+    :func:`~robustdesign.evaluation.worstcase.worst_case_performance`).
     """
 
     samples: int = 256
@@ -50,12 +53,17 @@ class BoxSettings:
     margins: bool = True
     radius_limit: float = 1.0
     ratio_limit: float = 1.0
+    local_starts: int = 2
+    local_iterations: int = 2
 
     def __post_init__(self):
         if not 0.0 < self.radius_limit <= 1.0:
             raise ValueError(f"radius_limit must lie in (0, 1], got {self.radius_limit!r}")
         if not 0.0 < self.ratio_limit <= 1.0:
             raise ValueError(f"ratio_limit must lie in (0, 1], got {self.ratio_limit!r}")
+        if self.local_starts < 0 or self.local_iterations < 0:
+            raise ValueError("local_starts and local_iterations must be >= 0, got "
+                             f"{self.local_starts!r} and {self.local_iterations!r}")
 
 
 @dataclass(frozen=True)
@@ -213,7 +221,8 @@ def check_box(ctrl, box, set: str | None = None, settings: BoxSettings = BoxSett
     lin, nl = search_box(ctrl, box, set, samples=settings.samples, runs=settings.runs,
                          seed=settings.seed, max_corners=settings.max_corners,
                          margins=settings.margins, certify=settings.certify,
-                         certificate=certificate)
+                         certificate=certificate, local_starts=settings.local_starts,
+                         local_iterations=settings.local_iterations)
     extra = _sampled_offenders(lin, box, settings, offenders) if offenders else ()
     return BoxResult(name or ctrl.name, box.name, lin, nl, settings=settings,
                      linear_offenders=extra)
@@ -242,7 +251,8 @@ def search_box(ctrl, box, set: str | None = None, *, samples: int = 1024, runs: 
                seed: int = 0, max_corners: int = 4096, margins: bool = True,
                certify: bool = True, nonlinear: bool = True, points=(), backend="serial",
                workers: int | None = None, progress=None, certify_steps: int = 1,
-               certificate=None, recompute: bool = True):
+               certificate=None, recompute: bool = True, local_starts: int = 2,
+               local_iterations: int = 2):
     """The linear search over ``box``, then the nonlinear one with the certification beside it.
 
     :func:`~robustdesign.analysis.robust.robust_stability` without the
@@ -279,6 +289,8 @@ def search_box(ctrl, box, set: str | None = None, *, samples: int = 1024, runs: 
         A stored certificate: checked instead of computing one.
     recompute : bool
         Compute one when the stored certificate is rejected (else no lower bound).
+    local_starts, local_iterations
+        ``starts`` and ``iterations`` of the nonlinear search's compass searches.
 
     Returns
     -------
@@ -307,6 +319,7 @@ def search_box(ctrl, box, set: str | None = None, *, samples: int = 1024, runs: 
         nl = worst_case_performance(ctrl, box, set=set, samples=runs, seed=seed,
                                     points=[w.point for w in lin.worst.values()] + list(points),
                                     backend=backend, workers=workers,
+                                    starts=local_starts, iterations=local_iterations,
                                     progress=lambda done, total: tick("nonlinear runs",
                                                                       done / max(total, 1)))
     if cert is not None and not cert.done():

@@ -109,9 +109,10 @@ def test_qft_box_round_adds_the_worst_point_it_finds(bench, rate):
     """A round searches the box for the shaped C2's worst radius; above the target
     ``exp(-rate h)`` that point joins the templates and the shaper runs again.
     The round's radius is re-computed here member by member at the point an
-    independent search of the round's controller finds (the design is
-    deterministic, so ``box_rounds=0`` gives that controller), and the
-    reshaped controller must be better there."""
+    independent search of the round's controller (``res.box_rounds``) finds,
+    and the reshaped controller must be better there.  Without a point added
+    the design is the round's controller, which is also what ``box_rounds=0``
+    designs (the design is deterministic)."""
     import dataclasses
 
     from robustdesign.analysis.family import PlantFamily
@@ -122,7 +123,11 @@ def test_qft_box_round_adds_the_worst_point_it_finds(bench, rate):
     fam = PlantFamily.from_benchmark(bench, sets=("nom",))
     spec = _quick_box_spec(rate)
     res = qft.design(fam, spec, bench=bench)
-    before = qft.design(fam, dataclasses.replace(spec, box_rounds=0), bench=bench).controller
+    assert len(res.box_rounds) == 1
+    before = res.box_rounds[0][0]
+    if rate == 0.0:
+        again = qft.design(fam, dataclasses.replace(spec, box_rounds=0), bench=bench)
+        assert again.controller.to_dict() == before.to_dict()
     box = UncertaintyBox.from_benchmark(bench, "M2")
     worst = robust_stability(before, box, samples=8, seed=0, margins=False,
                              certify=False).worst["radius"]

@@ -348,7 +348,7 @@ def design_qft(family: PlantFamily, spec: QFTDesign, *, partner=None, bench=None
         k += 1
         if k == len(stages) and len(rounds) < spec.box_rounds:
             worst = _box_search(res.controller, ubox, spec, bench.h)
-            rounds.append(worst)
+            rounds.append((res.controller, worst))
             if progress:
                 progress(f"qft {spec.target}: box round {len(rounds)}: worst radius "
                          f"{worst.value:.6f} at {worst.k1:.4g} Nm/rad")
@@ -361,9 +361,10 @@ def design_qft(family: PlantFamily, spec: QFTDesign, *, partner=None, bench=None
     info = dict(res.info)
     if rounds:
         info["box rounds"] = len(rounds)
-        info["box worst radius per round"] = tuple(round(float(w.value), 7) for w in rounds)
+        info["box worst radius per round"] = tuple(round(float(w.value), 7)
+                                                   for _, w in rounds)
         info["box points added"] = len(stages[-1][2])
-    return replace(res, info=info,
+    return replace(res, info=info, box_rounds=tuple(rounds),
                    designed_for=tuple(m.name for m in target_members(fam, spec.target)))
 
 

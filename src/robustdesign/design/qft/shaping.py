@@ -202,6 +202,9 @@ class QFTResult(DesignResult):
     radius : ndarray
         Closed-loop spectral radius of every watched loop (family, checks).
     radius_labels : tuple of str
+    box_rounds : tuple of (DiscreteController, WorstCase)
+        With a box: each adversarial round's searched controller and the worst
+        radius point the search found for it (:func:`.design.design_qft`).
 
     Examples
     --------
@@ -215,6 +218,7 @@ class QFTResult(DesignResult):
     initial: LoopShape | None = None
     radius: np.ndarray = field(default_factory=lambda: np.zeros(0))
     radius_labels: tuple = ()
+    box_rounds: tuple = ()
 
     @property
     def templates(self):

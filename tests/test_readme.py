@@ -3,10 +3,12 @@
 Every ```python block of README.md is written to a file and run by a fresh
 interpreter in an empty folder, the way a new user pastes it into a script:
 no ``if __name__ == "__main__":`` guard, figures with the Agg backend.  The
-two long examples run with smaller budgets, the only change made to any
-block (the test checks the replaced text was there): the tuner with
-``budget=3000`` -> 12, the robust tuner with every budget cut (it then ends
-in the ``DesignError`` the block catches, or in a result).
+long examples run with smaller budgets, the only change made to any block
+(the test checks the replaced text was there): the tuner with
+``budget=3000`` -> 12, the robust tuner with every budget cut and on one
+worker (it then ends in the ``DesignError`` the block catches, or in a
+result; the pool of two workers started from a plain script is the other
+blocks'), the box analysis of the robust block with 64 samples, not 256.
 """
 from __future__ import annotations
 
@@ -34,7 +36,11 @@ def _run(args, cwd, timeout=900):
 ROBUST_TUNE_CUTS = {"samples=1024, runs=16": "samples=16, runs=1, max_corners=0",
                     "rounds=6": "rounds=1",
                     "budget=2000": "budget=8", "round_budget=800": "round_budget=8",
-                    "polish=(2500, 0.07)": "polish=None"}
+                    "polish=(2500, 0.07)": "polish=None",
+                    'backend="local", workers=2)': 'backend="local", workers=1)'}
+#: The robust analysis block's samples -> the test's.
+ROBUST_CUTS = {"robust_stability(c2, box, samples=256, seed=0)":
+               "robust_stability(c2, box, samples=64, seed=0)"}
 
 
 def test_the_readme_has_its_examples():
@@ -52,10 +58,11 @@ def test_readme_python_block_runs_as_a_script(tmp_path, i):
     if "budget=3000" in code:
         assert code.count("budget=3000") == 1
         code = code.replace("budget=3000", "budget=12")
-    if "tune_robust(" in code:
-        for old, new in ROBUST_TUNE_CUTS.items():
-            assert code.count(old) == 1, old
-            code = code.replace(old, new)
+    cuts = ROBUST_TUNE_CUTS if "tune_robust(" in code else \
+        ROBUST_CUTS if "robust_stability(c2, box, samples=256" in code else {}
+    for old, new in cuts.items():
+        assert code.count(old) == 1, old
+        code = code.replace(old, new)
     script = tmp_path / f"example_{i}.py"
     script.write_text(code)
     proc = _run([sys.executable, str(script)], tmp_path)

@@ -38,11 +38,12 @@ def lead():
 
 def reference_margins(ctrl, plant, delay):
     """PM (deg), upper GM (dB), closed-loop radius: python-control's ZOH model, its
-    frequency response on 200000 points of the unit circle and its closed-loop poles."""
+    frequency response (as a transfer function: polynomials) on 200000 points of the
+    unit circle and its closed-loop poles."""
     G = control.c2d(plant, H, "zoh") * control.tf([1], [1] + [0] * delay, H)
     Cd = control.ss(ctrl.A, ctrl.B, ctrl.C, ctrl.D, H)
     w = np.logspace(-1, np.log10(np.pi / H), 200000)[:-1]
-    L = np.asarray((Cd * G)(np.exp(1j * w * H))).ravel()
+    L = np.asarray(control.tf(Cd * G)(np.exp(1j * w * H))).ravel()
     lm = np.log(np.abs(L))
     pm = min(abs(math.degrees(np.angle(-(L[i] + lm[i] / (lm[i] - lm[i + 1]) * (L[i + 1] - L[i])))))
              for i in np.flatnonzero(lm[:-1] * lm[1:] < 0))

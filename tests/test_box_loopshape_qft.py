@@ -111,10 +111,8 @@ def test_qft_box_round_adds_the_worst_point_it_finds(bench, rate):
     The round's radius is re-computed here member by member at the point an
     independent search of the round's controller (``res.box_rounds``) finds,
     and the reshaped controller must be better there.  Without a point added
-    the design is the round's controller, which is also what ``box_rounds=0``
-    designs (the design is deterministic)."""
-    import dataclasses
-
+    the design is the round's controller (the shaper is deterministic:
+    ``test_qft_shaping``)."""
     from robustdesign.analysis.family import PlantFamily
     from robustdesign.analysis.robust import robust_stability
     from robustdesign.design import registry
@@ -125,9 +123,6 @@ def test_qft_box_round_adds_the_worst_point_it_finds(bench, rate):
     res = qft.design(fam, spec, bench=bench)
     assert len(res.box_rounds) == 1
     before = res.box_rounds[0][0]
-    if rate == 0.0:
-        again = qft.design(fam, dataclasses.replace(spec, box_rounds=0), bench=bench)
-        assert again.controller.to_dict() == before.to_dict()
     box = UncertaintyBox.from_benchmark(bench, "M2")
     worst = robust_stability(before, box, samples=8, seed=0, margins=False,
                              certify=False).worst["radius"]

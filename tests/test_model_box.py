@@ -1,6 +1,7 @@
 """A box of the user's own plant: ``UncertaintyBox.from_model`` and
 ``robust_stability`` on it, against a dense grid of closed-loop poles computed by
-python-control (c2d, feedback, poles), on a two-mass servo with uncertain stiffness
+scipy and numpy on a loop built here (checked against python-control's c2d, feedback
+and poles at the grid's corners), on a two-mass servo with uncertain stiffness
 and damping, and against the hand value of an integrator under proportional control.
 """
 from __future__ import annotations
@@ -34,15 +35,43 @@ def lead(gain=1.0):
     return rd.DiscreteController(c.A, c.B, gain * c.C, gain * c.D, H, c.name)
 
 
-def grid_radius(ctrl, ks, cs):
-    """Closed-loop pole modulus on a grid by python-control: ZOH plant, one-sample delay."""
+def grid_radius_control(ctrl, k, c):
+    """Closed-loop pole modulus at one point by python-control: ZOH plant, one-sample delay."""
     K = control.ss(ctrl.A, ctrl.B, ctrl.C, ctrl.D, H)
     z1 = control.ss(control.tf([1], [1, 0], H))         # one sample (ss: the fast product)
-    out = np.empty((len(ks), len(cs)))
-    for i, k in enumerate(ks):
-        for j, c in enumerate(cs):
-            G = control.c2d(control.ss(*servo(k, c)), H, "zoh") * z1
-            out[i, j] = np.abs(control.poles(control.feedback(K * G, 1))).max()
+    G = control.c2d(control.ss(*servo(k, c)), H, "zoh") * z1
+    return float(np.abs(control.poles(control.feedback(K * G, 1))).max())
+
+
+def grid_radius(ctrl, ks, cs):
+    """Closed-loop pole modulus on a grid, by scipy's matrix exponential (the ZOH of the
+    augmented ``[[A, B], [0, 0]] h``) and numpy's eigenvalues of the loop built here:
+    plant, one-sample delay ``d+ = C x``, controller on ``-d``.  Checked against
+    python-control (:func:`grid_radius_control`) at the grid's corners."""
+    from scipy.linalg import expm
+
+    K, L = np.meshgrid(ks, cs, indexing="ij")
+    blocks = np.zeros(K.shape + (5, 5))
+    for idx in np.ndindex(K.shape):
+        A, B, _, _ = servo(K[idx], L[idx])
+        blocks[idx][:4, :4], blocks[idx][:4, 4:] = A, B
+    E = expm(blocks * H)
+    Ad, Bd = E[..., :4, :4], E[..., :4, 4:]
+    Cp = np.array(servo(1.0, 1.0)[2], dtype=float)
+    nk = ctrl.A.shape[0]
+    n = 4 + 1 + nk
+    M = np.zeros(K.shape + (n, n))
+    M[..., :4, :4] = Ad
+    M[..., :4, 4:5] = -Bd * ctrl.D[0, 0]
+    M[..., :4, 5:] = Bd @ ctrl.C
+    M[..., 4:5, :4] = Cp
+    M[..., 5:, 4:5] = -ctrl.B
+    M[..., 5:, 5:] = ctrl.A
+    out = np.abs(np.linalg.eigvals(M)).max(-1)
+    for i in (0, -1):
+        for j in (0, -1):
+            assert out[i, j] == pytest.approx(grid_radius_control(ctrl, ks[i], cs[j]),
+                                              abs=1e-9)
     return out
 
 

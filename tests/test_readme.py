@@ -33,7 +33,8 @@ def _run(args, cwd, timeout=900):
 
 
 #: The robust tuner's budgets in the README -> the test's.
-ROBUST_TUNE_CUTS = {"samples=1024, runs=16": "samples=16, runs=1, max_corners=0",
+ROBUST_TUNE_CUTS = {"samples=1024, runs=16": "samples=16, runs=1, max_corners=0, "
+                                             "local_starts=1, local_iterations=1",
                     "rounds=6": "rounds=1",
                     "budget=2000": "budget=8", "round_budget=800": "round_budget=8",
                     "polish=(2500, 0.07)": "polish=None",

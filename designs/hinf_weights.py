@@ -32,8 +32,20 @@ The search prints each improvement and writes the best point as JSON
 * C2: ``--start C2 --budget 700`` (122.98 -> 97.53; run with this
   objective from a scratch copy of the script, before it was written
   here), then ``--start <its JSON> --budget 400 --sigma 0.15``, which found
-  nothing better.  The
-design itself (``robustdesign design hinf``) then chooses the order and,
+  nothing better.
+
+What the search changed against the earlier weights: a smaller prescribed
+degree of stability (C1 0.95 rad/s, was 3.60; C2 1.26, was 3.40); a stronger
+low-frequency tool weight (``kp zero / pole``: C1 67, was 1.26; C2 150, was
+84); and the inputs of the tool torque and the spring channels scaled
+(``wv``, ``wk``: C1 0.048 and 0.096, C2 3.56 and 0.22). In the earlier C1
+those channels, which the controller can barely change (peaks of the shifted
+loop near ``s = -sigma`` and at the motor's antiresonance), set gamma while
+the tool-position channel stayed far below it, so the weights on the
+performance did not shape the loop: its gain between 10 and 70 rad/s was
+about 50 Nm/rad, a quarter of the other designs'; now about 200.
+
+The design itself (``robustdesign design hinf``) then chooses the order and,
 for C2, runs the adversarial box loop of ``design.hinf._design_for_box``.
 Deterministic: fixed seed, no clock in the objective.
 """
@@ -55,7 +67,7 @@ from robustdesign.design.reduction import evaluate_target
 from robustdesign.evaluation import Evaluator
 from _search import arguments, cma_search  # designs/_search.py, beside this script
 
-#: The starting points: C2's are the registered defaults before issue 12's
+#: The starting points: C2's are the registered defaults before the box requirement's
 #: search; C1's the end of a first CMA-ES run from the earlier C1 defaults
 #: (13 coordinates, without ``wv`` and ``wk``, numpy reducer: V_nom 70.33 -> 68.67).
 START = {

@@ -14,7 +14,7 @@ full-order controller's.  The shaping numbers are the registered method's
 default specs (``robustdesign.design.loopshape._defaults``: a Nelder-Mead
 search of V over (kp, wi, wd, wl/wd, sigma) on the evaluator; C2 on the
 stiff, light corner model M1:2, the design member from which every model of
-the family stays stable).  C2 is designed for the M2 box (issue 12): its
+the family stays stable).  C2 is designed for the M2 box: its
 weights come from the search continued with a penalty on the box's worst
 radius, and its order is the lowest that also keeps the closed-loop spectral
 radius over the whole M2 box (corners, Sobol' samples, local search) at most
@@ -22,6 +22,12 @@ radius over the whole M2 box (corners, Sobol' samples, local search) at most
 
 Writes ``designs/controllers/loopshape_{C1,C2}.json`` and prints each
 design's spec, table, verification, worst-case margins and the evaluation.
+
+Record of C2's box penalty: the point of the search without it (kp = 279.2,
+wi = 2.795, wd = 75.86, wl/wd = 6.17, sigma = 2.678) is unstable at the M2
+box's heavy corner (radius 1.00028); with the penalty on the corners' largest
+radius above 0.9994 the search moved to more lead lower down (wd 76 -> 58)
+and a little less integral action.
 """
 from __future__ import annotations
 

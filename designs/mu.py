@@ -23,7 +23,9 @@ searches of ``designs/mu_weights.py`` on the benchmark's cost):
   three times: the twelve factors, k1 over the gear curve times M2's
   range) and the x2.5 loop-gain block; the iteration starts from the
   scales of a full-order H-infinity loop (``weights.c2_start``): one
-  D-step, one K-step; order 8.  The search moved the weights only (from
+  D-step, one K-step; order 8 (a second iteration does not lower this
+  spec's complex-mu bound, 400.2 -> 403.2 on the design grid, so the
+  iteration keeps the first loop).  The search moved the weights only (from
   the hinf method's C2 numbers); its constraint was the weakly damped
   faces of the M1 and M2 boxes (radius <= 0.9996).
 

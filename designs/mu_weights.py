@@ -8,8 +8,7 @@ Run from the repository root (C1 ~1 s, C2 ~7 s an evaluation)::
 
 (the shipped C2's first run: the whole M2 box and the x2.5 gain block kept,
 the weights searched from the hinf method's C2 numbers; ``--fix`` keeps
-any coordinates at the start's values; the record of every run is at
-:data:`robustdesign.design.mu.weights.C2_PARAMS`).
+any coordinates at the start's values; the record of every run is below).
 
 The coordinates are the numbers of :data:`robustdesign.design.mu.weights.MU_PARAMETERS`
 (C1 keeps ``alpha`` = 1 and ``gamma_excess`` = 0.02, the K-step's default,
@@ -35,6 +34,52 @@ on the evaluator:
 The search prints each improvement and writes the best point as JSON
 (``--out``); :mod:`robustdesign.design.mu.weights` holds the result.
 Deterministic: fixed seed, no clock in the objective.
+
+The record.  Both sets were found by CMA-ES on the benchmark's cost
+(every candidate a whole
+D-K design, reduced, on the evaluator; C2 with the weakly damped faces of
+the M1 and M2 boxes as a constraint):
+
+* C1, judged on Mnom alone: the search shrinks the k1 block to a few per
+  cent of the gear curve and the gain block to x1.1 (the x2.5 and 2 ms
+  checks are the evaluator's, not the design's): for C1, mu-synthesis
+  degenerates to nearly nominal performance at the design slope, the
+  blocks acting as a regularizer, and the lag ``Wp`` (low-frequency gain
+  ``kp zero / pole`` ~ 5000) is what makes the loop stiff.  V_nom 64.15 ->
+  52.85 (the earlier Nelder-Mead search of six of these numbers had
+  stalled at 64.15; with the unshrunk blocks at 67.8).
+* C2: the whole M2 box (its twelve factors over their ranges, k1 over the
+  gear curve times M2's range) and the x2.5 gain block, as in the
+  benchmark; the real blocks are treated as complex in the iteration.  The
+  search keeps the box and the gain block and moves the weights only,
+  from the hinf method's C2 numbers (``design.mu.weights.C2_PARAMS``): V1 + 0.3 V2
+  108.07 -> 99.98, with ``alpha`` 1.93 (the performance block counts
+  more than the box: the robust performance level is far above 1 and
+  promises no robust performance) and a lag ``Wp`` of low-frequency gain
+  ``kp zero / pole`` = 181 (before ``alpha``).  The box still shapes the
+  loop: the same weights on a box shrunk to 5 % (and a x1.1 gain block)
+  give 97.1, but a worst radius of 0.99981 on the weakly damped faces
+  against the full box's 0.99956.  The search
+  before this one, from the first mu spec with the box fractions and the
+  gain block searched too, had stalled at 112.18: the start's weights, not
+  the box, held it back.  What the whole box does is checked, not promised
+  by the design: the worst-case search (``robustdesign robust``) and the
+  mixed-mu bound of ``four_mass.box_stability`` (0.86 over M2 on its
+  default grid, ``designs/mu.py``).
+
+C1's runs (``designs/mu_weights.py C1``): 400 evaluations
+from the earlier spec, V_nom 64.15 -> 54.18, then 300 more at step 0.15 ->
+52.85; rounded to four digits, V_nom 52.852.
+
+C2's runs (``designs/mu_weights.py C2 --start C2-box
+--fix k1_fraction,box_fraction,gain``: the whole M2 box and the x2.5 gain block
+kept, the weights searched from the hinf method's C2 numbers, where V1 + 0.3 V2
+is 108.07; 250 evaluations at step 0.15 -> 103.09; ``--start`` that point 200
+at step 0.08 -> 101.12 (seed 2 at step 0.2 found nothing better); from there
+200 at step 0.05, seed 3 -> 99.98).  The search before, from the first mu spec
+with the box fractions and the gain block searched too, had stalled at 112.18
+(k1's range x0.77, the others x1.09, gains 0.52 ... 14).  Full precision: four
+digits moved the earlier C2's V1 by 2.
 """
 from __future__ import annotations
 

@@ -14,11 +14,31 @@ coarse to fine.  C1 starts from a PID with the arm's first mode
 phase-stabilized (a right half-plane controller pole pair); C2 starts from a
 filtered PID and is designed for the M2 box (templates of box points in its
 robust stability bound, their closed loops watched by the shaper, and
-adversarial rounds that search the box and add its worst point: issue 12).
+adversarial rounds that search the box and add its worst point).
 
 Writes ``designs/controllers/qft_{C1,C2}.json`` and the figures
 ``designs/figures/qft_{C1,C2}_{templates,nichols}.{png,svg}``, prints each
 design's table, verification, worst-case margins and the evaluation summary.
+
+Record of the shipped specs (``design.qft.design._defaults``):
+The shipped specs (redesigned for the box requirement: V 142.9 -> 134.6). C1
+(judged on Mnom alone) starts from :func:`arm_mode_loop`; its bounds are chosen
+for the benchmark's disturbances: ``|z/w|`` capped at 0.25 mm/Nm (was 0.8: the
+10 Nm motor steps e1-e4 are a third of V_nom, and the old cap let ``|z/w|``
+peak at 0.76 mm/Nm at the antiresonance, 15 rad/s), ``|z/v|`` capped at 8 mm/Nm
+(was 4: the tool steps e5, e7 are set by the arm's static compliance, and the
+tighter cap only kept the loop gain low at 17 rad/s), the noise bound 1200
+Nm/rad above 500 rad/s (was 4000, inactive: the shaper's local search stops at
+the bound, not at the noise optimum), the gain/delay checks at ``|T| <= 20``
+(their loops' stability is watched by the shaper anyway), decay rate 1 /s (the
+antiresonance modes of the arm decay at about 1 /s at any loop gain). C2 starts
+from :func:`initial_loop` (the right half-plane pair of C1 does not carry over
+the M2 box: from C1's loop the box search finds radii above 0.9998), caps
+``|z/w|`` at 1 mm/Nm, noise 2000 Nm/rad, and is designed for the M2 box:
+templates of its least damped faces and 16 Sobol' points in the robust
+stability bound, their loops held to decay 0.6 /s (radius 0.9997), and up to
+two adversarial rounds (the first search finds 0.99946, inside that radius: no
+point is added).
 """
 from __future__ import annotations
 

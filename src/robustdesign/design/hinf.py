@@ -895,27 +895,14 @@ BOX_PARAMS = {
 def _box_defaults() -> dict:
     """The shipped designs' specs (the registered defaults).
 
-    The weights are the fourteen numbers of :func:`weights_from`, found by
-    CMA-ES on the benchmark cost (``designs/hinf_weights.py``, which
-    records the objective, the starts and the runs): C1's on ``V_nom``
-    (C1 is judged on Mnom only), C2's on ``V1 + 0.3 V2`` with the M2 box as
-    a constraint (the worst closed-loop spectral radius over the box's
-    weakly damped face at most 0.9996).  What the search changed against
-    the earlier weights: a smaller prescribed degree of stability (C1 0.95
-    rad/s, was 3.60; C2 1.26, was 3.40); a stronger low-frequency tool
-    weight (``kp zero / pole``: C1 67, was 1.26; C2 150, was 84); and the
-    inputs of the tool torque and the spring channels scaled (``wv``, ``wk``:
-    C1 0.048 and 0.096, C2 3.56 and 0.22).  In the earlier C1 those
-    channels, which the controller can barely change (peaks of the shifted
-    loop near ``s = -sigma`` and at the motor's antiresonance), set gamma
-    while the tool-position channel stayed far below it, so the weights on
-    the performance did not shape the loop: its gain between 10 and 70
-    rad/s was about 50 Nm/rad, a quarter of the other designs'; now about 200.
-
-    C2 is designed for the M2 box (``box="M2"``, :func:`_design_for_box`:
-    every corner, 256 Sobol' points and the adversarial search at radius
-    <= ``BOX_RADIUS``, 0.9997).  Both keep their reduced order's cost within 0.5 of the
-    full order's (``cost_slack``).
+    The weights are the fourteen numbers of :func:`weights_from`
+    (:data:`BOX_PARAMS`): C1's designed on the nominal member at the middle
+    slope, C2's on the nominal member at 79.17 Nm/rad for the M2 box
+    (``box="M2"``, :func:`_design_for_box`: every corner, 256 Sobol' points
+    and the adversarial search at radius <= ``BOX_RADIUS``).  Both keep
+    their reduced order's cost within 0.5 of the full order's
+    (``cost_slack``).  How the numbers were found, and what they changed
+    against the earlier weights: ``designs/hinf_weights.py``.
     """
     C1, C2 = BOX_PARAMS["C1"], BOX_PARAMS["C2"]
     return {

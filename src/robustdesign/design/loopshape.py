@@ -534,11 +534,9 @@ def _defaults() -> dict:
     wl = 200, sigma = 3 (C2: from C1's numbers, on the stiff, light corner model
     M1:2, the design member from which every model of the family stays stable).
     C2's search was then continued with a penalty on the largest closed-loop
-    spectral radius over the M2 box's corners above 0.9994 (the box requirement; the
-    earlier point, kp = 279.2, wi = 2.795, wd = 75.86, wl/wd = 6.17,
-    sigma = 2.678, is unstable at the heavy corner, radius 1.00028): more
-    lead lower down (wd 76 -> 58), a little less integral action.  C2 is
-    designed for the M2 box (which contains M1), its order chosen on it.
+    spectral radius over the M2 box's corners above 0.9994 (the record:
+    ``designs/loopshape.py``).  C2 is designed for the M2 box (which
+    contains M1), its order chosen on it.
     """
     from .weights import shaping
 

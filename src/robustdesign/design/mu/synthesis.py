@@ -405,8 +405,6 @@ def _defaults() -> dict:
       M2's range), the whole box (the searched fractions are 1), and the
       x2.5 loop gain; one D-K iteration: the D-step fits constant scales to
       :func:`.weights.c2_start`'s loop, the K-step designs on them; order 8.
-      (A second iteration does not lower this spec's complex-mu bound, 400.2
-      -> 403.2 on the design grid, so the iteration keeps the first loop.)
     """
     from ...benchmark.definition import load_benchmark
     from .weights import C1_PARAMS, C2_PARAMS

@@ -16,37 +16,8 @@ widen (> 1) the box's ranges about their centres (:func:`searched_factors`),
 held here (:data:`C1_PARAMS`, :data:`C2_PARAMS`), not read from the hinf
 method's defaults, so that a redesign of hinf leaves the mu pair unchanged.
 
-Both sets were found by CMA-ES on the benchmark's cost
-(``designs/mu_weights.py``, its module docstring; every candidate a whole
-D-K design, reduced, on the evaluator; C2 with the weakly damped faces of
-the M1 and M2 boxes as a constraint):
-
-* C1, judged on Mnom alone: the search shrinks the k1 block to a few per
-  cent of the gear curve and the gain block to x1.1 (the x2.5 and 2 ms
-  checks are the evaluator's, not the design's): for C1, mu-synthesis
-  degenerates to nearly nominal performance at the design slope, the
-  blocks acting as a regularizer, and the lag ``Wp`` (low-frequency gain
-  ``kp zero / pole`` ~ 5000) is what makes the loop stiff.  V_nom 64.15 ->
-  52.85 (the earlier Nelder-Mead search of six of these numbers had
-  stalled at 64.15; with the unshrunk blocks at 67.8).
-* C2: the whole M2 box (its twelve factors over their ranges, k1 over the
-  gear curve times M2's range) and the x2.5 gain block, as in the
-  benchmark; the real blocks are treated as complex in the iteration.  The
-  search keeps the box and the gain block and moves the weights only,
-  from the hinf method's C2 numbers (see :data:`C2_PARAMS`): V1 + 0.3 V2
-  108.07 -> 99.98, with ``alpha`` 1.93 (the performance block counts
-  more than the box: the robust performance level is far above 1 and
-  promises no robust performance) and a lag ``Wp`` of low-frequency gain
-  ``kp zero / pole`` = 181 (before ``alpha``).  The box still shapes the
-  loop: the same weights on a box shrunk to 5 % (and a x1.1 gain block)
-  give 97.1, but a worst radius of 0.99981 on the weakly damped faces
-  against the full box's 0.99956.  The search
-  before this one, from the first mu spec with the box fractions and the
-  gain block searched too, had stalled at 112.18: the start's weights, not
-  the box, held it back.  What the whole box does is checked, not promised
-  by the design: the worst-case search (``robustdesign robust``) and the
-  mixed-mu bound of ``four_mass.box_stability`` (0.86 over M2 on its
-  default grid, ``designs/mu.py``).
+Both sets were found by CMA-ES on the benchmark's cost; the search, its runs
+and what each changed: ``designs/mu_weights.py``.
 """
 from __future__ import annotations
 
@@ -156,24 +127,15 @@ MU_PARAMETERS = ("kp", "zero", "pole", "wu_dc", "wu_wc", "wu_hf", "shift", "wn",
                  "gamma_excess")
 
 
-#: C1's searched numbers (``designs/mu_weights.py C1``: 400 evaluations from
-#: the earlier spec, V_nom 64.15 -> 54.18, then 300 more at step 0.15 ->
-#: 52.85; rounded to four digits, V_nom 52.852).
+#: C1's searched numbers (``designs/mu_weights.py C1``, its record there).
 C1_PARAMS = {
     "kp": 25.45, "zero": 191.3, "pole": 0.9255, "wu_dc": 0.1646, "wu_wc": 47.49,
     "wu_hf": 1.807, "shift": 0.8969, "wn": 0.000167, "wt_dc": 0.0651, "wt_wc": 19960.0,
     "wt_hf": 8.021, "wv": 0.07229, "alpha": 1.0, "k1_fraction": 0.04032, "box_fraction": 1.0,
     "gain": 1.1, "gamma_excess": 0.02}
 
-#: C2's searched numbers (``designs/mu_weights.py C2 --start C2-box --fix
-#: k1_fraction,box_fraction,gain``: the whole M2 box and the x2.5 gain block kept,
-#: the weights searched from the hinf method's C2 numbers, where V1 + 0.3 V2 is
-#: 108.07; 250 evaluations at step 0.15 -> 103.09; ``--start`` that point 200 at step
-#: 0.08 -> 101.12 (seed 2 at step 0.2 found nothing better); from there 200 at step
-#: 0.05, seed 3 -> 99.98).  The search before, from the first mu spec with the box
-#: fractions and the gain block searched too, had stalled at 112.18 (k1's range
-#: x0.77, the others x1.09, gains 0.52 ... 14).  Full precision: four digits moved
-#: the earlier C2's V1 by 2.
+#: C2's searched numbers, to full precision (``designs/mu_weights.py C2``, its record
+#: there).
 C2_PARAMS = {
     "kp": 2.459732126594114, "zero": 92.00479737134674, "pole": 1.2486680163991941,
     "wu_dc": 0.3112467950486727, "wu_wc": 8.245434242362334, "wu_hf": 2.8493708985391355,

@@ -388,26 +388,18 @@ def _box_search(ctrl, box: UncertaintyBox, spec: QFTDesign, h: float):
 
 
 def _defaults() -> dict:
-    """The shipped specs (redesigned for the box requirement: V 142.9 -> 134.6).
+    """The shipped specs.
 
-    C1 (judged on Mnom alone) starts from :func:`arm_mode_loop`; its bounds
-    are chosen for the benchmark's disturbances: ``|z/w|`` capped at 0.25
-    mm/Nm (was 0.8: the 10 Nm motor steps e1-e4 are a third of V_nom, and the
-    old cap let ``|z/w|`` peak at 0.76 mm/Nm at the antiresonance, 15 rad/s),
-    ``|z/v|`` capped at 8 mm/Nm (was 4: the tool steps e5, e7 are set by the
-    arm's static compliance, and the tighter cap only kept the loop gain low
-    at 17 rad/s), the noise bound 1200 Nm/rad above 500 rad/s (was 4000,
-    inactive: the shaper's local search stops at the bound, not at the
-    noise optimum), the gain/delay checks at ``|T| <= 20`` (their loops'
-    stability is watched by the shaper anyway), decay rate 1 /s (the
-    antiresonance modes of the arm decay at about 1 /s at any loop gain).
-    C2 starts from :func:`initial_loop` (the right half-plane pair of C1
-    does not carry over the M2 box: from C1's loop the box search finds
-    radii above 0.9998), caps ``|z/w|`` at 1 mm/Nm, noise 2000 Nm/rad, and is
-    designed for the M2 box: templates of its least damped faces and 16
-    Sobol' points in the robust stability bound, their loops held to decay
-    0.6 /s (radius 0.9997), and up to two adversarial rounds (the first
-    search finds 0.99946, inside that radius: no point is added)."""
+    C1 (judged on Mnom alone) starts from :func:`arm_mode_loop`: ``|z/w|``
+    capped at 0.25 mm/Nm, ``|z/v|`` at 8 mm/Nm, the noise bound 1200 Nm/rad
+    above 500 rad/s, the gain/delay checks at ``|T| <= 20``, decay rate 1 /s.
+    C2 starts from :func:`initial_loop`, caps ``|z/w|`` at 1 mm/Nm, noise
+    2000 Nm/rad, and is designed for the M2 box: templates of its least
+    damped faces and 16 Sobol' points in the robust stability bound, their
+    loops held to decay 0.6 /s (radius 0.9997), and up to two adversarial
+    rounds.  Why these numbers (what each changed against the earlier
+    spec): the record in ``designs/qft.py``.
+    """
     return {"C1": QFTDesign("C1", mu=2.4, cap_w=0.25e-3, cap_v=8e-3, noise=1200.0,
                             check_mu=20.0, decay_rate=1.0, start="arm"),
             "C2": QFTDesign("C2", mu=3.0, stiff=2.5, stiff_v=1.2, cap_w=1.0e-3, cap_v=8e-3,

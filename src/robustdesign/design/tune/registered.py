@@ -1,0 +1,156 @@
+"""The registered method ``tuned``: CMA-ES stages from the reference PID.
+
+Part of :mod:`robustdesign.design.tune` (the problem and the penalty: its docstring).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from typing import Any
+
+from ...benchmark import load_benchmark
+from ...parallel import get_backend
+from ..method import Method, target_members
+from ..reproduce import Reproducibility
+from ..structures import PID, Biquad, Structure, pid_structure
+from .rounds import tune_robust
+from .search import TuneResult, tune
+
+
+@dataclass(frozen=True)
+class TunedDesign:
+    """Spec of the registered method ``tuned``: CMA-ES stages from the reference PID.
+
+    C1: (1) the four PID gains from the reference PID on V_nom (``pid_budget``
+    evaluations, step ``pid_sigma``), (2) that PID followed by biquads that start
+    as the identity at ``start_freqs`` (Hz; near the arm's first two resonances
+    of the soft and the stiff gear segment) with damping ``start_zeta``, on
+    V_nom.  C2: (3) the same structure started at the C1 partner's values, on
+    beta_1 V_1 + beta_2 V_2.  ``budget`` and ``sigma`` are those of the last
+    stage; ``seed`` makes a run reproducible on any number of workers.
+    ``divergence`` is the objective's penalty of diverged runs (the shipped C1
+    was tuned with ``"order"``).  ``integrator`` is the candidates' plant
+    integrator: the shipped C1 was
+    tuned on the RK4 reference, so that is the default that reproduces it
+    (the exact maps are about 3x faster, but CMA-ES then takes another path).
+
+    ``box`` makes stage 3 robust (:func:`tune_robust`): up to ``rounds``
+    tunings, each adding the box points its check finds breaking the margins
+    of ``box`` (a :class:`~robustdesign.evaluation.boxcheck.BoxSettings`) as
+    scenarios, ``add`` per box and round (the first round starts with what the
+    check finds at C1, the later ones with ``round_budget`` evaluations each,
+    then ``polish = (budget, sigma)`` from the first that holds);
+    None tunes on the listed models only.  ``extra_freqs`` (Hz) appends
+    biquads to C2 that start as the identity, more freedom for the box.
+    """
+
+    target: str
+    budget: int
+    sigma: float
+    pid_budget: int = 400
+    pid_sigma: float = 0.2
+    start_freqs: tuple[float, ...] = (9.0, 15.0)
+    start_zeta: float = 0.3
+    seed: int = 2005
+    backend: str = "local"
+    workers: int = 2
+    popsize: int | None = None
+    report_every: int = 10
+    integrator: str = "rk4"
+    box: Any = None
+    rounds: int = 5
+    add: int = 4
+    round_budget: int | None = None
+    polish: tuple | None = None
+    divergence: str = "graded"
+    extra_freqs: tuple[float, ...] = ()
+
+
+def _every(n: int, progress):
+    if progress is None:
+        return None
+
+    def callback(g):
+        if g.generation % n == 0:
+            progress(f"gen {g.generation:4d}  evals {g.evaluations:6d}  best f "
+                     f"{g.best_f:10.2f}  best V "
+                     + (f"{g.best_cost:8.3f}" if g.best_cost is not None else "       -")
+                     + f"  sigma {g.sigma:.3g}")
+    return callback
+
+
+def design_tuned(family, spec: TunedDesign, *, partner=None, bench=None,
+                 progress=None) -> TuneResult:
+    """Direct tuning of ``spec.target`` (stages in :class:`TunedDesign`).
+
+    The registered entry point (:mod:`robustdesign.design.method`); C2 needs
+    the tuned C1 as ``partner``.  ``family`` names the members the loops are
+    promised stable on (the objective screens every gear slope itself).
+    """
+    bench = bench if bench is not None else load_benchmark()
+    say = progress or (lambda text: None)
+    with get_backend(spec.backend, spec.workers) as pool:
+        common = dict(bench=bench, backend=pool, seed=spec.seed, popsize=spec.popsize,
+                      integrator=spec.integrator, divergence=spec.divergence)
+        if spec.target == "C1":
+            ref = bench.reference_controller
+            say(f"stage 1: PID gains from the reference PID, {spec.pid_budget} evaluations")
+            pid = tune(pid_structure(ref.Kp, ref.Ki, ref.Kd, ref.Tf, h=bench.h), "C1",
+                       budget=spec.pid_budget, sigma0=spec.pid_sigma,
+                       callback=_every(spec.report_every, progress), **common)
+            say(str(pid))
+            say(f"stage 2: C1 = PID + {len(spec.start_freqs)} biquads, {spec.budget} "
+                f"evaluations")
+            start = Structure((PID(*pid.structure.values(pid.x)[0]),)
+                              + tuple(Biquad(f, spec.start_zeta, f, spec.start_zeta)
+                                      for f in spec.start_freqs), bench.h, "PID + biquads")
+            res = tune(start, "C1", budget=spec.budget, sigma0=spec.sigma,
+                       callback=_every(2 * spec.report_every, progress), **common)
+        else:
+            if not isinstance(partner, TuneResult):
+                raise ValueError("tuned C2 starts from the tuned C1: pass it as partner")
+            say(f"stage 3: C2 from C1 on M1 and M2, {spec.budget} evaluations")
+            values = partner.structure.values(partner.x)
+            start = Structure((PID(*values[0]),) + tuple(Biquad(*v) for v in values[1:])
+                              + tuple(Biquad(f, spec.start_zeta, f, spec.start_zeta)
+                                      for f in spec.extra_freqs), bench.h, "PID + biquads")
+            options = dict(budget=spec.budget, sigma0=spec.sigma, partner=partner.controller,
+                           callback=_every(spec.report_every // 2 or 1, progress), **common)
+            if spec.box is None:
+                res = tune(start, "C2", **options)
+            else:
+                say(f"robust over the boxes: up to {spec.rounds} rounds, +{spec.add} "
+                    "scenarios per box and round")
+                seed = options.pop("seed")
+                res = tune_robust(start, options.pop("bench"), rounds=spec.rounds,
+                                  settings=spec.box, add=spec.add, seed=seed, prime=True,
+                                  round_budget=spec.round_budget, polish=spec.polish,
+                                  progress=say, **options)
+    say(str(res))
+    members = tuple(m.name for m in target_members(family, spec.target))
+    return replace(res, method="tuned",
+                   controller=res.controller.with_name(f"tuned {spec.target}"),
+                   designed_for=members)
+
+
+def _defaults() -> dict:
+    from ...evaluation.boxcheck import BoxSettings
+
+    # C2 must hold on the M1 and M2 boxes (the box requirement), with margins: no closed-loop
+    # pole modulus above 0.9998 (a decay of 0.4 1/s at h = 0.5 ms), no settling time
+    # or TNOISE above 95 % of its limit, as far as 1024 Sobol' points + the corners
+    # (linear) and 16 + the linear worst points (nonlinear) can tell
+    box = BoxSettings(samples=1024, runs=16, certify=False, margins=False,
+                      radius_limit=0.9998, ratio_limit=0.95)
+    return {"C1": TunedDesign("C1", budget=3000, sigma=0.15, divergence="order"),
+            "C2": TunedDesign("C2", budget=2000, sigma=0.2, integrator="exact", box=box,
+                              rounds=6, round_budget=800, polish=(2500, 0.07))}
+
+
+METHOD = Method("tuned", "direct tuning of a PID + biquads on the benchmark cost (CMA-ES)",
+                TunedDesign, design_tuned, _defaults,
+                lambda: TunedDesign("C1", budget=12, sigma=0.15, pid_budget=12, popsize=6,
+                                    backend="serial", workers=1),
+                Reproducibility(freqresp_rtol=None, cost_rtol=1e-2, chaotic=(
+                    "CMA-ES ranks candidates by V; a last digit that reorders two of them "
+                    "sends the search on another path")))

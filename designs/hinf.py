@@ -18,7 +18,7 @@ closed-loop spectral radius at or below 0.9997 on the box's corners and 256
 Sobol' points, and a worst-case search of the box
 (``analysis.robust.robust_stability``) adds any worse point it finds to
 those scenarios before the order is chosen again
-(``robustdesign.design.hinf._design_for_box``).  The weights are the
+(``robustdesign.design.hinf.method._design_for_box``).  The weights are the
 registered method's default specs (``registry.get("hinf").defaults()``),
 found by CMA-ES on the benchmark cost, C2's with the M2 box's weakly damped
 face as a constraint: ``designs/hinf_weights.py`` (a heavy job, not run

@@ -25,7 +25,7 @@ Each candidate is designed at full order on the method's design member
 
 The search prints each improvement and writes the best point as JSON
 (``--out``); its numbers, to five digits, are what
-``design.hinf._box_defaults`` holds.  The runs behind them (AB09MD reducer):
+``design.hinf.method._box_defaults`` holds.  The runs behind them (AB09MD reducer):
 
 * C1: ``--start C1 --budget 400`` (cost 68.67 -> 62.09), then
   ``--start <its JSON> --budget 300 --sigma 0.15`` (-> 58.71);
@@ -46,7 +46,7 @@ performance did not shape the loop: its gain between 10 and 70 rad/s was
 about 50 Nm/rad, a quarter of the other designs'; now about 200.
 
 The design itself (``robustdesign design hinf``) then chooses the order and,
-for C2, runs the adversarial box loop of ``design.hinf._design_for_box``.
+for C2, runs the adversarial box loop of ``design.hinf.method._design_for_box``.
 Deterministic: fixed seed, no clock in the objective.
 """
 from __future__ import annotations

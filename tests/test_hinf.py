@@ -117,7 +117,7 @@ def test_sampled_loop_is_the_w_plane_loop(design, member):
     t_dz = 1e3 * gz / (1 + C * gy)                         # mm per Nm, d enters with u
     warped = 2 / h * np.tan(omega * h / 2)
     cl = closed_loop(design.plant, design.K0)
-    from robustdesign.design.hinf import _spring_radii
+    from robustdesign.design.hinf.mixsyn import _spring_radii
 
     n_k = sum(1 for r in _spring_radii(member, design.spec) if r)
     i_d = i_z = n_k          # inputs (k.., d, v, n), outputs (e_k.., e_z, e_u)
@@ -171,7 +171,7 @@ def test_spring_channel_is_the_lft_of_a_stiffness_change(member, channel, dk):
 
     from robustdesign import load_benchmark
     from robustdesign.analysis.family import FamilyMember
-    from robustdesign.design.hinf import _plant, _spring_radii
+    from robustdesign.design.hinf.mixsyn import _plant, _spring_radii
 
     s = spec(stiffness_radius=dk if channel == 0 else 0.0,
              arm_stiffness=dk if channel else 0.0)

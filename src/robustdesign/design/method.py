@@ -1,6 +1,6 @@
 """What the registry knows of a design method: :class:`Method`.
 
-A method module (``design/hinf.py``, ``design/qft/design.py``, ...) ends with
+A method module (``design/hinf/method.py``, ``design/qft/design.py``, ...) ends with
 one ``METHOD = Method(...)``; :mod:`robustdesign.design.registry` lists the
 modules.  The entry point's signature is the contract::
 

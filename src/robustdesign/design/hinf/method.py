@@ -1,0 +1,338 @@
+"""The registered method ``hinf``: its spec, the box rounds, the shipped designs' weights.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ...controller import DiscreteController
+from ..method import BOX_RADIUS, Method, promised_members, target_members
+from ..reproduce import Reproducibility
+from ..result import Check
+from ..weights import WeightError
+from .mixsyn import HinfResult, MixedSensitivitySpec, hinf_mixsyn
+from .synthesis import HinfError
+
+__all__ = ["BoxRound", "HinfDesign", "design_hinf", "WEIGHT_PARAMETERS", "weights_from",
+           "BOX_PARAMS", "METHOD"]
+
+
+@dataclass(frozen=True)
+class BoxRound:
+    """One round of a design for an uncertainty box (:func:`design_hinf`).
+
+    Attributes
+    ----------
+    order : int
+        Order of the controller the round chose.
+    radius : float
+        The largest closed-loop spectral radius the box search
+        (:func:`robustdesign.analysis.robust.robust_stability`) found for it.
+    k1 : float
+        Gear slope (Nm/rad) of that worst loop.
+    factors : dict
+        The worst point's factors.
+    box : str
+        The box's name (``[uncertainty]`` of the definition).
+
+    Examples
+    --------
+    >>> from robustdesign import reference_pid
+    >>> b = BoxRound(2, 0.99, 100.0, {"k1": 1.0}, "M1")    # the nominal point of M1
+    >>> c = b.check(reference_pid(), 1.0)                  # stable, lightly damped
+    >>> c.ok, bool(0.999 < c.value < 1)
+    (True, True)
+    """
+
+    order: int
+    radius: float
+    k1: float
+    factors: dict
+    box: str
+
+    def __str__(self) -> str:
+        where = " ".join(f"{k}={v:.3f}" for k, v in self.factors.items())
+        return (f"order {self.order}: worst radius {self.radius:.6f} over box {self.box} at "
+                f"k1 = {self.k1:.4g} Nm/rad ({where})")
+
+    def check(self, ctrl: DiscreteController, target: float, bench=None) -> Check:
+        """The worst point's loops re-checked: poles of every gear slope, computed afresh.
+
+        :meth:`UncertaintyBox.members` builds the point's sampled models and
+        :meth:`FamilyMember.closed_loop_poles` their loops (not the batched
+        path of the box search).
+        """
+        from ...analysis.uncertainty import UncertaintyBox
+
+        box = UncertaintyBox.from_benchmark(bench, self.box)
+        point = box.coordinates(self.factors)
+        r = max(float(np.abs(m.closed_loop_poles(ctrl)).max()) for m in box.members(point))
+        return Check(f"closed-loop radius at the worst point found in box {self.box}", r,
+                     target, r <= target)
+
+
+@dataclass(frozen=True)
+class HinfDesign:
+    """Spec of the registered method ``hinf``.
+
+    Attributes
+    ----------
+    target : {"C1", "C2"}
+    member : str
+        The design member (the synthesis is single-model).
+    weights : MixedSensitivitySpec
+    reduce : bool
+        Reduce to the lowest order that meets every requirement on the
+        evaluator and keeps the worst Ms within 10 %
+        (:func:`robustdesign.design.reduction.reduce_to_requirements`).
+    box : str or None
+        An uncertainty box of the definition (``"M1"``, ``"M2"``) the
+        controller must hold on: see :func:`design_hinf`.
+    box_radius : float
+        The largest closed-loop spectral radius allowed over the box (below
+        1: a margin for the points no search has seen).
+    box_samples : int
+        Sobol' points of the box on top of its corners, for the order's
+        acceptance (seed 0) and for each round's search (seed 1).
+    box_rounds : int
+        Rounds of the adversarial loop at most.
+    cost_slack : float or None
+        With a number, a reduced order must also keep the target's share of
+        the benchmark cost (``V_nom`` for C1, ``beta_1 V1 + beta_2 V2`` for
+        C2: ``design.reduction.cost_acceptance``) within ``cost_slack`` of the full order's:
+        the reduction may not give more than that of the cost away.  None:
+        the lowest order that keeps every other promise.
+    """
+
+    target: str
+    member: str
+    weights: MixedSensitivitySpec
+    reduce: bool = True
+    box: str | None = None
+    box_radius: float = BOX_RADIUS
+    box_samples: int = 256
+    box_rounds: int = 4
+    cost_slack: float | None = None
+
+
+def design_hinf(family, spec: HinfDesign, *, partner=None, bench=None,
+                progress=None) -> HinfResult:
+    """Mixed-sensitivity design of ``spec.target`` on ``family[spec.member]``.
+
+    The registered entry point (:mod:`robustdesign.design.method`).  The
+    loop is promised stable on the design member, and with ``reduce`` on
+    every member of the target's set.  With ``spec.box``, the controller
+    must also hold on that uncertainty box: :func:`_design_for_box`.
+    """
+    from ..reduction import reduce_to_requirements
+
+    member = family[spec.member]
+
+    def make(order=None):
+        return hinf_mixsyn(member, spec.weights, order=order, name=f"hinf {spec.target}")
+
+    if spec.box is not None:
+        res = _design_for_box(make, family, spec, partner, bench, progress)
+        members = tuple(m.name for m in target_members(family, spec.target))
+    elif spec.reduce:
+        res = reduce_to_requirements(make, family, spec.target, partner, bench, progress,
+                                     cost_slack=spec.cost_slack)
+        members = tuple(m.name for m in target_members(family, spec.target))
+    else:
+        res, members = make(), promised_members(family, member)
+    return replace(res, designed_for=members)
+
+
+def _design_for_box(make, family, spec: HinfDesign, partner, bench, progress) -> HinfResult:
+    """The lowest order that meets every requirement and holds on ``spec.box``.
+
+    An adversarial loop over the reduction (Calafiore & Campi's scenario
+    approach with the scenarios found by a worst-case search, *IEEE TAC*
+    51(5), 2006, in its simplest form): the accepted order must meet every
+    requirement on the evaluator (as :func:`reduce_to_requirements`) and keep
+    the closed-loop spectral radius at or below ``spec.box_radius`` on the
+    scenarios: the box's corners and ``box_samples`` Sobol' points (seed 0),
+    at every gear slope.  The box search of
+    :func:`robustdesign.analysis.robust.robust_stability` (its own Sobol'
+    sample, seed 1, and local optimization from the worst points) then looks
+    for a worse point; if it finds one above the limit, that point joins
+    the scenarios and the order is chosen again.  With ``spec.cost_slack``
+    the accepted order must also keep its cost within that of the full
+    order's (:func:`robustdesign.design.reduction.cost_acceptance`).  Deterministic: fixed seeds,
+    no clock.  Raises :class:`HinfError` when no order (the full one
+    included) holds after ``box_rounds`` rounds: the weights must change.
+    """
+    from ...analysis.robust import BoxLoop, robust_stability
+    from ...analysis.uncertainty import UncertaintyBox
+    from ...benchmark import load_benchmark
+    from ...evaluation import Evaluator
+    from ..reduction import cost_acceptance, lowest_order
+
+    bench = bench if bench is not None else load_benchmark()
+    box = UncertaintyBox.from_benchmark(bench, spec.box)
+    if not (0 < spec.box_radius <= 1) or spec.box_samples < 0 or spec.box_rounds < 1:
+        raise HinfError(f"box design needs 0 < box_radius <= 1, box_samples >= 0 and "
+                        f"box_rounds >= 1, got {spec.box_radius!r}, {spec.box_samples!r}, "
+                        f"{spec.box_rounds!r}")
+    scenarios = [box.corners()] + ([box.sample(spec.box_samples, seed=0)]
+                                   if spec.box_samples else [])
+    evaluator = Evaluator(bench, keep_signals=False)
+    chosen = {} if partner is None else {"C1": partner.controller}
+
+    def holds(ctrl):
+        r, _ = BoxLoop(ctrl, box).radii(np.vstack(scenarios))
+        return float(r.max()) <= spec.box_radius
+
+    full = make(None)
+    meets = cost_acceptance(evaluator, spec.target, full.controller, chosen, spec.cost_slack)
+
+    def accept(ctrl):
+        return meets(ctrl) and holds(ctrl)
+
+    if progress:
+        progress(str(full))
+    members = target_members(family, spec.target)
+    rounds = []
+    for _ in range(spec.box_rounds):
+        res = lowest_order(make, full, members, accept) if spec.reduce else full
+        if res is full and not accept(full.controller):
+            break
+        found = robust_stability(res.controller, box, samples=spec.box_samples, seed=1,
+                                 margins=False, certify=False).worst["radius"]
+        rounds.append(BoxRound(res.controller.order, float(found.value), float(found.k1),
+                               dict(found.factors), box.name))
+        if progress:
+            progress(f"{spec.target}: box round {len(rounds)}: {rounds[-1]}")
+        if found.value <= spec.box_radius:
+            info = dict(res.info, **{f"box {box.name} round {i + 1}": str(b)
+                                     for i, b in enumerate(rounds)})
+            return replace(res, info=info, box_rounds=tuple(rounds),
+                           box_target=float(spec.box_radius))
+        scenarios.append(np.atleast_2d(found.point))
+    raise HinfError(f"no order of the design holds on box {box.name} with radius <= "
+                    f"{spec.box_radius} and meets every requirement after {len(rounds)} "
+                    f"round(s) ({'; '.join(map(str, rounds)) or 'the full order fails'}): "
+                    f"change the weights")
+
+
+#: The numbers :func:`weights_from` builds a :class:`MixedSensitivitySpec` from
+#: (the coordinates of the weight search of ``designs/hinf_weights.py``).
+WEIGHT_PARAMETERS = ("kp", "zero", "pole", "wu_dc", "wu_wc", "wu_hf", "shift", "stiffness_radius",
+                     "wn", "wt_dc", "wt_wc", "wt_hf", "wv", "wk")
+
+
+def weights_from(params: dict, integral_gap: float) -> MixedSensitivitySpec:
+    """The weights of the shipped designs from their fourteen numbers.
+
+    ``Wp = kp (s + zero)/(s + pole)`` on the tool position (a lag when
+    ``zero > pole``: low-frequency gain ``kp zero / pole`` against the motor
+    torque's steps); ``Wu = high_pass(wu_dc, wu_wc, wu_hf)`` on the torque
+    (:func:`robustdesign.design.weights.high_pass`, S&P 2005 eq. 2.105
+    inverted); the noise ``Wn = wn`` and the motor-angle weight
+    ``Wt = high_pass(wt_dc, wt_wc, wt_hf) / wn`` (with the noise input it
+    weighs T, S&P 2005 eq. 7.33); the tool torque and the spring channels'
+    inputs through ``wv s/(s + 2 + shift)`` and ``wk s/(s + 2 + shift)``
+    (:class:`MixedSensitivitySpec`'s default high-pass, scaled: how much the
+    barely controllable tool torque and the stiffness channels count
+    against the tool-position performance); the prescribed degree of
+    stability ``shift``, the k1 channel ``stiffness_radius``, and
+    ``integral = shift + integral_gap`` (WI only re-parametrizes the
+    controller, ``C = -WI K0``, so the gap changes nothing but must not be 0).
+
+    Examples
+    --------
+    >>> import control
+    >>> p = dict(kp=2.0, zero=30.0, pole=3.0, wu_dc=0.1, wu_wc=50.0, wu_hf=5.0, shift=1.5,
+    ...          stiffness_radius=40.0, wn=1e-4, wt_dc=0.1, wt_wc=60.0, wt_hf=50.0, wv=0.5, wk=2.0)
+    >>> w = weights_from(p, 1.0)
+    >>> float(control.dcgain(w.Wp)), w.integral, round(float(control.dcgain(w.Wt)), 6)
+    (20.0, 2.5, 1000.0)
+    >>> round(float(abs(control.evalfr(w.Wv, 1e6j))), 4), round(float(abs(control.evalfr(w.Wk, 1e6j))), 4)
+    (0.5, 2.0)
+    """
+    import control
+    from control import series
+
+    from ..weights import constant, high_pass
+
+    missing = [k for k in WEIGHT_PARAMETERS if k not in params]
+    if missing:
+        raise WeightError(f"weights_from needs {', '.join(missing)}")
+    p = {k: float(params[k]) for k in WEIGHT_PARAMETERS}
+    s = p["shift"]
+    hp = control.ss(control.tf([1.0, 0.0], [1.0, 2.0 + s]))
+    return MixedSensitivitySpec(
+        Wp=control.ss(control.tf([p["kp"], p["kp"] * p["zero"]], [1.0, p["pole"]])),
+        Wu=high_pass(p["wu_dc"], p["wu_wc"], p["wu_hf"]), integral=s + float(integral_gap),
+        shift=s, stiffness_radius=p["stiffness_radius"], Wn=p["wn"], Wv=hp * p["wv"],
+        Wk=hp * p["wk"],
+        Wt=series(constant(1 / p["wn"]), high_pass(p["wt_dc"], p["wt_wc"], p["wt_hf"])))
+
+
+def _defaults() -> dict:
+    """The nominal-model specs: hinf's designs before they were made for the box.
+
+    Not the registered defaults (those are :func:`_box_defaults`): the mu
+    design (:mod:`.mu.synthesis`) scales these weights, so they stay as they
+    were, and the contract test's quick spec is C1's.  Found by a
+    Nelder-Mead search of V (C1: V_nom; C2: V1 + 0.3 V2; requirements
+    as penalties, the closed-loop spectral radii over the family as the penalty
+    while unstable, and a penalty on the worst Ms above 3 (C1) or 4 (C2)) over
+    the weights on the evaluator.  C2 as C1, on a stiffer design member with a
+    wider k1 channel.  In both, the weight on the motor angle with the noise
+    input (Wn) bounds T by gamma / |W_T| (robust stability against
+    multiplicative uncertainty at the measurement, S&P 2005 eq. 7.33).
+    """
+    from control import series
+
+    from ..weights import constant, high_pass
+
+    return {
+        "C1": HinfDesign("C1", "nom / k1=58.35", MixedSensitivitySpec(
+            Wp=constant(1.209), Wu=high_pass(0.1299, 38.02, 7.771), integral=2.633 + 1.0,
+            shift=2.633, stiffness_radius=34.01, Wn=6.808e-4,
+            Wt=series(constant(1 / 6.808e-4), high_pass(0.134, 661.3, 51.5)))),
+        "C2": HinfDesign("C2", "nom / k1=79.17", MixedSensitivitySpec(
+            Wp=constant(1.191), Wu=high_pass(0.1327, 63.21, 7.112), integral=2.542 + 1.0,
+            shift=2.542, stiffness_radius=58.26, Wn=3.73e-4,
+            Wt=series(constant(1 / 3.73e-4), high_pass(0.07444, 97.72, 44.82)))),
+    }
+
+
+#: The fourteen numbers (:func:`weights_from`) of the shipped designs, found by
+#: ``designs/hinf_weights.py`` (:func:`_box_defaults`).
+BOX_PARAMS = {
+    "C1": dict(kp=0.24241, zero=896.73, pole=3.2399, wu_dc=0.005245, wu_wc=176.58,
+               wu_hf=9.6266, shift=0.95071, stiffness_radius=20.222, wn=0.00032428,
+               wt_dc=0.22752, wt_wc=3822.1, wt_hf=2.7118, wv=0.048212, wk=0.096432),
+    "C2": dict(kp=8.9294, zero=23.229, pole=1.3818, wu_dc=0.35291, wu_wc=18.895, wu_hf=2.844,
+               shift=1.2557, stiffness_radius=15.746, wn=4.1253e-4, wt_dc=0.22468,
+               wt_wc=73.417, wt_hf=121.96, wv=3.5649, wk=0.21939),
+}
+
+
+def _box_defaults() -> dict:
+    """The shipped designs' specs (the registered defaults).
+
+    The weights are the fourteen numbers of :func:`weights_from`
+    (:data:`BOX_PARAMS`): C1's designed on the nominal member at the middle
+    slope, C2's on the nominal member at 79.17 Nm/rad for the M2 box
+    (``box="M2"``, :func:`_design_for_box`: every corner, 256 Sobol' points
+    and the adversarial search at radius <= ``BOX_RADIUS``).  Both keep
+    their reduced order's cost within 0.5 of the full order's
+    (``cost_slack``).  How the numbers were found, and what they changed
+    against the earlier weights: ``designs/hinf_weights.py``.
+    """
+    C1, C2 = BOX_PARAMS["C1"], BOX_PARAMS["C2"]
+    return {
+        "C1": HinfDesign("C1", "nom / k1=58.35", weights_from(C1, 0.1682), cost_slack=0.5),
+        "C2": HinfDesign("C2", "nom / k1=79.17", weights_from(C2, 1.448), box="M2",
+                         box_radius=BOX_RADIUS, cost_slack=0.5),
+    }
+
+
+METHOD = Method("hinf", "mixed-sensitivity H-infinity (SB10AD in the w-plane), reduced order",
+                HinfDesign, design_hinf, _box_defaults,
+                lambda: replace(_defaults()["C1"], reduce=False),
+                Reproducibility(freqresp_rtol=1e-4))

@@ -40,7 +40,7 @@ controller returned is re-judged by the independent
 from .objective import F_LINEAR, F_SIMULATION, W_VIOLATION, Scenario, Score, TuningObjective
 from .registered import METHOD, TunedDesign, design_tuned
 from .rounds import RobustTuneResult, Round, restart, tune_robust
-from .search import Generation, Progress, TuneResult, log, tune
+from .search import Generation, Progress, TuneResult, tune
 
 __all__ = ["Score", "Scenario", "Round", "RobustTuneResult", "tune_robust", "restart",
            "TuningObjective", "Generation", "TuneResult", "tune", "Progress", "TunedDesign",

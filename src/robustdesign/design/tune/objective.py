@@ -8,7 +8,6 @@ import hashlib
 import math
 import pickle
 import threading
-import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -17,13 +16,12 @@ import numpy as np
 from ...analysis.discrete import closed_loop_matrix, spectral_radius, zoh
 from ...benchmark import Benchmark, load_benchmark
 from ...controller import ControllerError, DiscreteController
-from ...evaluation import Evaluator
 from ...evaluation.metrics import compute_metrics, has_limit_cycle, set_cost, worst_metrics
 from ...evaluation.requirements import (settle_band, stability_tests, target_cost, target_sets,
                                         violation)
 from ...simulate import Run, Simulator
 from ...threads import one_blas_thread
-from ..structures import Structure, pid_structure
+from ..structures import Structure
 
 
 #: Offset of candidates whose linearized loop is unstable somewhere.

@@ -4,7 +4,6 @@ Part of :mod:`robustdesign.design.tune` (the problem and the penalty: its docstr
 """
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, replace
 from typing import Any
 

@@ -10,9 +10,8 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 from ...benchmark import Benchmark, load_benchmark
-from ...evaluation import Evaluator
 from ..result import Check, Verification
-from ..structures import PID, Structure, pid_structure
+from ..structures import Structure
 from .objective import Scenario
 from .search import TuneResult, tune
 

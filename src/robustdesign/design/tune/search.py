@@ -19,7 +19,7 @@ from ...evaluation import Evaluation, Evaluator
 from ...evaluation.requirements import target_cost, target_sets
 from ...parallel import Backend, get_backend
 from ..result import Check, DesignBound, DesignResult, Verification, stability_checks
-from ..structures import Structure, pid_structure
+from ..structures import Structure
 from .objective import Score, TuningObjective
 
 

@@ -57,6 +57,31 @@ def _finite(value, what: str) -> float:
     return float(value)
 
 
+def checked_range(name: str, lower, upper, nominal) -> tuple[float, float, float]:
+    """``(lower, upper, nominal)`` as floats, or an :class:`UncertaintyError` naming ``name``:
+    each finite, ``lower < upper``, the nominal inside.
+
+    Examples
+    --------
+    >>> checked_range("k", 40, 60, 50)
+    (40.0, 60.0, 50.0)
+    >>> checked_range("k", 60, 40, 50)
+    Traceback (most recent call last):
+    ...
+    robustdesign.analysis._ranges.UncertaintyError: range of k is empty or inverted: [60, 40] (need lower < upper)
+    """
+    lo = _finite(lower, f"lower bound of {name}")
+    hi = _finite(upper, f"upper bound of {name}")
+    nom = _finite(nominal, f"nominal of {name}")
+    if not lo < hi:
+        raise UncertaintyError(f"range of {name} is empty or inverted: "
+                               f"[{lo:g}, {hi:g}] (need lower < upper)")
+    if not lo <= nom <= hi:
+        raise UncertaintyError(f"nominal {nom:g} of {name} lies outside its range "
+                               f"[{lo:g}, {hi:g}]")
+    return lo, hi, nom
+
+
 class RangeParameter:
     """The map of a parameter ``[lower, upper]`` about ``nominal`` to ``t`` in ``[-1, 1]``.
 

@@ -38,7 +38,7 @@ import numpy as np
 from .discrete import zoh
 from .family import FamilyMember, PlantFamily
 from .models import PlantError, _matrices, plant_member
-from ._ranges import RangeBox, RangeParameter, UncertaintyError, _finite
+from ._ranges import RangeBox, RangeParameter, UncertaintyError, _finite, checked_range
 
 __all__ = ["ModelParameter", "ModelBox"]
 
@@ -68,15 +68,7 @@ class ModelParameter(RangeParameter):
         if not (isinstance(self.name, str) and self.name.isidentifier()):
             raise UncertaintyError(f"parameter name {self.name!r} must be a Python identifier "
                                    "(it is passed to the model function by name)")
-        lo = _finite(self.lower, f"lower bound of {self.name}")
-        hi = _finite(self.upper, f"upper bound of {self.name}")
-        nom = _finite(self.nominal, f"nominal of {self.name}")
-        if not lo < hi:
-            raise UncertaintyError(f"range of {self.name} is empty or inverted: "
-                                   f"[{lo:g}, {hi:g}] (need lower < upper)")
-        if not lo <= nom <= hi:
-            raise UncertaintyError(f"nominal {nom:g} of {self.name} lies outside its range "
-                                   f"[{lo:g}, {hi:g}]")
+        lo, hi, nom = checked_range(self.name, self.lower, self.upper, self.nominal)
         for k, v in (("lower", lo), ("upper", hi), ("nominal", nom)):
             object.__setattr__(self, k, v)
 

@@ -37,7 +37,7 @@ import numpy as np
 from ..benchmark import Benchmark, load_benchmark
 from ..benchmark.definition import FACTOR_FIELDS
 from ._ranges import (SAMPLING_METHODS, RangeBox, RangeParameter, UncertaintyError, _finite,
-                      box_corners, box_samples)
+                      box_corners, box_samples, checked_range)
 from ..plant import Plant
 from .family import FamilyMember, PlantFamily
 
@@ -77,15 +77,7 @@ class UncertainParameter(RangeParameter):
         if self.name not in FACTOR_FIELDS:
             raise UncertaintyError(f"unknown uncertain parameter {self.name!r}; factors are "
                                    f"{', '.join(FACTOR_FIELDS)}")
-        lo = _finite(self.lower, f"lower bound of {self.name}")
-        hi = _finite(self.upper, f"upper bound of {self.name}")
-        nom = _finite(self.nominal, f"nominal of {self.name}")
-        if not lo < hi:
-            raise UncertaintyError(f"range of {self.name} is empty or inverted: "
-                                   f"[{lo:g}, {hi:g}] (need lower < upper)")
-        if not lo <= nom <= hi:
-            raise UncertaintyError(f"nominal {nom:g} of {self.name} lies outside its range "
-                                   f"[{lo:g}, {hi:g}]")
+        lo, hi, nom = checked_range(self.name, self.lower, self.upper, self.nominal)
         if lo <= 0:
             raise UncertaintyError(f"range of {self.name} makes a physical parameter "
                                    f"non-positive: lower factor {lo:g} <= 0")

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from .metrics import unit
+from .requirements import never_settled
 
 __all__ = ["evaluation_table"]
 
@@ -45,7 +46,7 @@ def evaluation_table(ev) -> str:
         for s in sets:
             se = ev.sets[s]
             val = None if se.metrics is None else se.metrics[k]
-            if val is not None and k in windows and val >= windows[k] - 1e-9:
+            if k in windows and never_settled(val, windows[k]):
                 val, never = "never", True
             who = "" if s == "nom" or se.worst_model is None else f" ({se.worst_model[k]})"
             row += f"{_fmt(val, 12) + who:>24}"

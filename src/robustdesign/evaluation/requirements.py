@@ -22,6 +22,7 @@ from typing import Mapping
 from ..benchmark import Benchmark
 
 __all__ = ["settle_limit", "settle_band", "settle_names", "settle_windows", "settle_text",
+           "never_settled", "WINDOW_TOL",
            "stability_tests", "violation",
            "target_cost", "target_sets"]
 
@@ -81,6 +82,24 @@ def settle_windows(bench: Benchmark) -> dict[str, float]:
     return {e.settle: (e.stop - e.start) * bench.h for e in bench.sequence.events if e.settle}
 
 
+#: A settling time this close to its window's length (s) is the window itself: the run
+#: never entered the band (``metrics.settling_time`` returns the window then; the
+#: tolerance absorbs the float sum of sample times that makes it).
+WINDOW_TOL = 1e-9
+
+
+def never_settled(value, window) -> bool:
+    """``value`` is a settling time equal to its ``window`` (within :data:`WINDOW_TOL`):
+    the run never settled.  ``window`` None (no window known): False.
+
+    Examples
+    --------
+    >>> never_settled(5.0, 5.0), never_settled(4.9, 5.0), never_settled(5.0, None)
+    (True, False, False)
+    """
+    return window is not None and value is not None and value >= window - WINDOW_TOL
+
+
 def settle_text(name: str, value: float, window: float | None, limit: float) -> str:
     """A settling time against its limit: ``"Ts2 = 3.210 s >= 3 s"``, or "never settled".
 
@@ -94,7 +113,7 @@ def settle_text(name: str, value: float, window: float | None, limit: float) -> 
     >>> settle_text("Ts1", 5.0, 5.0, 3.0)
     'Ts1 never settled within its 5 s window (limit 3 s)'
     """
-    if window is not None and value >= window - 1e-9:
+    if never_settled(value, window):
         return f"{name} never settled within its {window:g} s window (limit {limit:g} s)"
     return f"{name} = {value:.3f} s >= {limit:g} s"
 

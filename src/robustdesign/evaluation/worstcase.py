@@ -32,7 +32,7 @@ from ..plant import Plant
 from ..simulate import Run, Simulator
 from .checks import Stability, stability_of
 from .metrics import compute_metrics, peak_to_peak
-from .requirements import settle_text
+from .requirements import never_settled, settle_text
 
 __all__ = ["set_rule", "ModelVerdict", "evaluate_model", "WorstPerformance",
            "worst_case_performance", "parse_factors"]
@@ -372,8 +372,7 @@ class WorstPerformance:
                            else "ok" if v < lim else "decays")
             else:
                 label, shown = f"{q} [{unit(q)}]", f"{v:10.4g}"
-                if q.startswith("Ts") and self.windows.get(q) is not None \
-                        and v >= self.windows[q] - 1e-9:
+                if q.startswith("Ts") and never_settled(v, self.windows.get(q)):
                     shown = f"{'never':>10}"
                 ls = "" if lim is None else f"{lim:g}"
                 verdict = "" if lim is None else ("ok" if v < lim else "FAIL")

@@ -19,6 +19,7 @@ import numpy as np
 from markupsafe import Markup
 
 from ..environment import describe, summary
+from ..evaluation.requirements import never_settled
 
 __all__ = ["Cell", "Table", "Section", "requirement_columns", "requirement_matrix",
            "report_tables", "render_html", "write_report"]
@@ -160,7 +161,7 @@ def _metrics(data, units, which: str, table_id: str, caption: str) -> Table:
             who = "" if which == "nom" or s.worst_model is None else s.worst_model[k]
             value = None if s.metrics is None else s.metrics[k]
             window = getattr(d.evaluation, "windows", {}).get(k)
-            if value is not None and window is not None and value >= window - 1e-9:
+            if never_settled(value, window):
                 row.append(Cell("never", note=f"{who} not settled in its {window:g} s "
                                                "window".strip()))
                 continue

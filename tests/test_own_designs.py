@@ -1,9 +1,9 @@
-"""H-infinity and loop-shaping designs on the user's own plant: a two-mass
+"""H-infinity, loop-shaping and tuned designs on the user's own plant: a two-mass
 servo family (k = 40 / 50 / 60 Nm/rad), each design's bound re-checked independently:
 the sampled controller stabilizes every member (python-control's closed-loop poles),
 the H-infinity level gamma bounds the weighted loop (SLICOT's H-infinity norm through
 ``control.norm``), the coprime-factor margin b(G_s, K) is at least epsilon on a grid
-70 times denser than verify()'s.
+70 times denser than verify()'s, the tuned cost is python-control's step response's.
 """
 from __future__ import annotations
 
@@ -111,3 +111,61 @@ def test_qft_templates_and_bounds_of_the_servo_family(family):
                 assert inside == bool(T.max() <= mu), (k, phase, mag_db)
                 seen.add(inside)
     assert seen == {True, False}                    # both sides of the bound were tried
+
+
+# -- tuning on a cost of one's own ------------------------------------------------------
+def _python_control_iae(ctrl, member, t_end):
+    """The step IAE by python-control: the closed loop ``C G z^-1`` (unity feedback) and
+    its step response; its output is the measured angle, one sample late, so the plant's
+    ``y_k`` is its sample ``k + 1``; ``h sum |1 - y_k|`` over ``t_end``."""
+    K = control.ss(ctrl.A, ctrl.B, ctrl.C, ctrl.D, ctrl.dt)
+    T = control.feedback(K * member.discrete[0, 0], 1)
+    n = int(np.ceil(t_end / member.h))
+    _, y = control.step_response(T, T=np.arange(n + 1) * member.h)
+    return float(member.h * np.abs(1.0 - np.ravel(y)[1:]).sum())
+
+
+def _tuning_specs(budget=40):
+    from robustdesign.design.structures import PID, Structure
+    from robustdesign.design.tune import FamilyTuning, step_iae
+
+    start = Structure((PID(0.89, 0.05, 0.089, 0.01),), H, "servo PID")
+    spec = FamilyTuning("C1", start, step_iae(0.5), budget=budget, sigma0=0.2, popsize=8)
+    return _pair(spec)
+
+
+def test_tuned_on_the_servo_lowers_its_own_cost_and_keeps_every_member_stable(family):
+    """CMA-ES on the worst step IAE over the three stiffnesses: the cost falls from the
+    start's, python-control's step responses give the same IAE (so the cost the tuner
+    optimized is the one claimed), its closed-loop poles are inside the unit circle on
+    every member, and a second run is the same controller, bit for bit."""
+    specs = _tuning_specs()
+    pair = registry.design_pair("tuned", specs, family=family)
+    for key, res in pair.items():
+        assert res.cost_value < res.start_cost < 1e6 and res.evaluations == 40
+        _stable_on_every_member(res.controller, family)
+        ref = max(_python_control_iae(res.controller, m, 0.5) for m in family)
+        assert res.cost_value == pytest.approx(ref, rel=1e-6)
+        assert res.verify(family).ok and "tuned C1" in pair["C1"].table()
+    again = registry.design_pair("tuned", specs, family=family)["C1"]
+    assert again.controller.to_dict() == pair["C1"].controller.to_dict()
+
+
+def test_tuning_on_ones_own_plant_needs_ones_own_cost(family):
+    from robustdesign.design import DesignError
+    from robustdesign.design.structures import PID, Structure
+    from robustdesign.design.tune import FamilyTuning
+
+    with pytest.raises(DesignError, match="give FamilyTuning specs"):
+        registry.design_pair("tuned", family=family)
+    s = Structure((PID(0.89, 0.05, 0.089, 0.01),), H)
+    with pytest.raises(ValueError, match="cost must be a function"):
+        FamilyTuning("C1", s, cost=3.0)
+    with pytest.raises(ValueError, match="radius_limit"):
+        FamilyTuning("C1", s, cost=len, radius_limit=1.5)
+    unstable = Structure((PID(500.0, 0.05, 5.0, 0.01),), H)
+    with pytest.raises(DesignError, match="no candidate keeps every member's loop"):
+        registry.design_pair("tuned", {"C1": FamilyTuning("C1", unstable, cost=len, budget=3,
+                                                          sigma0=0.01),
+                                       "C2": FamilyTuning("C2", unstable, cost=len, budget=3,
+                                                          sigma0=0.01)}, family=family)

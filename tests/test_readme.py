@@ -86,10 +86,14 @@ def test_readme_python_block_runs_as_a_script(tmp_path, i):
     if "from_model(" in code:        # the worked example: the numbers it states
         assert re.search(r"^P +yes +-inf +11\.00 +39\.28 ", proc.stdout, re.M)
         assert "robust stability of 'lead' over box 'servo'" in proc.stdout
+        m = re.search(r"^tuned C1 on the user's cost .*: ([0-9.]+) -> ([0-9.]+);.* verified: True$",
+                      proc.stdout, re.M)
+        assert m and float(m[1]) == pytest.approx(0.054, abs=5e-4) and \
+            float(m[2]) == pytest.approx(0.013, abs=5e-4)
         assert re.search(r"closed-loop spectral radius +0\.998\d+ .* k=60 c=0\.005",
                          proc.stdout)
         assert re.search(r"upper 1\.3\d", proc.stdout)
-        assert proc.stdout.count("verified: True") == 2        # hinf and loopshape
+        assert proc.stdout.count("verified: True") == 3        # hinf, loopshape, tuned
     for figure in re.findall(r'savefig\("([^"]+)"\)', code):
         assert (tmp_path / figure).is_file(), figure
 

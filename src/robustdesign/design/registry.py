@@ -92,8 +92,9 @@ def load_specs(method: Method, path) -> dict:
         raise ValueError(f"{path.name}: the file must define SPECS = {{'C1': spec, 'C2': spec}}")
     for key, spec in specs.items():
         if not isinstance(spec, method.spec_type):
+            types = method.spec_type if isinstance(method.spec_type, tuple) else (method.spec_type,)
             raise ValueError(f"{path.name}: SPECS[{key!r}] must be a "
-                             f"{method.spec_type.__name__}, got {type(spec).__name__}")
+                             f"{' or '.join(k.__name__ for k in types)}, got {type(spec).__name__}")
         if spec.target != key:
             raise ValueError(f"{path.name}: SPECS[{key!r}] has target {spec.target!r}")
     return {**method.defaults(), **specs}
@@ -102,8 +103,15 @@ def load_specs(method: Method, path) -> dict:
 #: Methods that design on the benchmark's own model whatever the family, and why.
 BENCHMARK_ONLY = {"mu": "mu-synthesis builds the benchmark's four-mass LFT (its twelve "
                         "factors), not a family's models",
-                  "tuned": "direct tuning optimizes the benchmark's cost V on its nonlinear "
-                           "models, not a family's"}
+                  "tuned": "its default specs tune the benchmark's cost V on its nonlinear "
+                           "models; give FamilyTuning specs (design.tune.family: a cost of "
+                           "your own) to tune on a family of your plant"}
+
+
+def _own_plant_specs() -> dict:
+    from .tune.family import FamilyTuning
+
+    return {"tuned": (FamilyTuning,)}
 
 
 def spec_members(spec) -> list[tuple[str, str, tuple]]:
@@ -193,7 +201,9 @@ def design_pair(name: str, specs: dict | None = None, bench=None, family=None,
     family = family if family is not None else PlantFamily.from_benchmark(bench)
     specs = specs if specs is not None else method.defaults()
     own = any(m.set == "own" for m in family)       # members of the user's plant
-    if own and name in BENCHMARK_ONLY:
+    own_specs = _own_plant_specs()
+    if own and name in BENCHMARK_ONLY and not all(isinstance(s, own_specs.get(name, ()))
+                                                  for s in specs.values()):
         raise DesignError(f"{name}: {BENCHMARK_ONLY[name]}; for a plant of your own use one "
                           f"of {', '.join(n for n in names() if n not in BENCHMARK_ONLY)}")
     for key in TARGETS:

@@ -35,8 +35,11 @@ controller returned is re-judged by the independent
 ``search``         :func:`tune`, its :class:`Progress` reporter, :class:`TuneResult`
 ``rounds``         :func:`tune_robust` and its :class:`Round`, :class:`RobustTuneResult`
 ``registered``     the method ``tuned`` (:class:`TunedDesign`, :func:`design_tuned`)
+``family``         a cost of the user's own on a family of any plant (:func:`tune_family`,
+                   :class:`FamilyTuning`, :func:`step_iae`)
 =================  ==============================================================
 """
+from .family import FamilyTuneResult, FamilyTuning, step_iae, tune_family
 from .objective import F_LINEAR, F_SIMULATION, W_VIOLATION, Scenario, Score, TuningObjective
 from .registered import METHOD, TunedDesign, design_tuned
 from .rounds import RobustTuneResult, Round, restart, tune_robust
@@ -44,4 +47,5 @@ from .search import Generation, Progress, TuneResult, tune
 
 __all__ = ["Score", "Scenario", "Round", "RobustTuneResult", "tune_robust", "restart",
            "TuningObjective", "Generation", "TuneResult", "tune", "Progress", "TunedDesign",
-           "design_tuned", "METHOD", "F_LINEAR", "F_SIMULATION", "W_VIOLATION"]
+           "design_tuned", "METHOD", "F_LINEAR", "F_SIMULATION", "W_VIOLATION",
+           "FamilyTuning", "FamilyTuneResult", "tune_family", "step_iae"]

@@ -12,6 +12,7 @@ from ...parallel import get_backend
 from ..method import Method, target_members
 from ..reproduce import Reproducibility
 from ..structures import PID, Biquad, Structure, pid_structure
+from .family import FamilyTuneResult, FamilyTuning, tune_family
 from .rounds import tune_robust
 from .search import TuneResult, tune
 
@@ -78,14 +79,18 @@ def _every(n: int, progress):
     return callback
 
 
-def design_tuned(family, spec: TunedDesign, *, partner=None, bench=None,
-                 progress=None) -> TuneResult:
+def design_tuned(family, spec: TunedDesign | FamilyTuning, *, partner=None, bench=None,
+                 progress=None) -> TuneResult | FamilyTuneResult:
     """Direct tuning of ``spec.target`` (stages in :class:`TunedDesign`).
 
     The registered entry point (:mod:`robustdesign.design.method`); C2 needs
     the tuned C1 as ``partner``.  ``family`` names the members the loops are
-    promised stable on (the objective screens every gear slope itself).
+    promised stable on (the objective screens every gear slope itself).  A
+    :class:`.family.FamilyTuning` spec tunes on its own cost over ``family``
+    instead (:func:`.family.tune_family`: any plant, no benchmark).
     """
+    if isinstance(spec, FamilyTuning):
+        return tune_family(family, spec)
     bench = bench if bench is not None else load_benchmark()
     say = progress or (lambda text: None)
     with get_backend(spec.backend, spec.workers) as pool:
@@ -147,7 +152,7 @@ def _defaults() -> dict:
 
 
 METHOD = Method("tuned", "direct tuning of a PID + biquads on the benchmark cost (CMA-ES)",
-                TunedDesign, design_tuned, _defaults,
+                (TunedDesign, FamilyTuning), design_tuned, _defaults,
                 lambda: TunedDesign("C1", budget=12, sigma=0.15, pid_budget=12, popsize=6,
                                     backend="serial", workers=1),
                 Reproducibility(freqresp_rtol=None, cost_rtol=1e-2, chaotic=(

@@ -169,3 +169,51 @@ def test_tuning_on_ones_own_plant_needs_ones_own_cost(family):
                                                           sigma0=0.01),
                                        "C2": FamilyTuning("C2", unstable, cost=len, budget=3,
                                                           sigma0=0.01)}, family=family)
+
+
+# -- QFT on the servo ---------------------------------------------------------------------
+def _qft_servo_spec(target="C1"):
+    from robustdesign.design.qft import LoopController, QFTFamilyDesign
+
+    start = LoopController(0.9, H, integrators=0, zeros=((10.0,),), poles=((100.0,),))
+    return QFTFamilyDesign(target, "P2", start, (2.0, 10.0, 30.0, 60.0, 150.0, 400.0),
+                           mu=1.3, ms=2.0, max_evals=200)
+
+
+def test_qft_on_the_servo_meets_its_bounds_on_every_member(family):
+    """The QFT design on the servo family (templates about the middle stiffness,
+    |T| <= 1.3 and |S| <= 2 at every member): python-control's frequency responses of
+    the discrete controller on each member meet both at every design frequency (to the
+    2-degree phase grid of the bounds: 1 %), its closed-loop poles are stable, and
+    verify() holds."""
+    spec = _qft_servo_spec()
+    pair = registry.design_pair("qft", _pair(spec), family=family)
+    res = pair["C1"]
+    assert res.shape.met and res.designed_for == tuple(family.names)
+    _stable_on_every_member(res.controller, family)
+    K = control.ss(res.controller.A, res.controller.B, res.controller.C, res.controller.D, H)
+    w = np.array(spec.omega)
+    for m in family:
+        L = np.ravel(control.frequency_response(K * m.discrete[0, 0], w).complex)
+        assert np.all(np.abs(L / (1 + L)) <= 1.3 * 1.01), m.name
+        assert np.all(np.abs(1 / (1 + L)) <= 2.0 * 1.01), m.name
+    assert res.verify(family).ok
+
+
+def test_qft_family_spec_refuses_bad_input(family):
+    from robustdesign.design.qft import LoopController, QFTFamilyDesign
+
+    start = LoopController(0.9, H, integrators=0, zeros=((10.0,),), poles=((100.0,),))
+    with pytest.raises(ValueError, match="mu and ms must exceed 1"):
+        QFTFamilyDesign("C1", "P2", start, (10.0,), mu=0.9)
+    with pytest.raises(ValueError, match="start must be a LoopController"):
+        QFTFamilyDesign("C1", "P2", rd.reference_pid(), (10.0,))
+    with pytest.raises(ValueError, match="positive design frequencies"):
+        QFTFamilyDesign("C1", "P2", start, (-1.0,))
+    with pytest.raises(ValueError, match="below the Nyquist frequency"):
+        registry.get("qft").design(family, QFTFamilyDesign("C1", "P2", start, (1e5,)))
+    from robustdesign.design import DesignError
+
+    with pytest.raises(DesignError, match="'P9'.*P1"):
+        registry.design_pair("qft", _pair(QFTFamilyDesign("C1", "P9", start, (10.0,))),
+                             family=family)

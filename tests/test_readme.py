@@ -93,7 +93,7 @@ def test_readme_python_block_runs_as_a_script(tmp_path, i):
         assert re.search(r"closed-loop spectral radius +0\.998\d+ .* k=60 c=0\.005",
                          proc.stdout)
         assert re.search(r"upper 1\.3\d", proc.stdout)
-        assert proc.stdout.count("verified: True") == 3        # hinf, loopshape, tuned
+        assert proc.stdout.count("verified: True") == 4        # hinf, loopshape, qft, tuned
     for figure in re.findall(r'savefig\("([^"]+)"\)', code):
         assert (tmp_path / figure).is_file(), figure
 

@@ -11,3 +11,6 @@ from .shaping import (LoopController, LoopShape, QFTResult, automatic_loop_shapi
 
 __all__ += ["LoopController", "LoopShape", "QFTResult", "loop_against_bounds",
             "automatic_loop_shaping"]
+from .family import QFTFamilyDesign, design_qft_family
+
+__all__ += ["QFTFamilyDesign", "design_qft_family"]

@@ -55,6 +55,7 @@ from ..method import Method, target_members
 from ..reproduce import Reproducibility
 from .bounds import (ControlEffort, InputDisturbance, RobustStability, Sensitivity,
                      ToolDisturbance, compute_bounds)
+from .family import QFTFamilyDesign, design_qft_family
 from .loop import LoopController
 from .shaping import QFTResult, automatic_loop_shaping
 from .templates import Templates
@@ -308,8 +309,12 @@ def design_qft(family: PlantFamily, spec: QFTDesign, *, partner=None, bench=None
 
     The registered entry point (:mod:`robustdesign.design.method`).  C2 with
     ``start_lead`` starts from ``partner.loop`` (the C1 design's).  With
-    ``spec.box`` the shaper also watches the loops of :func:`box_family`.
+    ``spec.box`` the shaper also watches the loops of :func:`box_family`.  A
+    :class:`.family.QFTFamilyDesign` spec designs on a family of any plant
+    (:func:`.family.design_qft_family`).
     """
+    if isinstance(spec, QFTFamilyDesign):
+        return design_qft_family(family, spec)
     import time
 
     from ...benchmark import load_benchmark
@@ -415,7 +420,7 @@ def _quick() -> QFTDesign:
 
 
 METHOD = Method("qft", "quantitative feedback theory: templates, bounds, automatic Nichols "
-                "loop shaping", QFTDesign, design_qft, _defaults, _quick,
+                "loop shaping", (QFTDesign, QFTFamilyDesign), design_qft, _defaults, _quick,
                 Reproducibility(freqresp_rtol=None, cost_rtol=1e-2, chaotic=(
                     "the automatic loop shaping (CMA-ES, then SLSQP) follows another path "
                     "once a last digit differs, to another loop meeting the same bounds")))

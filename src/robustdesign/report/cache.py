@@ -41,7 +41,7 @@ __all__ = ["folder", "key", "BoxCache"]
 FORMAT = b"robustdesign box analysis 1\n"
 
 #: Parts of the package that do not change a box analysis' numbers.
-_NOT_ANALYSIS = ("report", "plotting", "design", "cli.py", "robust_cli.py")
+_NOT_ANALYSIS = ("report", "plotting", "design", "cli")
 
 
 def folder() -> Path | None:

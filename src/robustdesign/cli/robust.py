@@ -28,43 +28,14 @@ import argparse
 import json
 import math
 
-__all__ = ["add_parser", "parse_box", "run_robust", "stability_tests", "margin_checks",
-           "rules_checked", "whole_number"]
+from .common import (OptionError, check_controller_file, controller_from, positive_number,
+                     whole_number, workers_count)
+
+__all__ = ["add_parser", "parse_box", "run", "stability_tests", "margin_checks",
+           "rules_checked"]
 
 
-class OptionError(Exception):
-    """Bad input phrased as ``<option>: <problem>`` (printed as is, exit 2)."""
-
-
-def whole_number(text: str) -> int:
-    """A whole number >= 0 (argparse type; also ``report --box-samples``)."""
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
-    if n < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {n}")
-    return n
-
-
-def _workers(text: str) -> int:
-    n = whole_number(text)
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {n}")
-    return n
-
-
-def _positive(text: str) -> float:
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-    if not (math.isfinite(x) and x > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive finite number, got {text!r}")
-    return x
-
-
-def add_parser(sub, func) -> None:
+def add_parser(sub) -> None:
     """Add the ``robust`` sub-command to the CLI's sub-parsers."""
     p = sub.add_parser("robust", help="worst case of a C2 over an uncertainty box (M1, M2)")
     p.add_argument("controller", help="a .json or .mat controller file, or 'pid'")
@@ -83,16 +54,16 @@ def add_parser(sub, func) -> None:
                         "(2^n runs: 4096 for M1 or M2, about a minute)")
     p.add_argument("--backend", choices=("serial", "local", "dask"), default="serial",
                    help="where the nonlinear runs go (default serial)")
-    p.add_argument("--workers", type=_workers, default=None, help="workers of the backend")
-    p.add_argument("--min-gm", type=_positive, metavar="DB",
+    p.add_argument("--workers", type=workers_count, default=None, help="workers of the backend")
+    p.add_argument("--min-gm", type=positive_number, metavar="DB",
                    help="require both gain margins at least DB dB over the box (upper "
                         ">= DB, lower <= -DB)")
-    p.add_argument("--min-pm", type=_positive, metavar="DEG",
+    p.add_argument("--min-pm", type=positive_number, metavar="DEG",
                    help="require a phase margin of at least DEG deg (computed at the nominal "
                         "and at the worst point of every searched margin)")
-    p.add_argument("--min-dm", type=_positive, metavar="MS",
+    p.add_argument("--min-dm", type=positive_number, metavar="MS",
                    help="require a delay margin of at least MS ms over the box")
-    p.add_argument("--min-disk", type=_positive, metavar="ALPHA",
+    p.add_argument("--min-disk", type=positive_number, metavar="ALPHA",
                    help="require a symmetric disk margin alpha of at least ALPHA over the box")
     p.add_argument("--certify", action=argparse.BooleanOptionalAction, default=True,
                    help="compute the certified lower bound of the margin beside the nonlinear "
@@ -109,7 +80,7 @@ def add_parser(sub, func) -> None:
                    help="show a progress line with the time left on stderr (default: when "
                         "it is a terminal)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
-    p.set_defaults(func=func)
+    p.set_defaults(func=run)
 
 
 def parse_box(text: str, bench, name: str):
@@ -121,7 +92,7 @@ def parse_box(text: str, bench, name: str):
     >>> parse_box("k1=0.3, Jm=0.9:1.2", load_benchmark(), "mine").upper.tolist()
     [1.3, 1.2]
     """
-    from .analysis.uncertainty import UncertaintyBox, UncertaintyError
+    from ..analysis.uncertainty import UncertaintyBox, UncertaintyError
 
     ranges = {}
     for item in filter(None, (s.strip() for s in text.split(","))):
@@ -144,7 +115,7 @@ def parse_box(text: str, bench, name: str):
 
 
 def _failures(lin, nl) -> list[str]:
-    from .analysis.uncertainty import off_nominal
+    from ..analysis.uncertainty import off_nominal
 
     out = []
     w = lin.worst["radius"]
@@ -184,9 +155,9 @@ def stability_tests(ctrl, bench) -> dict:
         Test name (``"gain"``, ``"delay"``) -> ``{"what", "stable", "reason",
         "radius"}``.
     """
-    from .evaluation.checks import stability_of
-    from .evaluation.requirements import stability_tests as tests
-    from .simulate import Simulator
+    from ..evaluation.checks import stability_of
+    from ..evaluation.requirements import stability_tests as tests
+    from ..simulate import Simulator
 
     sim, req, out = Simulator(bench, workers=1), bench.requirements, {}
     for test, (gain, delay) in tests(bench).items():
@@ -207,7 +178,7 @@ MARGIN_RULES = {"min_gm": ("gain", "dB", "gain margins >= {:g} dB"),
 
 def _phase_margin(lin):
     """Smallest phase margin (deg) at the nominal and at every worst point found."""
-    from .analysis.margins import loop_margins
+    from ..analysis.margins import loop_margins
 
     import numpy as np
 
@@ -273,7 +244,7 @@ UNITS = {"worst.radius": "1 (closed-loop pole modulus)", "worst.k1": "Nm/rad",
 
 
 def _extra_failures(tests: dict, margins: dict) -> list[str]:
-    from .analysis.uncertainty import off_nominal
+    from ..analysis.uncertainty import off_nominal
 
     out = [f"unstable: C2 on model Mnom with {t['what']}, {t['reason']}"
            for t in tests.values() if not t["stable"]]
@@ -298,7 +269,7 @@ def _short_rules(nl, tests: dict, margins: dict) -> str:
 
 def rules_checked(lin, nl, bench, set_name: str, tests: dict, margins: dict) -> list[str]:
     """What the verdict rests on, one phrase per rule (and the rules left out)."""
-    from .evaluation.worstcase import set_rule
+    from ..evaluation.worstcase import set_rule
 
     band, limit = set_rule(bench, set_name)
     settle = [e.settle for e in bench.sequence.events if e.settle]
@@ -319,7 +290,7 @@ def _beside(controller: str, set_name: str):
     (``analysis.box_certificate.shipped_certificate``)."""
     from pathlib import Path
 
-    from .analysis.box_certificate import shipped_certificate
+    from ..analysis.box_certificate import shipped_certificate
 
     path = Path(controller)
     if path.suffix != ".json":
@@ -332,7 +303,7 @@ def _stored_certificate(path):
     """The certificate file of ``--certificate`` (None without one); bad files are bad input."""
     if path is None:
         return None
-    from .analysis.box_certificate import load_certificate
+    from ..analysis.box_certificate import load_certificate
 
     try:
         return load_certificate(path)
@@ -342,7 +313,7 @@ def _stored_certificate(path):
 
 def _set_of(text: str, bench, own_box: bool) -> str:
     """``--set`` matched to the definition's names in any case ("m2" -> "M2")."""
-    from .evaluation.worstcase import set_rule
+    from ..evaluation.worstcase import set_rule
 
     names = list(bench.uncertainty) + ([] if not own_box else ["nom"])
     match = [n for n in names if n.lower() == text.strip().lower()]
@@ -362,12 +333,13 @@ STAGES = {"screen": 4.0, "searches": 2.0, "upper bound": 1.5, "nonlinear runs": 
           "certification": 1.0}
 
 
-def run_robust(args, load_controller) -> int:
-    """Run the ``robust`` command (see the module docstring)."""
-    from .analysis.uncertainty import UncertaintyBox, UncertaintyError
-    from .benchmark import load_benchmark
-    from .evaluation.boxcheck import search_box
-    from .progress import ProgressLine, stages
+def run(args) -> int:
+    """Run ``robustdesign robust`` (see the module docstring)."""
+    check_controller_file(args.controller)
+    from ..analysis.uncertainty import UncertaintyBox, UncertaintyError
+    from ..benchmark import load_benchmark
+    from ..evaluation.boxcheck import search_box
+    from ..progress import ProgressLine, stages
 
     bench = load_benchmark(args.definition)
     args.set = _set_of(args.set, bench, args.box is not None)
@@ -376,7 +348,7 @@ def run_robust(args, load_controller) -> int:
                else UncertaintyBox.from_benchmark(bench, args.set))
     except UncertaintyError as exc:
         raise OptionError(f"--box: {exc}") from None
-    ctrl = load_controller(args.controller, bench)
+    ctrl = controller_from(args.controller, bench)
     if args.certificate is None and args.certify and args.box is None:
         args.certificate = _beside(args.controller, args.set)
     stored = _stored_certificate(args.certificate)

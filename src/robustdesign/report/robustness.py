@@ -43,7 +43,8 @@ def box_robustness(data, settings: BoxSettings = BoxSettings(),
     >>> import tempfile
     >>> data = collect(tempfile.mkdtemp())                     # the reference PID alone
     >>> res = box_robustness(data, BoxSettings(samples=4, runs=1, max_corners=0,
-    ...                                        certify=False))
+    ...                                        certify=False, margins=False, local_starts=1,
+    ...                                        local_iterations=1))
     >>> [(r.design, r.box) for r in res]
     [('reference PID', 'M1'), ('reference PID', 'M2')]
     """

@@ -203,10 +203,11 @@ def tune_robust(structure: Structure, bench: Benchmark | None = None, *, rounds:
     >>> ref = load_benchmark().reference_controller
     >>> s = pid_structure(ref.Kp, ref.Ki, ref.Kd, ref.Tf)
     >>> tune_robust(s, rounds=1, budget=6, popsize=6, backend="serial", callback=None,
-    ...             settings=BoxSettings(samples=4, runs=1, certify=False, margins=False))
+    ...             settings=BoxSettings(samples=4, runs=1, max_corners=0, certify=False,
+    ...                                  margins=False, local_starts=1, local_iterations=1))
     Traceback (most recent call last):
     ...
-    robustdesign.design.result.DesignError: robust tuning: after 1 round(s) the box search still finds 8 point(s) breaking the margins, e.g. M1: settling: Ts1 = 3.921 s >= 3 s (band 0.1 mm)
+    robustdesign.design.result.DesignError: robust tuning: after 1 round(s) the box search still finds 8 point(s) breaking the margins, e.g. M1: settling: Ts1 = 3.668 s >= 3 s (band 0.1 mm)
     """
     from ...analysis.uncertainty import UncertaintyBox
     from ...evaluation.boxcheck import BoxSettings, check_box

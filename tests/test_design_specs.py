@@ -103,3 +103,15 @@ def test_cli_design_failing_verification_writes_nothing(capsys, tmp_path, monkey
     assert rc == 2 and list(tmp_path.iterdir()) == []
     assert err[-1] == (f"robustdesign: error: design sliding: verify() fails for C2 (see the "
                        f"verification tables above); nothing written to {tmp_path}")
+
+
+def test_a_spec_file_of_the_wrong_type_names_every_accepted_type(tmp_path):
+    """``tuned`` takes two spec types (the benchmark's stages, a cost of one's own): a
+    spec file with neither is refused with both named."""
+    from robustdesign.design import registry
+
+    f = tmp_path / "spec.py"
+    f.write_text("SPECS = {'C1': 3}\n")
+    with pytest.raises(ValueError, match=r"SPECS\['C1'\] must be a TunedDesign or "
+                                         r"FamilyTuning, got int"):
+        registry.load_specs(registry.get("tuned"), f)

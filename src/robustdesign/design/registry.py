@@ -92,9 +92,11 @@ def load_specs(method: Method, path) -> dict:
         raise ValueError(f"{path.name}: the file must define SPECS = {{'C1': spec, 'C2': spec}}")
     for key, spec in specs.items():
         if not isinstance(spec, method.spec_type):
-            types = method.spec_type if isinstance(method.spec_type, tuple) else (method.spec_type,)
+            types = method.spec_type if isinstance(method.spec_type, tuple) else \
+                (method.spec_type,)
             raise ValueError(f"{path.name}: SPECS[{key!r}] must be a "
-                             f"{' or '.join(k.__name__ for k in types)}, got {type(spec).__name__}")
+                             f"{' or '.join(k.__name__ for k in types)}, "
+                             f"got {type(spec).__name__}")
         if spec.target != key:
             raise ValueError(f"{path.name}: SPECS[{key!r}] has target {spec.target!r}")
     return {**method.defaults(), **specs}

@@ -108,8 +108,6 @@ def test_cli_design_failing_verification_writes_nothing(capsys, tmp_path, monkey
 def test_a_spec_file_of_the_wrong_type_names_every_accepted_type(tmp_path):
     """``tuned`` takes two spec types (the benchmark's stages, a cost of one's own): a
     spec file with neither is refused with both named."""
-    from robustdesign.design import registry
-
     f = tmp_path / "spec.py"
     f.write_text("SPECS = {'C1': 3}\n")
     with pytest.raises(ValueError, match=r"SPECS\['C1'\] must be a TunedDesign or "

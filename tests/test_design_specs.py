@@ -62,15 +62,16 @@ def test_methods_of_the_benchmark_model_only_say_so(method, servo_family):
 
 
 def test_a_design_failing_its_own_verification_is_not_returned(servo_family):
-    """Sliding mode on the servo's middle member: its C2 leaves the stiff member unstable,
-    which the closed-loop poles of python-control confirm; design_pair raises."""
+    """Sliding mode on the servo's middle member: its C1 (promised, on a family of one's
+    own, every member) leaves the stiff member unstable, which the closed-loop poles of
+    python-control confirm; design_pair raises."""
     import numpy as np
 
     specs = {k: _on(s, "P2") for k, s in registry.get("sliding").defaults().items()}
-    with pytest.raises(DesignError, match="sliding C2: the design fails its own verification "
+    with pytest.raises(DesignError, match="sliding C1: the design fails its own verification "
                                           r"\(.*FAIL closed-loop spectral radius on P3"):
         registry.design_pair("sliding", specs, family=servo_family)
-    res = registry.design_pair("sliding", specs, family=servo_family, verify=False)["C2"]
+    res = registry.design_pair("sliding", specs, family=servo_family, verify=False)["C1"]
     c = res.controller
     K = control.ss(c.A, c.B, c.C, c.D, c.dt)
     G = servo_family["P3"].discrete[0, 0]

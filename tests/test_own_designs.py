@@ -217,3 +217,25 @@ def test_qft_family_spec_refuses_bad_input(family):
     with pytest.raises(DesignError, match="'P9'.*P1"):
         registry.design_pair("qft", _pair(QFTFamilyDesign("C1", "P9", start, (10.0,))),
                              family=family)
+
+
+def test_single_model_designs_promise_every_member_of_ones_own_family(family):
+    """Sliding mode designs on one member; on a family of one's own its C1 is promised
+    stable on every member (there is no Mnom to stand for the rest), so the arm's
+    weights, which leave the stiffest servo unstable (python-control's closed-loop
+    poles, computed here), are refused, not returned.  (Before, its C1 promised the
+    members of Mnom: none here, so nothing was checked.)"""
+    from robustdesign.design import DesignError
+
+    method = registry.get("sliding")
+    spec = dataclasses.replace(method.quick(), member="P2")
+    res = method.design(family, spec)
+    assert res.designed_for == tuple(family.names)
+    K = control.ss(res.controller.A, res.controller.B, res.controller.C, res.controller.D, H)
+    unstable = [m.name for m in family
+                if np.abs(control.poles(control.feedback(K * m.discrete[0, 0], 1))).max() >= 1]
+    assert unstable == ["P3"]
+    assert [c.ok for c in res.verify(family).checks if "spectral radius on" in c.name] == \
+        [True, True, False]
+    with pytest.raises(DesignError, match="sliding C1: the design fails its own verification"):
+        registry.design_pair("sliding", _pair(spec), family=family)

@@ -30,7 +30,8 @@ BOX_RADIUS = 0.9997
 
 
 def target_members(family, target: str):
-    """The members a controller must stabilize: Mnom's for C1, all for C2.
+    """The members a controller must stabilize: Mnom's for C1, all for C2; on a family
+    of the user's own plant (no Mnom), every member for either.
 
     Examples
     --------
@@ -38,9 +39,16 @@ def target_members(family, target: str):
     >>> fam = PlantFamily.from_benchmark(sets=("nom", "M1"))
     >>> len(target_members(fam, "C1")), len(target_members(fam, "C2"))
     (5, 55)
+    >>> import control
+    >>> from robustdesign.analysis.models import as_family
+    >>> own = as_family([control.tf([1], [1, 0]), control.tf([2], [1, 0])], 0.01)
+    >>> [m.name for m in target_members(own, "C1")]
+    ['P1', 'P2']
     """
     if target not in TARGETS:
         raise ValueError(f"target must be 'C1' or 'C2', got {target!r}")
+    if any(m.set == "own" for m in family):
+        return family
     return family.nominal() if target == "C1" else family
 
 

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from . import zero_exclusion as zx
+from .family import worst_radius
 
 __all__ = ["BoxCertificate", "CertificateCheck", "find_certificate", "certified_margin",
            "load_certificate", "shipped_certificate", "controller_digest", "plant_digest"]
@@ -320,7 +321,7 @@ def shipped_certificate(controllers, stem: str, set: str) -> Path | None:
 def _nominal_radius(ctrl, box, delay: int) -> float:
     """Largest closed-loop pole modulus of the box's nominal point over the gear slopes."""
     members = box.members(box.coordinates({p.name: p.nominal for p in box.parameters}), delay)
-    return max(float(np.abs(m.closed_loop_poles(ctrl)).max()) for m in members)
+    return worst_radius(ctrl, members)
 
 
 def _coverage_gap(cov, w_end: float) -> str:

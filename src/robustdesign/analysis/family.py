@@ -62,12 +62,27 @@ from .discrete import closed_loop_matrix, delay_line, zoh
 from .zeros import transmission_zeros
 
 __all__ = ["FamilyMember", "PlantFamily", "FamilyResponse", "StateSpaceModel", "INPUTS", "OUTPUTS",
-           "find_member"]
+           "find_member", "worst_radius"]
 
 #: Input names of the models, in order.
 INPUTS = ("u", "w", "v")
 #: Output names of the models, in order.
 OUTPUTS = ("y", "z")
+
+
+def worst_radius(ctrl, members) -> float:
+    """The largest closed-loop pole modulus of ``ctrl`` over ``members`` (each member's
+    sampled loop with its delay, :meth:`FamilyMember.closed_loop_poles`): stable below 1.
+
+    Examples
+    --------
+    >>> from robustdesign import reference_pid
+    >>> fam = PlantFamily.from_benchmark(sets=("nom",))
+    >>> r = worst_radius(reference_pid(), fam)
+    >>> bool(r == max(abs(fam[i].closed_loop_poles(reference_pid())).max() for i in range(5)))
+    True
+    """
+    return max(float(np.abs(m.closed_loop_poles(ctrl)).max()) for m in members)
 
 
 def find_member(members, key):

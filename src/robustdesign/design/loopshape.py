@@ -69,7 +69,7 @@ import numpy as np
 import scipy.linalg
 
 from ..analysis.convert import balanced_truncation, c2d, d2c
-from ..analysis.family import FamilyMember, PlantFamily
+from ..analysis.family import FamilyMember, worst_radius
 from ..controller import DiscreteController
 from .method import Method, promised_members, target_members
 from .result import (Check, DesignBound, DesignResult, Verification, reduction_check,
@@ -317,8 +317,7 @@ class LoopShapeResult(DesignResult):
         if self.reduction is not None:
             checks.append(reduction_check(self.reduction))
         if self.box_worst is not None:
-            r = max(float(np.abs(m.closed_loop_poles(self.controller)).max())
-                    for m in self.box_members)
+            r = worst_radius(self.controller, self.box_members)
             checks.append(Check(f"closed-loop spectral radius at the worst point found in box "
                                 f"{self.box} (every gear slope) <= bound",
                                 r, self.box_radius, r <= self.box_radius))

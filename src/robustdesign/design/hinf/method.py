@@ -6,6 +6,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ...analysis.family import worst_radius
 from ...controller import DiscreteController
 from ..method import BOX_RADIUS, Method, promised_members, target_members
 from ..reproduce import Reproducibility
@@ -67,7 +68,7 @@ class BoxRound:
 
         box = UncertaintyBox.from_benchmark(bench, self.box)
         point = box.coordinates(self.factors)
-        r = max(float(np.abs(m.closed_loop_poles(ctrl)).max()) for m in box.members(point))
+        r = worst_radius(ctrl, box.members(point))
         return Check(f"closed-loop radius at the worst point found in box {self.box}", r,
                      target, r <= target)
 

@@ -22,6 +22,7 @@ from typing import Callable
 
 import numpy as np
 
+from ...analysis.family import worst_radius
 from ...controller import DiscreteController
 from ..result import Check, DesignBound, DesignError, DesignResult, Verification, stability_checks
 from ..structures import Structure
@@ -82,7 +83,7 @@ def step_iae(t_end: float) -> Callable[[DiscreteController, object], float]:
 
 
 def _radius(ctrl: DiscreteController, family) -> float:
-    return max(float(np.abs(m.closed_loop_poles(ctrl)).max()) for m in family)
+    return worst_radius(ctrl, family)
 
 
 @dataclass(frozen=True)

@@ -163,6 +163,9 @@ def test_tuning_on_ones_own_plant_needs_ones_own_cost(family):
         FamilyTuning("C1", s, cost=3.0)
     with pytest.raises(ValueError, match="radius_limit"):
         FamilyTuning("C1", s, cost=len, radius_limit=1.5)
+    with pytest.raises(DesignError, match="the cost gave nan .* must be finite"):
+        registry.get("tuned").design(family, FamilyTuning("C1", s, cost=lambda c, f: np.nan,
+                                                          budget=3))
     unstable = Structure((PID(500.0, 0.05, 5.0, 0.01),), H)
     with pytest.raises(DesignError, match="no candidate keeps every member's loop"):
         registry.design_pair("tuned", {"C1": FamilyTuning("C1", unstable, cost=len, budget=3,

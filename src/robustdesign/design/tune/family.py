@@ -197,7 +197,12 @@ def tune_family(family, spec: FamilyTuning) -> FamilyTuneResult:
         r = _radius(c, members)
         if not r < spec.radius_limit:
             return F_LINEAR + (r - spec.radius_limit), r
-        return float(spec.cost(c, family)), r
+        value = float(spec.cost(c, family))
+        if not math.isfinite(value):
+            raise DesignError(f"tuned: the cost gave {value} for the stable controller at "
+                              f"{structure.describe(np.asarray(x, dtype=float))}; a cost must "
+                              "be finite on every stabilizing controller")
+        return value, r
 
     lo, hi = structure.bounds
     opts = {"seed": spec.seed, "bounds": [lo.tolist(), hi.tolist()], "verbose": -9,

@@ -44,6 +44,12 @@ __all__ = ["as_statespace", "series", "parallel", "feedback", "loop", "c2d", "d2
 
 C2D_METHODS = ("tustin", "matched", "zoh")
 
+#: A continuous zero or pole closer than this (rad/s) to s = 0 is at the origin: the
+#: matched map then equates the gains at a low frequency instead of at dc.
+ORIGIN_TOL = 1e-9
+#: Largest relative imaginary part a real matrix logarithm may carry (rounding).
+REAL_LOG_TOL = 1e-9
+
 
 # -- conversions between the accepted types ---------------------------------------
 def _safe(name: str) -> str:
@@ -509,7 +515,7 @@ def _matched_c2d(s, h, name):
     zd = np.concatenate([np.exp(z_s * h), -np.ones(p_s.size - z_s.size)])
     pd = np.exp(p_s * h)
     num, den = np.real(np.poly(zd)), np.real(np.poly(pd))
-    singular = np.any(np.abs(z_s) < 1e-9) or np.any(np.abs(p_s) < 1e-9)
+    singular = np.any(np.abs(z_s) < ORIGIN_TOL) or np.any(np.abs(p_s) < ORIGIN_TOL)
     w = 1e-3 * math.pi / h if singular else 0.0
     gc = ss_response(A, B, C, D, [1j * w])[0, 0, 0]
     zz = np.exp(1j * w * h)
@@ -562,7 +568,7 @@ def d2c(ctrl: DiscreteController, method: str = "tustin", prewarp: float | None 
                              "continuous counterpart")
         import scipy.linalg  # here: an evaluation imports this package, not scipy
         L = scipy.linalg.logm(E) / h
-        if np.abs(L.imag).max() > 1e-9 * max(1.0, np.abs(L).max()):
+        if np.abs(L.imag).max() > REAL_LOG_TOL * max(1.0, np.abs(L).max()):
             raise ValueError("ZOH d2c: the matrix logarithm is not real")
         L = L.real
         return control.ss(L[:n, :n], L[:n, n:], Cd, Dd)
@@ -582,7 +588,7 @@ def _matched_d2c(ctrl):
     keep = np.abs(z_d + 1) > 1e-6                     # zeros at -1 came from s = infinity
     zs, ps = np.log(z_d[keep].astype(complex)) / h, np.log(p_d.astype(complex)) / h
     num, den = np.real(np.poly(zs)), np.real(np.poly(ps))
-    singular = np.any(np.abs(zs) < 1e-9) or np.any(np.abs(ps) < 1e-9)
+    singular = np.any(np.abs(zs) < ORIGIN_TOL) or np.any(np.abs(ps) < ORIGIN_TOL)
     w = 1e-3 * math.pi / h if singular else 0.0
     gd = ctrl.freqresp([w])[0]
     gc = np.polyval(num, 1j * w) / np.polyval(den, 1j * w)

@@ -35,6 +35,9 @@ from .family import INPUTS, OUTPUTS, FamilyMember, PlantFamily, StateSpaceModel
 
 __all__ = ["PlantError", "plant_member", "as_family", "PLANT_HELP"]
 
+#: A discrete plant samples at the controller's dt when they agree to this (relative).
+DT_RTOL = 1e-9
+
 #: What to pass, named in every refusal.
 PLANT_HELP = ("pass a PlantFamily, a FamilyMember, a SISO python-control StateSpace or "
               "TransferFunction (u -> y; continuous, or discrete at the controller's dt), "
@@ -146,7 +149,7 @@ def plant_member(model, h: float, delay: int = 0, name: str = "P") -> FamilyMemb
         Ad, Bd = zoh(A, B, h)
         Ac, Bc = A, B
     else:
-        if dt is not True and abs(dt - h) > 1e-9 * h:
+        if dt is not True and abs(dt - h) > DT_RTOL * h:
             raise PlantError(f"the discrete plant samples at dt = {dt:g} s, the controller "
                              f"at {h:g} s: pass the continuous model (sampled here by ZOH) "
                              f"or one sampled at {h:g} s")

@@ -54,6 +54,9 @@ __all__ = ["WorstCase", "RobustStability", "RadiusMap", "BoxLoop", "robust_stabi
            "certify_result", "QUANTITIES"]
 
 _COUNTING = threading.Lock()
+#: A worst radius is confirmed when the member-by-member recomputation agrees with the
+#: batched screen to this (absolute; both are moduli of eigenvalues near 1).
+CONFIRM_TOL = 1e-9
 #: Threads of a box analysis by default: the screen's chunks, the searches side by side.
 THREADS = min(2, os.cpu_count() or 1)
 
@@ -533,7 +536,7 @@ def _confirm_radius(loop: BoxLoop, point, segment) -> WorstCase:
     r = float(np.abs(poles).max())
     return WorstCase("radius", r, np.array(point), loop.box.factors(point), int(segment),
                      float(member.k1), complex(pole), float(abs(np.angle(pole)) / loop.h),
-                     abs(r - r_fast) < 1e-9)
+                     abs(r - r_fast) < CONFIRM_TOL)
 
 
 _MARGIN_FIELDS = {"disk": ("disk_alpha", "disk_omega", None),

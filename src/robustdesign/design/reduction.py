@@ -20,6 +20,10 @@ from .result import DesignResult
 __all__ = ["worst_ms", "lowest_order", "evaluate_target", "requirements_met", "cost_acceptance",
            "reduce_to_requirements"]
 
+#: A controller pole this close to the unit circle (or outside) counts as on it: the
+#: truncation keeps such poles as they are (integrators, their rounding included).
+UNIT_CIRCLE_TOL = 1e-9
+
 
 def worst_ms(ctrl: DiscreteController, members: PlantFamily) -> float:
     """The largest peak of ``|S|`` over the members (``analysis.margins``).
@@ -70,7 +74,7 @@ def lowest_order(make: Callable[[int], DesignResult], full: DesignResult,
     True
     """
     # the truncation keeps poles on or outside the unit circle as they are
-    n_unstable = int(sum(abs(full.controller.poles()) >= 1 - 1e-9))
+    n_unstable = int(sum(abs(full.controller.poles()) >= 1 - UNIT_CIRCLE_TOL))
     ms_full = worst_ms(full.controller, members)
     for n in range(max(n_unstable, 1), full.controller.order):
         res = make(n)

@@ -18,7 +18,13 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["WeightError", "low_pass", "high_pass", "second_order", "shaping",
-           "constant", "check_weight"]
+           "constant", "check_weight", "INTEGRATOR_TOL", "HALF_PLANE_TOL"]
+
+#: A weight's pole within this of s = 0 (relative to its largest pole, at least 1 rad/s)
+#: is an integrator.
+INTEGRATOR_TOL = 1e-9
+#: A weight's pole with a real part above ``-HALF_PLANE_TOL`` (same scale) is not stable.
+HALF_PLANE_TOL = 1e-12
 
 
 class WeightError(ValueError):
@@ -194,8 +200,8 @@ def check_weight(W, name: str = "weight", allow_integrator: bool = False):
         raise WeightError(f"{name} has NaN or infinite coefficients")
     p = np.linalg.eigvals(mats[0]) if W.nstates else np.zeros(0)
     scale = max(1.0, float(np.max(np.abs(p), initial=0.0)))
-    at_zero = np.abs(p) <= 1e-9 * scale
-    bad = p[(p.real >= -1e-12 * scale) & ~(at_zero & allow_integrator)]
+    at_zero = np.abs(p) <= INTEGRATOR_TOL * scale
+    bad = p[(p.real >= -HALF_PLANE_TOL * scale) & ~(at_zero & allow_integrator)]
     if bad.size:
         raise WeightError(f"{name} is unstable: pole(s) at {np.round(bad, 6).tolist()} "
                           f"(a weight must have all poles in Re s < 0)")

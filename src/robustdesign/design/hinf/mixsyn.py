@@ -16,7 +16,7 @@ from ...controller import DiscreteController
 from ..generalized import GeneralizedPlant
 from ..result import (Check, DesignBound, DesignResult, Verification, reduction_check,
                       stability_checks)
-from ..weights import WeightError, check_weight
+from ..weights import INTEGRATOR_TOL, WeightError, check_weight
 from .synthesis import HinfError, closed_loop, hinfsyn, shift_poles, sigma_max, w_plane
 
 __all__ = ["MixedSensitivitySpec", "checked_weights", "generalized_plant", "weight_blocks",
@@ -128,7 +128,7 @@ def checked_weights(spec: MixedSensitivitySpec) -> dict:
         out["WI"] = control.ss(control.tf([1.0, spec.integral], [1.0, 0.0]))
     else:
         out["WI"] = check_weight(spec.WI, "WI", allow_integrator=True)
-        if not np.any(np.abs(np.linalg.eigvals(out["WI"].A)) < 1e-9):
+        if not np.any(np.abs(np.linalg.eigvals(out["WI"].A)) < INTEGRATOR_TOL):
             raise WeightError("WI must hold the integrator (a pole at s = 0)")
     return out
 

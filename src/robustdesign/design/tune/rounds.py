@@ -210,8 +210,7 @@ def tune_robust(structure: Structure, bench: Benchmark | None = None, *, rounds:
     robustdesign.design.result.DesignError: robust tuning: after 1 round(s) the box search still finds 8 point(s) breaking the margins, e.g. M1: settling: Ts1 = 3.668 s >= 3 s (band 0.1 mm)
     """
     from ...analysis.uncertainty import UncertaintyBox
-    from ...evaluation.boxcheck import BoxSettings, check_box
-    from ..result import DesignError
+    from ...evaluation.boxcheck import BoxSettings
 
     bench = bench if bench is not None else load_benchmark()
     settings = settings if settings is not None else BoxSettings(
@@ -220,13 +219,11 @@ def tune_robust(structure: Structure, bench: Benchmark | None = None, *, rounds:
     boxes = tuple(boxes) if boxes is not None else tuple(bench.uncertainty)
     box_of = {b.name: b for b in (UncertaintyBox.from_benchmark(bench, b)
                                   if isinstance(b, str) else b for b in boxes)}
-    names = tuple(box_of)
     scen, history, start = tuple(scenarios), [], structure
     say = progress or (lambda text: None)
     if prime:
-        c0 = structure.controller(structure.x0)
-        found = [o for n in names for o in
-                 check_box(c0, box_of[n], n, settings, offenders=add).offending(add)]
+        checks = _box_checks(structure.controller(structure.x0), box_of, settings, add)
+        found = [o for c in checks for o in c.offending(add)]
         scen += _scenarios_of(found, len(scen))
         say(f"prime: the start's box check adds {len(found)} scenarios")
     polishing, holding = False, None
@@ -239,8 +236,7 @@ def tune_robust(structure: Structure, bench: Benchmark | None = None, *, rounds:
         res = tune(start, "C2", bench, seed=seed + k, scenarios=scen,
                    radius_limit=settings.radius_limit,
                    scenario_margin=1.0 - settings.ratio_limit, **options)
-        checks = tuple(check_box(res.controller, box_of[n], n, settings, offenders=add)
-                       for n in names)
+        checks = _box_checks(res.controller, box_of, settings, add)
         found = [o for c in checks if not c.within for o in c.offending(add)]
         added = _scenarios_of(found, len(scen))
         history.append(Round(k, len(scen), added, res.score.cost, res.met, checks,
@@ -260,10 +256,25 @@ def tune_robust(structure: Structure, bench: Benchmark | None = None, *, rounds:
                                    dataclasses.fields(TuneResult)},
                                 rounds=tuple(history), scenarios=scen, settings=settings,
                                 chosen=k)
+    raise _not_held(history, rounds, add)
+
+
+def _box_checks(ctrl, box_of: dict, settings, add: int) -> tuple:
+    """``check_box`` of ``ctrl`` on every box (by its set's rule), keeping ``add`` offenders."""
+    from ...evaluation.boxcheck import check_box
+
+    return tuple(check_box(ctrl, box, name, settings, offenders=add)
+                 for name, box in box_of.items())
+
+
+def _not_held(history: list, rounds: int, add: int):
+    """The :class:`DesignError` of a robust tuning whose rounds never held (``.rounds``)."""
+    from ..result import DesignError
+
     last = history[-1]
     example = next(o for c in last.checks for o in c.offending(add))
     err = DesignError(f"robust tuning: after {rounds} round(s) the box search still finds "
                       f"{len(last.added)} point(s) breaking the margins, e.g. "
                       f"{example.box}: {example.why}")
     err.rounds = tuple(history)
-    raise err
+    return err

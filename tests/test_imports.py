@@ -38,8 +38,18 @@ def test_an_evaluation_imports_no_design_tools():
     # the kernel ran: the JIT one or the one compiled ahead of time (simulate.aot)
     assert any(m.startswith("robustdesign.simulate._kernel") for m in loaded)
     assert not [m for m in loaded if any(m == h or m.startswith(h + ".") for h in HEAVY)]
-    # the analysis package is imported for the loop matrix alone, not its box tools
-    assert "robustdesign.analysis.robust" not in loaded
+    # nor the analysis package: the loop matrix comes from robustdesign.sampled
+    assert "robustdesign.sampled" in loaded
+    assert not [m for m in loaded if m.startswith("robustdesign.analysis")]
+
+
+def test_the_sampled_loop_keeps_its_earlier_name():
+    """``analysis.discrete`` names the same functions as ``robustdesign.sampled``."""
+    from robustdesign import sampled
+    from robustdesign.analysis import discrete
+
+    assert all(getattr(discrete, n) is getattr(sampled, n) for n in discrete.__all__)
+    assert set(discrete.__all__) == set(sampled.__all__)
 
 
 def test_a_box_analysis_imports_no_python_control():

@@ -1,11 +1,29 @@
 """The judge: metrics, cost, requirement checks and the evaluator."""
 from .checks import Stability, linearized_radii, stability_of
 from .evaluator import Evaluation, Failure, Evaluator, ModelEvaluation, SetEvaluation, evaluate
-from .worstcase import (ModelVerdict, WorstPerformance, evaluate_model, set_rule,
-                        worst_case_performance)
 from .metrics import (compute_metrics, cost_formula, has_limit_cycle, max_torque, peak_to_peak,
                       rms_torque, set_cost, settling_time, torque_noise, total_cost,
                       worst_metrics)
+
+#: The worst case over a box (``worstcase``, which imports the analysis' boxes), imported
+#: on first use (PEP 562): an evaluation needs none of it.
+_LAZY = ("ModelVerdict", "WorstPerformance", "evaluate_model", "set_rule",
+         "worst_case_performance")
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        from . import worstcase
+
+        value = getattr(worstcase, name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = ["ModelVerdict", "WorstPerformance", "evaluate_model", "set_rule",
            "worst_case_performance", "Stability", "linearized_radii", "stability_of", "Evaluation", "Evaluator", "Failure",

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..analysis.discrete import closed_loop_matrix
+from ..sampled import closed_loop_matrix
 from ..benchmark import Benchmark
 from ..controller import DiscreteController
 from ..plant import Plant

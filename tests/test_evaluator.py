@@ -19,7 +19,7 @@ import pytest
 
 from robustdesign.plant import Plant
 from robustdesign import Simulator
-from robustdesign.analysis.discrete import closed_loop_matrix, zoh
+from robustdesign.sampled import closed_loop_matrix, zoh
 from robustdesign.evaluation import Evaluator, linearized_radii
 
 

@@ -1,7 +1,7 @@
 """Sliding-mode design: the poles it claims, the surface's defining properties, files.
 
 Independent references: closed-loop poles of the sampled loop
-(``analysis.discrete.closed_loop_matrix``, not the design's own algebra),
+(``robustdesign.sampled.closed_loop_matrix``, not the design's own algebra),
 the transmission zeros of ``(A, B, S)`` (the sliding poles are the zeros of
 ``S (zI - A)^-1 B``, Utkin & Young 1978), and the algebraic identity of the
 reaching law ``S (A + B K) = lam S``.

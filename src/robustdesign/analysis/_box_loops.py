@@ -5,7 +5,7 @@ Array functions only (no result objects).  For points ``t`` of an
 matrices of :meth:`robustdesign.plant.Plant.linear` (eq. 9-16 of the paper)
 for every gear slope, their ZOH at ``h`` (``expm`` of the block matrix,
 Franklin, Powell & Workman eq. 4.58, batched by :func:`scipy.linalg.expm`),
-the sampled closed loop of :func:`robustdesign.analysis.discrete.closed_loop_matrix`
+the sampled closed loop of :func:`robustdesign.sampled.closed_loop_matrix`
 and the loop's frequency response.  Shapes: ``P`` points, ``S`` slopes,
 ``n = 8`` plant states.
 """
@@ -18,7 +18,7 @@ import numpy as np
 from ..benchmark import Benchmark
 from ..benchmark.definition import FACTOR_FIELDS
 from ..controller import DiscreteController
-from .discrete import closed_loop_matrix
+from ..sampled import closed_loop_matrix
 
 __all__ = ["physical", "continuous_stack", "zoh_stack", "LoopStructure", "radii",
            "thread_map"]

@@ -22,7 +22,7 @@ The test for a sub-box ``B`` with center ``p0``
    ``||expm(X(p)) - expm(X(p0))||_2 <= dX e^{mu(X0) + dX}``.  This bounds
    ``dA >= ||Ad~(p) - Ad~(p0)||`` (beta = 0) and
    ``dB >= ||Bd~(p) - Bd~(p0)||`` (the best of a few beta > 0, divided by beta).
-3. The closed loop of ``analysis.discrete`` depends on ``(Ad, Bd)`` only in
+3. The closed loop of ``robustdesign.sampled`` depends on ``(Ad, Bd)`` only in
    its first ``n`` rows: ``M(p) = M0 + [dA E, dB E] Delta [F1; F2]`` with
    ``E = [I_n; 0]``, ``F1 = [I_n 0]``, ``F2`` the controller's torque row,
    ``Delta = diag((Ad~ - Ad~0)/dA, (Bd~ - Bd~0)/dB)``, ``||Delta||_2 <= 1``.

@@ -33,7 +33,7 @@ import numpy as np
 
 from ..controller import DiscreteController
 from ._response import grid_points, ss_response
-from .discrete import zoh
+from ..sampled import zoh
 from .family import FamilyMember
 from .zeros import transmission_zeros
 

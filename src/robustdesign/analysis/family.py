@@ -13,7 +13,7 @@ and samples it at ``h`` with a zero-order hold, the measurement delayed by
     y_k     = s_d = qm(t_{k-d})  (the measurement the controller sees, m_{k-d})
     z_k     = E x_k
 
-with ``Ad, Bd`` the ZOH of ``(A, B)`` (``analysis.discrete.zoh``), ``s_1+ = C x``
+with ``Ad, Bd`` the ZOH of ``(A, B)`` (``robustdesign.sampled.zoh``), ``s_1+ = C x``
 and ``s_i+ = s_{i-1}``.  The controller closes the loop with ``u = C(z) e``,
 ``e = -y``: negative feedback around ``L(z) = C(z) G_yu(z)`` where ``G_yu``
 already contains the delay ``z^-d`` (``FamilyMember.freqresp`` with
@@ -58,7 +58,7 @@ from ..benchmark import Benchmark, load_benchmark
 from ..controller import DiscreteController
 from ..plant import LinearPlant, Plant
 from ._response import SisoResponse, grid_points, ss_response
-from .discrete import closed_loop_matrix, delay_line, zoh
+from ..sampled import closed_loop_matrix, delay_line, zoh
 from .zeros import transmission_zeros
 
 __all__ = ["FamilyMember", "PlantFamily", "FamilyResponse", "StateSpaceModel", "INPUTS", "OUTPUTS",
@@ -309,7 +309,7 @@ class FamilyMember:
     def zoh(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(Ad, Bd, Cy)``: ZOH torque-to-motor-angle model without the delay.
 
-        The arguments :func:`robustdesign.analysis.discrete.closed_loop_matrix`
+        The arguments :func:`robustdesign.sampled.closed_loop_matrix`
         expects (Franklin, Powell & Workman, eq. 4.58).
 
         Examples

@@ -30,7 +30,7 @@ zero of plant and controller; each sign change on the grid and each peak is
 refined on the exact response by zooming into its bracket, all brackets of a
 loop together, one batched evaluation per round.
 Each member is cross-checked by closed-loop poles
-(:func:`robustdesign.analysis.discrete.closed_loop_matrix`): stability at
+(:func:`robustdesign.sampled.closed_loop_matrix`): stability at
 k = 1, and a pole crossing the unit circle between ``k (1 - eps)`` and
 ``k (1 + eps)`` at both gain margins and between ``tau (1 - eps)`` and
 ``tau (1 + eps)`` of the delay margin, the fractional delay realized by a

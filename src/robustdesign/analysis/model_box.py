@@ -35,7 +35,7 @@ from typing import Callable, Iterable, Mapping
 
 import numpy as np
 
-from .discrete import zoh
+from ..sampled import zoh
 from .family import FamilyMember, PlantFamily
 from .models import PlantError, _matrices, plant_member
 from ._ranges import RangeBox, RangeParameter, UncertaintyError, _finite, checked_range

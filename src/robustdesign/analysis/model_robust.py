@@ -6,7 +6,7 @@ The search of :mod:`robustdesign.analysis.robust` for a
 1. the nominal point, every corner (when ``2^n <= max_corners``) and a seeded
    space-filling sample;
 2. at each point, the spectral radius of the closed-loop matrix of every
-   model the function returns (``analysis.discrete.closed_loop_matrix``:
+   model the function returns (``robustdesign.sampled.closed_loop_matrix``:
    ZOH plant, measurement delay states, controller), and on a frequency grid
    the disk, gain and delay margins (:func:`robust.grid_margins`);
 3. local maximization of the radius (L-BFGS-B on the normalized
@@ -32,7 +32,7 @@ import numpy as np
 
 from ..controller import DiscreteController
 from ._response import ss_response
-from .discrete import closed_loop_matrix, delay_line
+from ..sampled import closed_loop_matrix, delay_line
 from .model_box import ModelBox
 from .robust import QUANTITIES, RadiusMap, RobustStability, WorstCase, grid_margins
 from .uncertainty import UncertaintyError

@@ -30,7 +30,7 @@ from typing import Iterable
 import numpy as np
 
 from ..plant import LinearPlant
-from .discrete import delay_line, zoh
+from ..sampled import delay_line, zoh
 from .family import INPUTS, OUTPUTS, FamilyMember, PlantFamily, StateSpaceModel
 
 __all__ = ["PlantError", "plant_member", "as_family", "PLANT_HELP"]

@@ -3,7 +3,7 @@
 The analogue of MATLAB's ``robstab`` / ``wcdiskmargin`` for the benchmark's
 loop: a :class:`~robustdesign.controller.DiscreteController` closing the
 sampled plant (ZOH at h, the measurement delay of d samples as states,
-``analysis.discrete``) at every gear slope of every model of an
+``robustdesign.sampled``) at every gear slope of every model of an
 :class:`~robustdesign.analysis.uncertainty.UncertaintyBox` (the segment
 slopes of the definition, scaled by the point's ``k1`` factor).
 

@@ -56,7 +56,6 @@ import numpy as np
 import scipy.linalg
 
 from ..analysis.convert import balanced_truncation
-from ..analysis.discrete import zoh
 from ..analysis.family import FamilyMember, PlantFamily
 from ..analysis.uncertainty import UncertaintyBox
 from ..benchmark import Benchmark, load_benchmark

@@ -294,7 +294,7 @@ class FourMassLFT:
         """
         import control
 
-        from ...analysis.discrete import zoh
+        from ...sampled import zoh
 
         nw = self.Bw.shape[1]
         Ad, Bd = zoh(self.A, np.hstack([self.Bw, self.B]), h)

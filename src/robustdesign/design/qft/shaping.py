@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.optimize
 
-from ...analysis.discrete import closed_loop_matrices
+from ...sampled import closed_loop_matrices
 from ...analysis.family import PlantFamily
 from ...controller import DiscreteController
 from ..result import Check, DesignBound, DesignResult, Verification, stability_checks
@@ -142,7 +142,7 @@ class _Loops:
     """ZOH models of the loops whose closed-loop poles the shaper watches.
 
     The closed-loop matrices are those of
-    :func:`robustdesign.analysis.discrete.closed_loop_matrix` (state
+    :func:`robustdesign.sampled.closed_loop_matrix` (state
     ``[x; s; xc]``), built for all loops of one delay at once so that one
     batched eigenvalue call serves them (tested against that function).
     """

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ...analysis.discrete import closed_loop_matrix, spectral_radius, zoh
+from ...sampled import closed_loop_matrix, spectral_radius, zoh
 from ...benchmark import Benchmark, load_benchmark
 from ...controller import ControllerError, DiscreteController
 from ...evaluation.metrics import compute_metrics, has_limit_cycle, set_cost, worst_metrics

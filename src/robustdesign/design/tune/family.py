@@ -27,6 +27,7 @@ from ...controller import DiscreteController
 from ..result import Check, DesignBound, DesignError, DesignResult, Verification, stability_checks
 from ..structures import Structure
 from .objective import F_LINEAR
+from .search import cma_strategy, run_generations
 
 __all__ = ["FamilyTuning", "FamilyTuneResult", "tune_family", "step_iae"]
 
@@ -80,10 +81,6 @@ def step_iae(t_end: float) -> Callable[[DiscreteController, object], float]:
 
     cost.__name__ = f"step IAE over {t_end:g} s"
     return cost
-
-
-def _radius(ctrl: DiscreteController, family) -> float:
-    return worst_radius(ctrl, family)
 
 
 @dataclass(frozen=True)
@@ -147,12 +144,13 @@ class FamilyTuneResult(DesignResult):
         """The cost recomputed on ``family`` (to 1e-9 relative) and every member's loop
         stable by its closed-loop poles, below the radius limit."""
         again = float(self.cost(self.controller, family))
-        radius = _radius(self.controller, family)
         checks = [Check("cost recomputed", again, self.cost_value,
-                        bool(abs(again - self.cost_value) <= 1e-9 * max(1.0, abs(again)))),
-                  Check("worst closed-loop radius", radius, self.radius_limit,
-                        bool(radius < self.radius_limit))]
+                        bool(abs(again - self.cost_value) <= 1e-9 * max(1.0, abs(again))))]
         checks += stability_checks(self.controller, family, self.designed_for)
+        if self.radius_limit < 1:
+            radius = worst_radius(self.controller, family)
+            checks.append(Check("worst closed-loop radius", radius, self.radius_limit,
+                                bool(radius < self.radius_limit)))
         return Verification("tuned", tuple(checks))
 
     def table(self) -> str:
@@ -181,8 +179,6 @@ def tune_family(family, spec: FamilyTuning) -> FamilyTuneResult:
     >>> res.cost_value < res.start_cost, res.worst_radius < 1, res.verify(fam).ok
     (True, True, True)
     """
-    import cma
-
     t0 = time.perf_counter()
     structure = spec.structure
     members = list(family)
@@ -194,7 +190,7 @@ def tune_family(family, spec: FamilyTuning) -> FamilyTuneResult:
 
     def score(x) -> tuple[float, float]:
         c = structure.controller(np.asarray(x, dtype=float))
-        r = _radius(c, members)
+        r = worst_radius(c, members)
         if not r < spec.radius_limit:
             return F_LINEAR + (r - spec.radius_limit), r
         value = float(spec.cost(c, family))
@@ -204,25 +200,18 @@ def tune_family(family, spec: FamilyTuning) -> FamilyTuneResult:
                               "be finite on every stabilizing controller")
         return value, r
 
-    lo, hi = structure.bounds
-    opts = {"seed": spec.seed, "bounds": [lo.tolist(), hi.tolist()], "verbose": -9,
-            "maxfevals": spec.budget}
-    if spec.popsize:
-        opts["popsize"] = spec.popsize
-    es = cma.CMAEvolutionStrategy(structure.x0.tolist(), spec.sigma0, opts)
+    es = cma_strategy(structure, spec.sigma0, spec.seed, spec.budget, spec.popsize)
     f0, r0 = score(structure.x0)
-    best = (f0, r0, structure.x0)
-    evaluations = 1
-    while not es.stop() and evaluations < spec.budget:
-        X = es.ask()[:spec.budget - evaluations]
-        scored = [score(x) for x in X]
-        evaluations += len(X)
+    best = [(f0, r0, structure.x0)]
+
+    def keep_best(X, scored):
         for (f, r), x in zip(scored, X):
-            if f < best[0]:
-                best = (f, r, np.asarray(x, dtype=float))
-        if len(X) == es.popsize:
-            es.tell(X, [f for f, _ in scored])
-    f, r, x = best
+            if f < best[0][0]:
+                best[0] = (f, r, np.asarray(x, dtype=float))
+
+    evaluations = run_generations(es, spec.budget, 1, lambda X: [score(x) for x in X],
+                                  lambda s: s[0], keep_best)
+    f, r, x = best[0]
     if not f < F_LINEAR:
         raise DesignError(f"tuned: no candidate keeps every member's loop below radius "
                           f"{spec.radius_limit:g} (the best: {r:.6f}); start from a "

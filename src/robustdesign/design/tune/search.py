@@ -282,8 +282,6 @@ def tune(structure: Structure, target: str = "C1", bench: Benchmark | None = Non
     >>> res.evaluations, len(res.history)
     (12, 2)
     """
-    import cma
-
     bench = bench if bench is not None else load_benchmark()
     if callback == "auto":
         callback = Progress()
@@ -291,23 +289,14 @@ def tune(structure: Structure, target: str = "C1", bench: Benchmark | None = Non
         callback.budget = budget
     objective = TuningObjective(structure, target, bench, margin, integrator, scenarios,
                                 radius_limit, scenario_margin, divergence)
-    lo, hi = structure.bounds
-    opts = {"seed": seed, "bounds": [lo.tolist(), hi.tolist()], "verbose": -9,
-            "maxfevals": budget, "tolx": tolx}
-    if popsize:
-        opts["popsize"] = popsize
-    es = cma.CMAEvolutionStrategy(structure.x0.tolist(), sigma0, opts)
+    es = cma_strategy(structure, sigma0, seed, budget, popsize, tolx)
     pool = get_backend(backend, workers, address)
     kind, n_workers = pool.kind, pool.workers
     search = _Search(objective, pool, verify)
     try:
         search.score([structure.x0])          # the start first: a feasible start is kept
-        while not es.stop() and search.evaluations < budget:
-            X = es.ask()[:budget - search.evaluations]
-            scores = search.score(X)
-            if len(X) == es.popsize:          # a generation cut by the budget is not told
-                es.tell(X, [s.f for s in scores])
-            search.record(scores, float(es.sigma), callback)
+        run_generations(es, budget, search.evaluations, search.score, lambda s: s.f,
+                        lambda X, scores: search.record(scores, float(es.sigma), callback))
     finally:
         if pool is not backend:
             pool.close()
@@ -324,6 +313,56 @@ def tune(structure: Structure, target: str = "C1", bench: Benchmark | None = Non
     if callable(getattr(callback, "finish", None)):
         callback.finish(res)
     return res
+
+
+def cma_strategy(structure: Structure, sigma0: float, seed: int, budget: int,
+                 popsize: int | None = None, tolx: float | None = None):
+    """The tuners' seeded CMA-ES (the ``cma`` package; Hansen, arXiv:1604.00772): the log10
+    coordinates of ``structure`` from its start, within its bounds, ``budget`` evaluations
+    at most; ``popsize`` and ``tolx`` the package's defaults when None.
+
+    Examples
+    --------
+    >>> from robustdesign.design.structures import pid_structure
+    >>> es = cma_strategy(pid_structure(), 0.1, 1, 12, popsize=6)
+    >>> es.popsize, len(es.ask())
+    (6, 6)
+    """
+    import cma
+
+    lo, hi = structure.bounds
+    opts = {"seed": seed, "bounds": [lo.tolist(), hi.tolist()], "verbose": -9,
+            "maxfevals": budget}
+    if tolx is not None:
+        opts["tolx"] = tolx
+    if popsize:
+        opts["popsize"] = popsize
+    return cma.CMAEvolutionStrategy(structure.x0.tolist(), sigma0, opts)
+
+
+def run_generations(es, budget: int, done: int, score: Callable, fitness: Callable,
+                    after: Callable | None = None) -> int:
+    """CMA-ES generations until ``es`` stops or ``budget`` evaluations are spent (``done`` of
+    them already): each asks (cut to the budget left), scores (``score(X)`` -> results),
+    tells the fitnesses (``fitness(result)``) of a whole generation only (a generation cut
+    by the budget is not told) and calls ``after(X, results)``.  Returns the evaluations.
+
+    Examples
+    --------
+    >>> from robustdesign.design.structures import pid_structure
+    >>> es = cma_strategy(pid_structure(), 0.1, 1, 10, popsize=4)
+    >>> run_generations(es, 10, 1, lambda X: [float(sum(x)) for x in X], lambda f: f)
+    10
+    """
+    while not es.stop() and done < budget:
+        X = es.ask()[:budget - done]
+        results = score(X)
+        done += len(X)
+        if len(X) == es.popsize:
+            es.tell(X, [fitness(r) for r in results])
+        if after is not None:
+            after(X, results)
+    return done
 
 
 class _Search:

@@ -4,7 +4,7 @@ The names below are imported on first use (``rd.PlantFamily`` loads
 ``robustdesign.analysis``), so that ``robustdesign evaluate`` does not pay
 for the analysis and design tools it does not run.
 """
-import importlib
+from ._lazy import lazy_names
 
 #: public name -> the module that defines it
 _WHERE = {
@@ -28,13 +28,4 @@ __all__ = list(_WHERE)
 __version__ = "0.1.0"
 
 
-def __getattr__(name):
-    if name in _WHERE:
-        value = getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'robustdesign' has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_WHERE))
+__getattr__, __dir__ = lazy_names(__name__, _WHERE)

@@ -28,6 +28,7 @@
 # ``margins`` names both a submodule and its function: imported now, so that the function
 # is the package's attribute whenever the submodule is imported
 from .margins import LoopMargins, MarginReport, loop_margins, margins
+from .._lazy import lazy_names
 
 #: Other public names -> the submodule that defines them, imported on first use (PEP 562):
 #: an evaluation imports this package for ``discrete`` alone.
@@ -49,18 +50,7 @@ _WHERE = {
 }
 
 
-def __getattr__(name: str):
-    if name in _WHERE:
-        from importlib import import_module
-
-        value = getattr(import_module(f".{_WHERE[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_WHERE))
+__getattr__, __dir__ = lazy_names(__name__, _WHERE)
 
 
 __all__ = ["closed_loop_matrix", "spectral_radius", "zoh",

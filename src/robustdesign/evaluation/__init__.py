@@ -1,4 +1,5 @@
 """The judge: metrics, cost, requirement checks and the evaluator."""
+from .._lazy import lazy_names
 from .checks import Stability, linearized_radii, stability_of
 from .evaluator import Evaluation, Failure, Evaluator, ModelEvaluation, SetEvaluation, evaluate
 from .metrics import (compute_metrics, cost_formula, has_limit_cycle, max_torque, peak_to_peak,
@@ -7,22 +8,9 @@ from .metrics import (compute_metrics, cost_formula, has_limit_cycle, max_torque
 
 #: The worst case over a box (``worstcase``, which imports the analysis' boxes), imported
 #: on first use (PEP 562): an evaluation needs none of it.
-_LAZY = ("ModelVerdict", "WorstPerformance", "evaluate_model", "set_rule",
-         "worst_case_performance")
-
-
-def __getattr__(name: str):
-    if name in _LAZY:
-        from . import worstcase
-
-        value = getattr(worstcase, name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_LAZY))
+__getattr__, __dir__ = lazy_names(__name__, dict.fromkeys(
+    ("ModelVerdict", "WorstPerformance", "evaluate_model", "set_rule",
+     "worst_case_performance"), "worstcase"))
 
 
 __all__ = ["ModelVerdict", "WorstPerformance", "evaluate_model", "set_rule",

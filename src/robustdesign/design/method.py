@@ -83,8 +83,8 @@ class Method:
         Its name on the command line and in file names (``name_C1.json``).
     summary : str
         One line for ``robustdesign design --help``.
-    spec_type : type
-        The class of its spec objects.
+    spec_type : type or tuple of type
+        The class (classes) of its spec objects.
     design : callable
         The entry point (module docstring).
     defaults : callable
@@ -94,6 +94,12 @@ class Method:
     reproducibility : Reproducibility
         How closely a redesign from ``defaults()`` reproduces the shipped pair on
         another machine (:mod:`.reproduce`).
+    benchmark_only : str
+        Why its specs design on the benchmark's own model whatever the family
+        (empty: they design on any family); ``design_pair`` refuses a family of
+        the user's own plant with this reason...
+    own_specs : tuple of type
+        ...unless every spec is one of these (specs for any plant).
 
     Examples
     --------
@@ -110,3 +116,5 @@ class Method:
     defaults: Callable[[], dict]
     quick: Callable[[], object]
     reproducibility: Reproducibility = field(default_factory=Reproducibility)
+    benchmark_only: str = ""
+    own_specs: tuple = ()

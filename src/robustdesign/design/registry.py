@@ -102,20 +102,6 @@ def load_specs(method: Method, path) -> dict:
     return {**method.defaults(), **specs}
 
 
-#: Methods that design on the benchmark's own model whatever the family, and why.
-BENCHMARK_ONLY = {"mu": "mu-synthesis builds the benchmark's four-mass LFT (its twelve "
-                        "factors), not a family's models",
-                  "tuned": "its default specs tune the benchmark's cost V on its nonlinear "
-                           "models; give FamilyTuning specs (design.tune.family: a cost of "
-                           "your own) to tune on a family of your plant"}
-
-
-def _own_plant_specs() -> dict:
-    from .tune.family import FamilyTuning
-
-    return {"tuned": (FamilyTuning,)}
-
-
 def spec_members(spec) -> list[tuple[str, str, tuple]]:
     """The family members and models a spec names: ``(field, kind, names)``.
 
@@ -203,11 +189,11 @@ def design_pair(name: str, specs: dict | None = None, bench=None, family=None,
     family = family if family is not None else PlantFamily.from_benchmark(bench)
     specs = specs if specs is not None else method.defaults()
     own = any(m.set == "own" for m in family)       # members of the user's plant
-    own_specs = _own_plant_specs()
-    if own and name in BENCHMARK_ONLY and not all(isinstance(s, own_specs.get(name, ()))
-                                                  for s in specs.values()):
-        raise DesignError(f"{name}: {BENCHMARK_ONLY[name]}; for a plant of your own use one "
-                          f"of {', '.join(n for n in names() if n not in BENCHMARK_ONLY)}")
+    if own and method.benchmark_only and not all(isinstance(s, method.own_specs)
+                                                 for s in specs.values()):
+        others = [n for n in names() if not get(n).benchmark_only]
+        raise DesignError(f"{name}: {method.benchmark_only}; for a plant of your own use one "
+                          f"of {', '.join(others)}")
     for key in TARGETS:
         check_spec(name, key, specs[key], family)
     say = progress or (lambda text: None)

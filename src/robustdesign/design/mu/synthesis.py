@@ -468,4 +468,6 @@ def _method():
 
     return Method("mu", "mu-synthesis by D-K iteration on the box's LFT (real parameters "
                   "as complex blocks), its own hinf-style weights", MuDesign, design_mu,
-                  _defaults, _quick, Reproducibility(freqresp_rtol=1e-3))
+                  _defaults, _quick, Reproducibility(freqresp_rtol=1e-3),
+                  benchmark_only="mu-synthesis builds the benchmark's four-mass LFT (its "
+                                 "twelve factors), not a family's models")

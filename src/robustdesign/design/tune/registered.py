@@ -157,4 +157,8 @@ METHOD = Method("tuned", "direct tuning of a PID + biquads on the benchmark cost
                                     backend="serial", workers=1),
                 Reproducibility(freqresp_rtol=None, cost_rtol=1e-2, chaotic=(
                     "CMA-ES ranks candidates by V; a last digit that reorders two of them "
-                    "sends the search on another path")))
+                    "sends the search on another path")),
+                benchmark_only="its default specs tune the benchmark's cost V on its nonlinear "
+                               "models; give FamilyTuning specs (design.tune.family: a cost of "
+                               "your own) to tune on a family of your plant",
+                own_specs=(FamilyTuning,))

@@ -5,8 +5,8 @@ plant right-hand side is written from the equations of BENCHMARK.md
 ("Plant"), with parameters read from the raw TOML and CSV files, the gear
 torque integrated from its slopes, the PID run as its difference equation
 ``den(z) y = num(z) e``, and the plant integrated sample by sample with
-``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-10, atol 1e-12) with the
-input held over the sample (ZOH).  The loop is BENCHMARK.md's "Control
+Hairer's DOP853 (``scipy.integrate.ode("dop853")``, the Fortran code; rtol
+1e-10, atol 1e-12) with the input held over the sample (ZOH).  The loop is BENCHMARK.md's "Control
 loop": ``m_j = qm(t_j) + nu_j``, ``e_k = -m_{k-d}`` (0 before the first
 measurement), ``u_k = sat(g C(z) e_k)``.
 
@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
+import scipy.integrate
 
 from conftest import shipped_data_dir, tomllib
 from robustdesign import Sequence, Simulator, build_sequence
@@ -60,20 +60,27 @@ def reference_parameters(model: str) -> dict:
         slopes = slopes * f["k1"]
     p["slopes"] = slopes
     p["breakpoints"] = np.array(gear["breakpoints"], dtype=float)
+    # plain floats: the right-hand side runs on Python scalars
+    p = {k: float(v) if np.isscalar(v) else v for k, v in p.items()}
+    ends = [*p["breakpoints"][1:], np.inf]
+    p["segments"] = tuple(zip(p["breakpoints"].tolist(), ends, slopes.tolist()))
     return p
 
 
 def gear_torque(p: dict, delta: float) -> float:
-    """Odd, continuous, piecewise-linear g(delta) summed segment by segment."""
-    bp = p["breakpoints"]
-    width = np.diff(np.r_[bp, np.inf])
-    t = float(np.sum(p["slopes"] * np.clip(abs(delta) - bp, 0.0, width)))
+    """Odd, continuous, piecewise-linear g(delta) summed segment by segment: slope
+    ``k_i`` times the part of ``|delta|`` between breakpoints ``i`` and ``i + 1``."""
+    a, t = abs(delta), 0.0
+    for start, end, slope in p["segments"]:
+        if a <= start:
+            break
+        t += slope * (min(a, end) - start)
     return t if delta >= 0 else -t
 
 
 def plant_rhs(t, x, p, u, w, v):
     """BENCHMARK.md, "Plant": four inertias, gear spring + damper, two shaft springs."""
-    qm, qa1, qa2, qa3, dqm, dqa1, dqa2, dqa3 = x
+    qm, qa1, qa2, qa3, dqm, dqa1, dqa2, dqa3 = x.tolist()
     tg = gear_torque(p, qm - qa1) + p["d1"] * (dqm - dqa1)
     t2 = p["k2"] * (qa1 - qa2) + p["d2"] * (dqa1 - dqa2)
     t3 = p["k3"] * (qa2 - qa3) + p["d3"] * (dqa2 - dqa3)
@@ -102,6 +109,8 @@ def reference_loop(model: str, seq: Sequence, gain: float, delay: int) -> Refere
     e_past = np.zeros(num.size)              # e_k, e_{k-1}, ...
     y_past = np.zeros(den.size - 1)          # y_{k-1}, y_{k-2}, ... (before saturation)
     x = np.zeros(8)
+    ode = scipy.integrate.ode(plant_rhs).set_integrator("dop853", rtol=1e-10, atol=1e-12,
+                                                        nsteps=10 ** 5)
     for k in range(n):
         z[k] = (p["l1"] * x[1] + p["l2"] * x[2] + p["l3"] * x[3]) / p["n"]
         defl[k] = abs(x[0] - x[1])
@@ -111,10 +120,9 @@ def reference_loop(model: str, seq: Sequence, gain: float, delay: int) -> Refere
         y = (num @ e_past - den[1:] @ y_past) / den[0]
         y_past = np.r_[y, y_past[:-1]]
         u[k] = min(max(gain * y, -u_max), u_max)
-        sol = solve_ivp(plant_rhs, (0.0, h), x, method="DOP853", rtol=1e-10, atol=1e-12,
-                        args=(p, u[k], seq.w[k], seq.v[k]))
-        assert sol.success
-        x = sol.y[:, -1]
+        ode.set_initial_value(x, 0.0).set_f_params(p, u[k], seq.w[k], seq.v[k])
+        x = ode.integrate(h)
+        assert ode.successful()
     return Reference(z, u, defl)
 
 

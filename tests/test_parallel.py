@@ -65,7 +65,7 @@ def test_dask_local_cluster_same_numbers(candidates, serial_scores):
     distributed = pytest.importorskip("distributed")
     obj, xs = candidates
     with distributed.LocalCluster(n_workers=2, processes=False, threads_per_worker=1,
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address=":0") as cluster:
         with DaskBackend(cluster) as dask:
             assert dask.workers == 2
             assert dask.map(slow_square, [0, 1, 2]) == [0, 1, 4]
@@ -76,6 +76,47 @@ def test_dask_local_cluster_same_numbers(candidates, serial_scores):
                          callback=None) for b in (dask, "serial")]
     np.testing.assert_array_equal(runs[0].x, runs[1].x)
     assert runs[0].score == runs[1].score and runs[0].backend == "dask"
+
+
+def _start_state(_):
+    """In a worker: its parent's pid, and whether it started with the kernels loaded
+    (inherited from a preloading fork server, before its initializer ran)."""
+    import os
+    import sys
+
+    return os.getppid(), "robustdesign._pool_start" in sys.modules
+
+
+def test_pools_fork_from_one_preloaded_server(candidates, serial_scores):
+    """The default start: every worker of every pool forked by one fork server that
+    loaded the kernels, not by this process; "spawn" starts fresh interpreters.
+    Both give the serial numbers."""
+    import os
+
+    from robustdesign.parallel import DEFAULT_CONTEXT
+
+    assert DEFAULT_CONTEXT == "forkserver"                  # Linux has it
+    obj, xs = candidates
+    parents = set()
+    for _ in range(2):
+        with ProcessBackend(workers=2) as pool:
+            states = pool.map(_start_state, range(4))
+            assert pool.map(obj, xs) == serial_scores
+        parents |= {p for p, _ in states}
+        assert all(loaded for _, loaded in states)
+    assert len(parents) == 1 and os.getpid() not in parents
+    with ProcessBackend(workers=1, context="spawn") as pool:
+        (parent, loaded), = pool.map(_start_state, [0])
+        assert pool.map(obj, xs[:1]) == serial_scores[:1]
+    assert parent == os.getpid() and not loaded
+
+
+@pytest.mark.parametrize("context", ["forkserver", "spawn"])
+def test_a_function_the_workers_cannot_receive_is_named(context):
+    with ProcessBackend(workers=1, context=context) as pool:
+        with pytest.raises(TypeError, match="<lambda>.*cannot be sent to the pool"):
+            pool.map(lambda x: x, [1, 2])
+        assert pool.map(abs, [-2]) == [2]              # the pool still works
 
 
 def test_bad_backend_arguments():

@@ -14,8 +14,15 @@ live as long as the backend: open it once (a ``with`` block) and map many
 times, so start-up and the numba kernels' cache load are paid once per
 worker, not once per call.
 
-The local pool starts workers with the ``"spawn"`` method by default: forking
-a process whose numba or BLAS threads are running can deadlock the child.
+Forking a process whose numba or BLAS threads are running can deadlock the
+child, so the local pool never forks the caller.  By default it starts its
+workers from a fork server (``"forkserver"``, where the platform has it): a
+fresh single-threaded process, started with the pool's single-threaded
+environment the first time a pool is opened, that loads the simulation
+kernels once (:mod:`robustdesign._pool_start`) and forks every later worker
+with them loaded, so that the second and later pools of a process start in
+milliseconds.  ``"spawn"`` starts each worker as a new interpreter (about a
+second each, for the imports and the kernels' cache load).
 A spawned worker normally re-imports the parent's ``__main__`` (to find
 functions defined there), which re-runs a script written without an
 ``if __name__ == "__main__":`` guard, and that script's own pool start then
@@ -169,6 +176,37 @@ def _single_threaded_environment():
                     os.environ[k] = v
 
 
+#: The local pool's start method: a fork server where the platform has one.
+DEFAULT_CONTEXT = ("forkserver" if "forkserver" in multiprocessing.get_all_start_methods()
+                   else "spawn")
+
+
+def _context(name: str):
+    """The multiprocessing context ``name``; a fork server preloads the kernels."""
+    ctx = multiprocessing.get_context(name)
+    if name == "forkserver":
+        # read when the server starts (the first pool of the process); later calls
+        # leave the running server as it is
+        ctx.set_forkserver_preload(["robustdesign._pool_start"])
+    return ctx
+
+
+def _check_picklable(fn) -> None:
+    """Raise a TypeError naming ``fn`` if it cannot be sent to a worker process.
+
+    The pool would fail in its feeder thread instead, item by item, and can
+    hang when several fail at once.
+    """
+    from multiprocessing.reduction import ForkingPickler
+
+    try:
+        ForkingPickler.dumps(fn)
+    except Exception as exc:
+        raise TypeError(f"{fn!r} cannot be sent to the pool's worker processes ({exc}); "
+                        "map a module-level function or an instance of a module-level "
+                        "class") from None
+
+
 class ProcessBackend(Backend):
     """A pool of worker processes on this machine, kept alive between calls.
 
@@ -176,9 +214,10 @@ class ProcessBackend(Backend):
     ----------
     workers : int, optional
         Number of processes (default: the number of cores).
-    context : str
-        Multiprocessing start method, ``"spawn"`` (default) or ``"forkserver"``
-        (``"fork"`` is refused: see the module docstring).
+    context : str, optional
+        Multiprocessing start method, ``"forkserver"`` (the default where the
+        platform has it) or ``"spawn"`` (the default elsewhere); ``"fork"`` is
+        refused (see the module docstring).
     import_main : bool
         Let the workers import the parent's ``__main__`` (needed only to map a
         function defined in a script; the script then needs an
@@ -193,19 +232,20 @@ class ProcessBackend(Backend):
 
     kind = "local"
 
-    def __init__(self, workers: int | None = None, context: str = "spawn",
+    def __init__(self, workers: int | None = None, context: str | None = None,
                  import_main: bool = False):
         n = (os.cpu_count() or 1) if workers is None else workers
         if not (isinstance(n, int) and n >= 1):
             raise ValueError(f"workers must be a positive integer, got {workers!r}")
+        if context is None:
+            context = DEFAULT_CONTEXT
         if context not in ("spawn", "forkserver"):
             raise ValueError(f"context must be 'spawn' or 'forkserver', got {context!r} "
                              "(forking a process with running threads can deadlock)")
         self._n = n
         hide = contextlib.nullcontext() if import_main else _without_main()
         with _single_threaded_environment(), hide:
-            self._pool = ProcessPoolExecutor(max_workers=n,
-                                             mp_context=multiprocessing.get_context(context),
+            self._pool = ProcessPoolExecutor(max_workers=n, mp_context=_context(context),
                                              initializer=_warm_worker)
             # the pool spawns workers on demand: n tasks submitted at once start all n
             # now, while the environment asks for single-threaded BLAS
@@ -219,6 +259,7 @@ class ProcessBackend(Backend):
     def map(self, fn, items):
         if self._pool is None:
             raise RuntimeError("the process pool is closed")
+        _check_picklable(fn)
         return list(self._pool.map(fn, list(items), chunksize=1))
 
     def imap(self, fn, items):
@@ -232,6 +273,7 @@ class ProcessBackend(Backend):
         """
         if self._pool is None:
             raise RuntimeError("the process pool is closed")
+        _check_picklable(fn)
         yield from self._pool.map(fn, list(items), chunksize=1)
 
     def close(self):
@@ -256,7 +298,7 @@ class DaskBackend(Backend):
     --------
     >>> from distributed import LocalCluster
     >>> with LocalCluster(n_workers=1, processes=False, threads_per_worker=1,
-    ...                   dashboard_address=None) as cluster:
+    ...                   dashboard_address=":0") as cluster:
     ...     with DaskBackend(cluster) as dask:
     ...         dask.map(abs, [-1, 2, -3])
     [1, 2, 3]
@@ -345,14 +387,15 @@ def beside(threads: int, fn: Callable, *args):
 
 
 def side_process(warm: Callable | None = None) -> ProcessPoolExecutor:
-    """One spawned worker process, started now without waiting for it; its executor.
+    """One worker process, started now without waiting for it; its executor.
 
     For work a process can take off the caller's core (drawing figures while
-    the caller draws others).  The worker starts as the pool's do (spawned,
-    without the parent's ``__main__``) and runs ``warm()`` first if given, so
-    that its imports overlap the caller's work.  Shut it down when done.
+    the caller draws others).  The worker starts as the pool's do (from the
+    fork server, or spawned, without the parent's ``__main__``) and runs
+    ``warm()`` first if given, so that its imports overlap the caller's work.
+    Shut it down when done.
     """
-    with _without_main():
-        pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+    with _single_threaded_environment(), _without_main():
+        pool = ProcessPoolExecutor(max_workers=1, mp_context=_context(DEFAULT_CONTEXT))
         pool.submit(warm if warm is not None else os.getpid)
     return pool

@@ -1,0 +1,10 @@
+"""Imported by the local pool's fork server (:class:`~robustdesign.parallel.ProcessBackend`).
+
+Importing it loads the simulation kernels from numba's cache, once, in the
+server process; every worker forked from the server inherits them loaded,
+so a pool starts in milliseconds instead of a second per worker.  Nothing
+here starts a thread: the server must stay single-threaded to fork safely.
+"""
+from .simulate.simulator import warm_up
+
+warm_up()

@@ -108,6 +108,23 @@ def test_sobol_points_are_scipys_bit_for_bit(dim):
     assert np.all((u < 0.5).sum(axis=0) == 128)
 
 
+@pytest.mark.parametrize("dim", [1, 3, 12])
+def test_latin_hypercube_points_are_scipys_bit_for_bit(dim):
+    """The box samples' own Latin hypercube against ``scipy.stats.qmc.LatinHypercube``
+    (the same seeds), and its defining property: one point in every stratum."""
+    from scipy.stats import qmc
+
+    from robustdesign.analysis._ranges import latin_hypercube
+
+    for n, seed in ((1, 0), (7, 1), (256, 3), (1000, 123456789)):
+        ref = qmc.LatinHypercube(d=dim, seed=seed).random(n)
+        assert np.array_equal(latin_hypercube(dim, n, seed), ref), (dim, n, seed)
+    u = latin_hypercube(dim, 50, 9)
+    assert np.all(np.sort(np.floor(u * 50), axis=0) == np.arange(50)[:, None])
+    generator = np.random.default_rng(4)           # not an integer seed: scipy's own
+    assert latin_hypercube(dim, 5, generator).shape == (5, dim)
+
+
 @pytest.mark.parametrize("make, words", [
     (lambda: UncertainParameter("Jx", 0.9, 1.1), "unknown uncertain parameter 'Jx'"),
     (lambda: UncertainParameter("k1", 1.1, 0.9), "empty or inverted"),

@@ -29,6 +29,30 @@ def box_corners(dim: int) -> np.ndarray:
     return grid.reshape(dim, -1).T.copy()
 
 
+def latin_hypercube(dim: int, n: int, seed) -> np.ndarray:
+    """A randomized Latin hypercube sample: ``n`` points of ``[0, 1)^dim``, float (n, dim).
+
+    Each coordinate has exactly one point in every ``[j/n, (j+1)/n)``
+    (McKay, Beckman and Conover, Technometrics 21(2), 1979): a random
+    permutation of the ``n`` strata per coordinate, a uniform point inside
+    each.  With an integer seed (or None) these are the points of
+    ``scipy.stats.qmc.LatinHypercube(d=dim, seed=seed).random(n)`` bit for
+    bit, the same draws from ``numpy.random.default_rng(seed)`` in the same
+    order (a test compares them), without importing :mod:`scipy.stats` (about
+    a second); any other seed is passed to scipy.
+    """
+    if seed is not None and not isinstance(seed, (int, np.integer)):
+        from scipy.stats import qmc
+
+        return qmc.LatinHypercube(d=dim, seed=seed).random(n)
+    rng = np.random.default_rng(seed)
+    inside = rng.uniform(size=(n, dim))
+    strata = np.tile(np.arange(1, n + 1), (dim, 1))
+    for row in strata:
+        rng.shuffle(row)
+    return (strata.T - inside) / n
+
+
 def box_samples(dim: int, n: int, seed: int = 0, method: str = "sobol") -> np.ndarray:
     """``n`` seeded points of ``[-1, 1]^dim`` (:meth:`UncertaintyBox.sample`)."""
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
@@ -39,9 +63,7 @@ def box_samples(dim: int, n: int, seed: int = 0, method: str = "sobol") -> np.nd
     if method == "uniform":
         u = np.random.default_rng(seed).random((int(n), dim))
     elif method == "lhs":
-        from scipy.stats import qmc
-
-        u = qmc.LatinHypercube(d=dim, seed=seed).random(int(n))
+        u = latin_hypercube(dim, int(n), seed)
     else:
         from ._sobol import sobol_points   # scipy.stats.qmc.Sobol's points, without its import
 

@@ -315,7 +315,8 @@ class UncertaintyBox(RangeBox):
             sequence: same seed, same points, bit for bit.
         method : {"uniform", "lhs", "sobol"}
             Independent uniform draws, a Latin hypercube (McKay, Beckman &
-            Conover 1979, :mod:`scipy.stats.qmc`) or a Sobol' sequence with
+            Conover 1979; the points of ``scipy.stats.qmc.LatinHypercube``,
+            :func:`._ranges.latin_hypercube`) or a Sobol' sequence with
             linear matrix scrambling and a digital shift (the points of
             ``scipy.stats.qmc.Sobol``; :mod:`._sobol`).
 

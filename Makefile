@@ -30,12 +30,15 @@ setup: $(STAMP) kernel
 
 # the batch kernel compiled ahead of time, for a fast start (src/robustdesign/simulate/aot.py);
 # compiles only when missing or stale; without it the JIT kernel runs, the same numbers
+# and the JIT kernels into numba's cache beside it, on the other core (worker processes then
+# load them instead of compiling)
 kernel: $(STAMP)
-	$(BIN)/python -m robustdesign.simulate.aot || echo "robustdesign: no ahead-of-time kernel (the JIT one will run)"
-	@# the JIT kernels into numba's cache: worker processes then load them instead of compiling
-	$(BIN)/python -c "from robustdesign.simulate.simulator import warm_up; warm_up()"
-	$(BIN)/python -c "from robustdesign.analysis import _margins_kernel, _response_kernel, \
-		zero_exclusion; [m.warm_up() for m in (_response_kernel, _margins_kernel, zero_exclusion)]"
+	@$(BIN)/python -c "from robustdesign.simulate.simulator import warm_up; warm_up(); \
+		from robustdesign.analysis import _margins_kernel, _response_kernel, zero_exclusion; \
+		[m.warm_up() for m in (_response_kernel, _margins_kernel, zero_exclusion)]" & jit=$$!; \
+	$(BIN)/python -m robustdesign.simulate.aot || \
+		echo "robustdesign: no ahead-of-time kernel (the JIT one will run)"; \
+	wait $$jit
 	@# the package's bytecode, before parallel test workers would each compile it
 	$(BIN)/python -m compileall -q src
 

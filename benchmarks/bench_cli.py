@@ -15,7 +15,9 @@ time (user + system, all threads) of N starts of
 The segment maps of the definition's models are stored (``simulate/mapstore.py``)
 by a first, untimed evaluation.  The load average is printed before and after:
 on this 2-core machine shared with other jobs the wall time of a start is
-between its CPU time and a few times that.
+between its CPU time and a few times that.  The last line of the second
+table times a pure-Python loop of 10^7 additions in turn with the starts: the
+machine's speed at the moment (about 1.1 s when it is quiet).
 
 Run: ``.venv/bin/python benchmarks/bench_cli.py [--starts N]``.
 """
@@ -64,6 +66,12 @@ def table(title: str, results: dict[str, list]) -> None:
               f"{statistics.median(cpus):8.3f}")
 
 
+#: The machine's speed at the moment, taking turns with the starts: a pure-Python loop
+#: (about 1.1 s on this 2-core machine when it is quiet; a larger figure means a loaded
+#: machine, which slows every start above in about the same ratio).
+REFERENCE_LOOP = "reference: 10^7 additions in a Python loop"
+
+
 def load() -> str:
     return " / ".join(f"{x:.2f}" for x in os.getloadavg())
 
@@ -95,6 +103,7 @@ def main() -> None:
         "import the evaluate path": ([py, "-c", evaluate_path], aot),
         "  + numba and scipy.linalg (the JIT kernel's)": (
             [py, "-c", evaluate_path + ", numba, scipy.linalg"], aot),
+        REFERENCE_LOOP: ([py, "-c", "s = 0\nfor i in range(10 ** 7):\n    s += i"], aot),
     }, n))
     print(f"\nload average after: {load()}")
 

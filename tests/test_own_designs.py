@@ -1,6 +1,8 @@
-"""H-infinity, loop-shaping and tuned designs on the user's own plant: a two-mass
-servo family (k = 40 / 50 / 60 Nm/rad), each design's bound re-checked independently:
-the sampled controller stabilizes every member (python-control's closed-loop poles),
+"""H-infinity, loop-shaping, QFT, LMI and tuned designs on the user's own plant: a
+two-mass servo family (k = 40 / 50 / 60 Nm/rad), each design's bound re-checked
+independently: the sampled controller stabilizes every member (python-control's
+closed-loop poles; for the LMI design, inside its pole region, also at the corners of
+a (k, c) box),
 the H-infinity level gamma bounds the weighted loop (SLICOT's H-infinity norm through
 ``control.norm``), the coprime-factor margin b(G_s, K) is at least epsilon on a grid
 70 times denser than verify()'s, the tuned cost is python-control's step response's.
@@ -242,3 +244,53 @@ def test_single_model_designs_promise_every_member_of_ones_own_family(family):
         [True, True, False]
     with pytest.raises(DesignError, match="sliding C1: the design fails its own verification"):
         registry.design_pair("sliding", _pair(spec), family=family)
+
+
+def _servo_box():
+    from robustdesign.analysis import UncertaintyBox
+
+    def servo(k, c):
+        s = control.tf("s")
+        return (J2 * s ** 2 + c * s + k) / (
+            s * (J1 * J2 * s ** 3 + c * (J1 + J2) * s ** 2 + k * (J1 + J2) * s))
+
+    return servo, UncertaintyBox.from_model(servo, {"k": (40.0, 60.0), "c": (0.005, 0.02)},
+                                            h=H, delay=1, name="servo")
+
+
+def test_lmi_fixed_order_on_the_servo_puts_every_pole_in_its_region(family):
+    """The LMI design from a PID of one's own: order kept, the region ``|z| < 0.9999``
+    (decay 0.2 /s) reached on every member and on every corner of the (k, c) box, by
+    python-control's closed-loop poles of the ZOH-sampled servo with its one-sample
+    delay; the H2 bound's Lyapunov certificates positive definite."""
+    import itertools
+
+    from robustdesign.design.lmi.design import LMIDesign
+    from robustdesign.design.structures import PID, Structure
+
+    servo, box = _servo_box()
+    start = Structure((PID(0.89, 0.05, 0.089, 0.01),), H, "servo PID")
+    spec = LMIDesign("C2", start.controller(start.x0), 0.9999, iters=3, boxes=(box,))
+    res = registry.get("lmi").design(family, spec)
+    assert res.status == "feasible" and res.controller.order == 2
+    assert res.verify(family).ok
+    K = control.ss(*(np.asarray(M) for M in (res.controller.A, res.controller.B,
+                                             res.controller.C, res.controller.D)), H)
+    delay = control.tf([1], [1, 0], H)
+    for k, c in itertools.chain([(k, C_DAMP) for k in (40.0, 50.0, 60.0)],
+                                itertools.product((40.0, 60.0), (0.005, 0.02))):
+        G = control.c2d(servo(k, c), H, "zoh") * delay
+        poles = control.poles(control.feedback(K * G, 1))
+        assert np.abs(poles).max() < 0.9999, (k, c)
+    assert all(v > 0 for e in res.certificate_eigenvalues() for v in e.values())
+
+
+def test_lmi_spec_names_the_models_the_family_has(family):
+    from robustdesign.design.lmi.design import LMIDesign
+    from robustdesign.design.structures import PID, Structure
+
+    start = Structure((PID(0.89, 0.05, 0.089, 0.01),), H)
+    with pytest.raises(ValueError, match="no model 'nom' in the family; its models are "
+                                         "P1, P2, P3"):
+        registry.get("lmi").design(family, LMIDesign("C1", start.controller(start.x0),
+                                                     0.9995, models=("nom",)))

@@ -37,7 +37,7 @@ from .model_box import ModelBox
 from .robust import QUANTITIES, RadiusMap, RobustStability, WorstCase, grid_margins
 from .uncertainty import UncertaintyError
 
-__all__ = ["ModelRobustStability", "robust_stability_models", "robust_stability"]
+__all__ = ["ModelRobustStability", "robust_stability_models", "robust_stability", "model_radii"]
 
 
 class ModelRobustStability(RobustStability):
@@ -84,7 +84,7 @@ class ModelRobustStability(RobustStability):
         X, Y = np.meshgrid(g, g)
         pts = np.repeat(w.point[None, :], n * n, axis=0)
         pts[:, ix], pts[:, iy] = X.ravel(), Y.ravel()
-        r = _radii(self._ctrl, box, pts)[:, w.segment]
+        r = model_radii(self._ctrl, box, pts)[:, w.segment]
         return RadiusMap(self.controller, self.box, names[0], names[1], box[names[0]].value(g),
                          box[names[1]].value(g), r.reshape(n, n), w.segment,
                          w.factors[names[0]], w.factors[names[1]])
@@ -96,7 +96,7 @@ def _radius_of(ctrl, box, sampled) -> np.ndarray:
                      for Ad, Bd, C in sampled])
 
 
-def _radii(ctrl, box: ModelBox, pts) -> np.ndarray:
+def model_radii(ctrl, box: ModelBox, pts) -> np.ndarray:
     """Spectral radius ``(P, S)``: each point, each model; inf where the model fails."""
     rows = []
     for p in pts:
@@ -185,7 +185,7 @@ def _local_max(ctrl, box, x0, seg, maxiter, bound=1.0):
     import scipy.optimize
 
     def f(t):
-        r = _radii(ctrl, box, t[None, :])[0, seg]
+        r = model_radii(ctrl, box, t[None, :])[0, seg]
         return -r if np.isfinite(r) else 0.0
     res = scipy.optimize.minimize(f, np.clip(x0, -bound, bound), method="L-BFGS-B",
                                   bounds=[(-bound, bound)] * len(x0),
@@ -198,7 +198,7 @@ def _ray_scale(ctrl, box, point, iters=30) -> float:
     lo, hi = 0.0, 1.0
     for _ in range(iters):
         mid = 0.5 * (lo + hi)
-        r = _radii(ctrl, box, (mid * np.asarray(point))[None, :])[0]
+        r = model_radii(ctrl, box, (mid * np.asarray(point))[None, :])[0]
         if np.nanmax(r) >= 1:
             hi = mid
         else:
@@ -224,10 +224,10 @@ def _upper_margin(ctrl, box, pts, unstable, starts, maxiter, rounds=3):
     n = 0
     for _ in range(rounds):
         inner = pts * upper * (1 - 1e-6)
-        rr = np.nan_to_num(_radii(ctrl, box, inner), nan=0.0).max(axis=1)
+        rr = np.nan_to_num(model_radii(ctrl, box, inner), nan=0.0).max(axis=1)
         n += len(inner)
         i = int(np.argmax(rr))
-        x, v = _local_max(ctrl, box, inner[i], int(np.argmax(_radii(ctrl, box, inner[i:i + 1])[0])),
+        x, v = _local_max(ctrl, box, inner[i], int(np.argmax(model_radii(ctrl, box, inner[i:i + 1])[0])),
                           maxiter, upper * (1 - 1e-6))
         bad = [inner[j] for j in np.argsort(-rr, kind="stable")[:starts] if rr[j] >= 1]
         bad += [x] if v >= 1 else []
@@ -288,7 +288,7 @@ def robust_stability_models(ctrl: DiscreteController, box: ModelBox, samples: in
     if samples:
         pts.append(box.sample(int(samples), seed, method))
     pts = np.concatenate(pts)
-    r = _radii(ctrl, box, pts)
+    r = model_radii(ctrl, box, pts)
     evaluations = len(pts)
     flat = np.where(np.isfinite(r), r, -np.inf)
     best = None
@@ -308,7 +308,7 @@ def robust_stability_models(ctrl: DiscreteController, box: ModelBox, samples: in
     stable = bool(worst["radius"].value < 1 and not unstable)
     if not unstable:           # the worst points, scaled: the likeliest to destabilize
         far = pts[np.argsort(-flat.max(axis=1), kind="stable")[:64]] * k_search
-        rf = _radii(ctrl, box, far)
+        rf = model_radii(ctrl, box, far)
         evaluations += len(far)
         unstable = [far[i] for i in np.flatnonzero(np.nan_to_num(rf, nan=0).max(axis=1) >= 1)]
     upper, n = _upper_margin(ctrl, box, pts, unstable, starts, maxiter)

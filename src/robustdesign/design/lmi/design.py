@@ -1,25 +1,31 @@
-"""The registered method ``lmi``: fixed-order robust design from a sliding-mode start.
+"""The registered method ``lmi``: fixed-order robust design from a stabilizing start.
 
 The start is the sliding-mode controller of :mod:`robustdesign.design.sliding`
-truncated to the design order (integrator included); :func:`fixed_order`
+truncated to the design order (integrator included), or any discrete
+controller with one integrator (on a plant of one's own, e.g. a PID that
+stabilizes every member); its order is the design order.  :func:`fixed_order`
 then puts the closed-loop poles of every vertex in ``|z - c| < r`` and
 minimizes their common H2 bound.  The vertices are the listed models at
 their softest and stiffest gear slope (plus, by ``fixed_order``'s
 ``stability_checks``, the nominal model with the benchmark's gain and delay
-tests as stability-only vertices); the region is verified on every member
-of the target's set, violators added as vertices.  For C2 the region is also
-screened on the corners of the M1 and M2 uncertainty boxes (BENCHMARK.md,
-"Uncertainty boxes": the ``2^12`` extreme members, at every gear slope): the
-worst violating corners become box vertices (the region, no H2 bound) and the
-problem is solved again, so the poles of every box corner end in the region.
+tests as stability-only vertices, on the benchmark's family); the region is
+verified on every member of the target's set, violators added as vertices.
+For C2 the region is also screened on the corners of the M1 and M2
+uncertainty boxes (BENCHMARK.md, "Uncertainty boxes": the ``2^12`` extreme
+members, at every gear slope), or of any box given as an
+:class:`~robustdesign.analysis.UncertaintyBox`: the worst violating corners
+become box vertices (the region, no H2 bound) and the problem is solved
+again, so the poles of every box corner end in the region.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
 from ...analysis.family import PlantFamily
+from ...analysis._ranges import RangeBox
 from ...analysis.uncertainty import UncertaintyBox
 from ...benchmark import load_benchmark
+from ...controller import DiscreteController
 from ..method import BOX_RADIUS, Method, target_members
 from ..reproduce import Reproducibility
 from ..sliding import DEFAULT_WEIGHTS, SlidingDesign, design_sliding, spec_from_log10
@@ -36,26 +42,30 @@ class LMIDesign:
     Attributes
     ----------
     target : {"C1", "C2"}
-    start : SlidingDesign
-        The starting controller; its ``order`` is the design order.
+    start : SlidingDesign or DiscreteController
+        The starting controller (a sliding-mode spec, designed on the family
+        first, or a controller with one integrator); its order is the design
+        order.
     radius, center : float
         The region ``|z - center| < radius``.
-    models : tuple of str
-        Models whose extreme gear slopes are the optimization's vertices.
+    models : tuple of str or None
+        Models whose extreme gear slopes are the optimization's vertices
+        (None: every model of the family).
     iters : int
         Iterations per phase of :func:`fixed_order`.
     center : float
-    boxes : tuple of str
-        Uncertainty boxes of the definition (``"M1"``, ``"M2"``) whose corners
-        are screened and added as vertices (:func:`fixed_order`'s ``boxes``).
+    boxes : tuple of str or UncertaintyBox
+        Uncertainty boxes whose corners are screened and added as vertices
+        (:func:`fixed_order`'s ``boxes``): the definition's by name (``"M1"``,
+        ``"M2"``) or any box object (``UncertaintyBox.from_model``).
     rounds : int
         Cutting-plane rounds of :func:`fixed_order`.
     """
 
     target: str
-    start: SlidingDesign
+    start: SlidingDesign | DiscreteController
     radius: float
-    models: tuple[str, ...] = ("nom",)
+    models: tuple[str, ...] | None = None
     iters: int = 8
     center: float = 0.0
     boxes: tuple[str, ...] = ()
@@ -70,16 +80,31 @@ def design_lmi(family: PlantFamily, spec: LMIDesign, *, partner=None, bench=None
     cannot be reached.
     """
     bench = bench if bench is not None else load_benchmark()
-    start = design_sliding(family, spec.start, bench=bench)
+    start = (spec.start if isinstance(spec.start, DiscreteController)
+             else design_sliding(family, spec.start, bench=bench).controller)
     members = target_members(family, spec.target)
-    names = [m.name for m in family.k1_extremes() if m.model in spec.models]
-    boxes = [(b, b.corners()) for b in (UncertaintyBox.from_benchmark(bench, s)
-                                        for s in spec.boxes)]
-    res = fixed_order(members, start.controller, Region(spec.center, spec.radius),
-                      vertices=names, iters=spec.iters, bench=bench, rounds=spec.rounds,
-                      boxes=boxes, name=f"LMI fixed order {spec.target}",
+    boxes = [(b, b.corners()) for b in (
+        box if isinstance(box, RangeBox) else UncertaintyBox.from_benchmark(bench, box)
+        for box in spec.boxes)]
+    # the benchmark's gain and delay tests belong to the arm's nominal model
+    res = fixed_order(members, start, Region(spec.center, spec.radius),
+                      vertices=_vertex_names(family, spec.models), iters=spec.iters,
+                      bench=bench, stability_checks=len(family.nominal()) > 0,
+                      rounds=spec.rounds, boxes=boxes, name=f"LMI fixed order {spec.target}",
                       verbose=progress or False)
     return replace(res, designed_for=tuple(m.name for m in members))
+
+
+def _vertex_names(family: PlantFamily, models) -> list[str]:
+    """The members of ``models`` (None: all) at their extreme gear slopes."""
+    extremes = family.k1_extremes()
+    if models is None:
+        return extremes.names
+    unknown = [m for m in models if m not in family.models]
+    if unknown:
+        raise ValueError(f"LMIDesign.models: no model {', '.join(map(repr, unknown))} in "
+                         f"the family; its models are {', '.join(family.models)}")
+    return [m.name for m in extremes if m.model in models]
 
 
 #: Design order (integrator included), region radius (decay rate -ln(r)/h: 1.0 /s for

@@ -227,7 +227,7 @@ def test_qft_family_spec_refuses_bad_input(family):
 def test_single_model_designs_promise_every_member_of_ones_own_family(family):
     """Sliding mode designs on one member; on a family of one's own its C1 is promised
     stable on every member (there is no Mnom to stand for the rest), so the arm's
-    weights, which leave the stiffest servo unstable (python-control's closed-loop
+    weights, which leave servo members unstable (python-control's closed-loop
     poles, computed here), are refused, not returned.  (Before, its C1 promised the
     members of Mnom: none here, so nothing was checked.)"""
     from robustdesign.design import DesignError
@@ -239,9 +239,9 @@ def test_single_model_designs_promise_every_member_of_ones_own_family(family):
     K = control.ss(res.controller.A, res.controller.B, res.controller.C, res.controller.D, H)
     unstable = [m.name for m in family
                 if np.abs(control.poles(control.feedback(K * m.discrete[0, 0], 1))).max() >= 1]
-    assert unstable == ["P3"]
+    assert unstable and "P2" not in unstable          # stable on its design member only
     assert [c.ok for c in res.verify(family).checks if "spectral radius on" in c.name] == \
-        [True, True, False]
+        [m not in unstable for m in family.names]
     with pytest.raises(DesignError, match="sliding C1: the design fails its own verification"):
         registry.design_pair("sliding", _pair(spec), family=family)
 
@@ -294,3 +294,27 @@ def test_lmi_spec_names_the_models_the_family_has(family):
                                          "P1, P2, P3"):
         registry.get("lmi").design(family, LMIDesign("C1", start.controller(start.x0),
                                                      0.9995, models=("nom",)))
+
+
+def test_sliding_mode_on_the_servo_with_weights_of_its_own(family):
+    """Sliding mode on one member (P2) with weights for the servo: verified on the
+    family, stable on every member (python-control), and on P2 the closed-loop poles
+    python-control computes are the claimed ones, the sliding poles, the reaching pole
+    and the observer's (the separation of Utkin & Young's surface and the estimator)."""
+    from scipy.optimize import linear_sum_assignment
+
+    from robustdesign.design.sliding import SlidingDesign, SlidingSpec
+
+    weights = SlidingSpec(tool=0.01, tool_rate=0.0, integral=1.0, motor_rate=0.01,
+                          reaching=0.9, measurement_noise=0.1)
+    res = registry.design_pair("sliding", _pair(SlidingDesign("C1", weights, member="P2")),
+                               family=family)["C1"]
+    assert res.designed_for == tuple(family.names) and res.verify(family).ok
+    _stable_on_every_member(res.controller, family)
+    K = control.ss(res.controller.A, res.controller.B, res.controller.C, res.controller.D, H)
+    poles = control.poles(control.feedback(K * family["P2"].discrete[0, 0], 1))
+    claimed = res.claimed_poles
+    assert len(poles) == len(claimed) == 4 + 1 + res.controller.order
+    gap = np.abs(poles[:, None] - claimed[None, :])
+    rows, cols = linear_sum_assignment(gap)
+    assert gap[rows, cols].max() < 1e-7

@@ -76,14 +76,16 @@ class SlidingSpec:
     Attributes
     ----------
     tool : float
-        Weight on the tool position ``z`` (m^-2) in the surface's cost.
+        Weight on the performance output ``z`` in the surface's cost: the tool
+        position on the arm (m^-2), the measurement on a plant of one's own.
     tool_rate : float
-        Weight on the tool velocity (s^2 m^-2).
+        Weight on the rate of ``z`` (on the arm s^2 m^-2).
     integral : float
         Weight on the error integral ``xi`` (rad^-2 s^-2).
     motor_rate : float
-        Weight on the motor velocity (s^2 rad^-2); it is the direction that
-        ``B`` mostly drives, so it plays the role of the input weight.
+        Weight on the direction the input drives, ``B_u`` scaled to a largest
+        entry of 1: on the arm the motor velocity (s^2 rad^-2).  It plays the
+        role of the input weight.
     reaching : float
         Reaching-law pole ``lam`` in ``sigma+ = lam sigma``, ``0 <= lam < 1``.
     process_noise : tuple of float
@@ -268,12 +270,21 @@ def sliding_surface(A: np.ndarray, B: np.ndarray, Q: np.ndarray
 
 
 def _weight(member: FamilyMember, spec: SlidingSpec) -> np.ndarray:
-    E = np.asarray(member.plant.E[0])
+    """State weight ``Q`` of ``[x; s; xi]`` (SlidingSpec): rows ``E``, ``E A``, ``b``, ``xi``.
+
+    ``z = E x`` is the performance output (the arm's tool position; the
+    measurement on a plant of one's own), ``E A x`` its rate (``E B = 0``), and
+    ``b`` the direction the input drives, ``B_u`` scaled to a largest entry of
+    1 (on the arm, the motor velocity).  On the arm these are the rows of
+    BENCHMARK.md's states exactly (``A``'s top half is ``[0 I]``).
+    """
+    E = np.asarray(member.plant.E[0], dtype=float)
+    A, Bu = np.asarray(member.plant.A, dtype=float), np.asarray(member.plant.B, dtype=float)[:, 0]
     n = E.size
     cz, cv, cm, ci = (np.zeros(n + 2) for _ in range(4))
     cz[:n] = E
-    cv[n // 2:n] = E[:n // 2]            # tool velocity: E applied to the rates
-    cm[n // 2] = 1.0                     # motor velocity
+    cv[:n] = E @ A                        # the rate of z
+    cm[:n] = Bu / np.abs(Bu).max()        # the input's direction
     ci[n + 1] = 1.0
     return (spec.tool * np.outer(cz, cz) + spec.tool_rate * np.outer(cv, cv)
             + spec.motor_rate * np.outer(cm, cm) + spec.integral * np.outer(ci, ci))

@@ -62,19 +62,23 @@ def test_methods_of_the_benchmark_model_only_say_so(method, servo_family):
 
 
 def test_a_design_failing_its_own_verification_is_not_returned(servo_family):
-    """Sliding mode on the servo's middle member: its C1 (promised, on a family of one's
-    own, every member) leaves the stiff member unstable, which the closed-loop poles of
-    python-control confirm; design_pair raises."""
+    """Sliding mode with the arm's weights on the servo's middle member: its C1
+    (promised, on a family of one's own, every member) leaves a member unstable, the
+    one the error names, which the closed-loop poles of python-control confirm;
+    design_pair raises."""
+    import re
+
     import numpy as np
 
     specs = {k: _on(s, "P2") for k, s in registry.get("sliding").defaults().items()}
     with pytest.raises(DesignError, match="sliding C1: the design fails its own verification "
-                                          r"\(.*FAIL closed-loop spectral radius on P3"):
+                                          r"\(.*FAIL closed-loop spectral radius on P[13]") as e:
         registry.design_pair("sliding", specs, family=servo_family)
+    named = re.search(r"spectral radius on (P\d)", str(e.value))[1]
     res = registry.design_pair("sliding", specs, family=servo_family, verify=False)["C1"]
     c = res.controller
     K = control.ss(c.A, c.B, c.C, c.D, c.dt)
-    G = servo_family["P3"].discrete[0, 0]
+    G = servo_family[named].discrete[0, 0]
     assert np.abs(control.poles(control.feedback(K * G, 1))).max() > 1
 
 

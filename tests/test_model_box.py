@@ -6,6 +6,8 @@ and damping, and against the hand value of an integrator under proportional cont
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 import control
 import numpy as np
 import pytest
@@ -163,3 +165,47 @@ def test_a_model_that_is_not_a_plant_is_named():
     with pytest.raises(UncertaintyError, match="the model at the nominal .k=50.: cannot use "
                                                "a str as a plant"):
         UncertaintyBox.from_model(lambda k: "plant", {"k": (40.0, 60.0)}, h=H)
+
+
+# -- the arm as a plant of one's own ----------------------------------------------------
+SHIPPED = Path(__file__).resolve().parents[1] / "designs" / "controllers"
+
+
+def test_the_arm_as_a_model_box_gives_the_batched_radii():
+    """``UncertaintyBox.model_box()``: the arm through the general path of a box of one's
+    own (the model function, ZOH per model, one eigenvalue problem per point and slope)
+    gives the batched benchmark path's spectral radii, at Sobol' samples and corners of
+    M2, for a shipped C2; the same worst point and radius from ``robust_stability``."""
+    from robustdesign.analysis.model_robust import model_radii
+    from robustdesign.analysis.robust import BoxLoop
+
+    c2 = rd.load_controller(SHIPPED / "tuned_C2.json")
+    box = UncertaintyBox.from_benchmark(set="M2")
+    own = box.model_box()
+    assert own.names == box.names and own.n_models == 5
+    pts = np.vstack([box.sample(12, seed=3), box.corners()[::1024]])
+    assert own.factors(pts[0]) == box.factors(pts[0])
+    np.testing.assert_allclose(model_radii(c2, own, pts), BoxLoop(c2, box).radii(pts)[0],
+                               rtol=0, atol=1e-11)
+    small = UncertaintyBox.from_ranges({"k1": 0.6, "Jm": 0.3, "d1": (0.3, 1.5)})
+    a, b = (robust_stability(c2, x, samples=16, seed=0, margins=False, certify=False).worst[
+        "radius"] for x in (small, small.model_box()))
+    assert a.value == pytest.approx(b.value, abs=1e-11) and np.array_equal(a.point, b.point)
+    assert a.segment == b.segment
+
+
+def test_a_point_the_model_refuses_is_nan_at_every_model():
+    """Past the arm's max_scale a factor turns negative: its model function refuses the
+    point, and each of its five models reads NaN there (one row per point, the width
+    of the nominal's, also when the only point is refused)."""
+    from robustdesign.analysis.model_robust import model_radii
+
+    box = UncertaintyBox.from_ranges({"d1": (0.3, 1.5)})
+    own = box.model_box().scaled(2.0)                # d1 from 1 - 2 * 0.7 < 0
+    with pytest.raises(ValueError, match="factors must be positive"):
+        own.members([-1.0])
+    pid = rd.reference_pid()
+    r = model_radii(pid, own, np.array([[-1.0]]))
+    assert r.shape == (1, 5) and np.all(np.isnan(r))
+    r = model_radii(pid, own, np.array([[1.0], [-1.0]]))
+    assert r.shape == (2, 5) and np.all(np.isfinite(r[0])) and np.all(np.isnan(r[1]))

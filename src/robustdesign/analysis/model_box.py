@@ -137,7 +137,8 @@ class ModelBox(RangeBox):
     def _check_model(self) -> None:
         """Evaluate the model at the nominal once: a bad function fails here, named."""
         try:
-            self.members(np.zeros(self.dim))
+            #: Models the function returns (at the nominal; every point must agree).
+            self.n_models = len(self.members(np.zeros(self.dim)))
         except PlantError as exc:
             raise UncertaintyError(f"the model at the nominal ({self.label(np.zeros(self.dim))})"
                                    f": {exc}") from None

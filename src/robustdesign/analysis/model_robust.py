@@ -97,15 +97,19 @@ def _radius_of(ctrl, box, sampled) -> np.ndarray:
 
 
 def model_radii(ctrl, box: ModelBox, pts) -> np.ndarray:
-    """Spectral radius ``(P, S)``: each point, each model; inf where the model fails."""
+    """Spectral radius ``(P, S)``: each point, each of the ``S`` models; NaN where the
+    model function refuses the point (a scaled point outside what it accepts)."""
     rows = []
     for p in pts:
         try:
-            rows.append(_radius_of(ctrl, box, box.sampled(p)))
+            r = _radius_of(ctrl, box, box.sampled(p))
         except (ValueError, ArithmeticError, np.linalg.LinAlgError):
-            rows.append(None)        # a scaled point the model function refuses
-    width = max((len(r) for r in rows if r is not None), default=1)
-    return np.array([np.full(width, np.nan) if r is None else r for r in rows])
+            r = np.full(box.n_models, np.nan)
+        if len(r) != box.n_models:
+            raise UncertaintyError(f"the model returned {len(r)} model(s) at "
+                                   f"{box.label(p)}, {box.n_models} at the nominal")
+        rows.append(r)
+    return np.array(rows).reshape(len(rows), box.n_models)
 
 
 def _grid(ctrl, box, pts, omega) -> dict[str, np.ndarray]:
@@ -227,8 +231,8 @@ def _upper_margin(ctrl, box, pts, unstable, starts, maxiter, rounds=3):
         rr = np.nan_to_num(model_radii(ctrl, box, inner), nan=0.0).max(axis=1)
         n += len(inner)
         i = int(np.argmax(rr))
-        x, v = _local_max(ctrl, box, inner[i], int(np.argmax(model_radii(ctrl, box, inner[i:i + 1])[0])),
-                          maxiter, upper * (1 - 1e-6))
+        seg = int(np.argmax(model_radii(ctrl, box, inner[i:i + 1])[0]))
+        x, v = _local_max(ctrl, box, inner[i], seg, maxiter, upper * (1 - 1e-6))
         bad = [inner[j] for j in np.argsort(-rr, kind="stable")[:starts] if rr[j] >= 1]
         bad += [x] if v >= 1 else []
         if not bad:

@@ -329,6 +329,40 @@ class UncertaintyBox(RangeBox):
         """
         return box_samples(self.dim, n, seed, method)
 
+    def model_box(self):
+        """This box as a box of one's own plant (:meth:`from_model`): the arm as one model.
+
+        The model function takes the box's factors by name and returns the
+        linear arm at every gear slope (``Plant.from_factors(...).linear``,
+        BENCHMARK.md, "Plant"), measured ``delay`` samples late, and refuses a
+        factor that is not positive (a scaled box's point past
+        :attr:`max_scale`); the ranges
+        are the factors' ``(lower, nominal, upper)``, so a normalized point
+        means the same model in both boxes.  Every analysis of a box of one's
+        own then runs on the arm, by the general path rather than the
+        batched one of this class (``tests/test_model_box.py`` compares them).
+
+        Examples
+        --------
+        >>> box = UncertaintyBox.from_ranges({"k1": 0.3, "Jm": 0.1})
+        >>> own = box.model_box()
+        >>> own.names, len(own.members([1.0, -1.0])), own.factors([1.0, -1.0])
+        (('k1', 'Jm'), 5, {'k1': 1.3, 'Jm': 0.9})
+        """
+        bench = self.bench
+
+        def arm(**factors):
+            bad = {k: v for k, v in factors.items() if not v > 0}
+            if bad:        # as this class's max_scale: a physical parameter stays positive
+                raise ValueError(f"the arm's factors must be positive, got {bad}")
+            plant = Plant.from_factors(bench, "arm", {**dict.fromkeys(FACTOR_FIELDS, 1.0),
+                                                      **factors})
+            return [plant.linear(k) for k in plant.gear.slopes]
+
+        return UncertaintyBox.from_model(
+            arm, {p.name: (p.lower, p.nominal, p.upper) for p in self.parameters},
+            h=bench.h, delay=bench.control.delay_samples, name=self.name)
+
     def scaled(self, k: float) -> "UncertaintyBox":
         """The box grown (``k > 1``) or shrunk about the nominal by ``k`` (robstab's margin).
 

@@ -135,3 +135,28 @@ def test_bad_backend_arguments():
     with pytest.raises(ValueError, match="returned 1 results for 2 items"):
         s.map_batches(_wrong_length, [1, 2, 3, 4], size=2)
     assert s.map_batches(_wrong_length, []) == []
+
+
+def test_the_fork_servers_workers_count_as_the_processs_children(tmp_path):
+    """A script's pool workers are the fork server's children; at exit the server is
+    waited for, so their CPU time reaches the script's parent (``time``, getrusage) as
+    a spawned worker's does: two workers each spending about 0.5 s of CPU are seen."""
+    import resource
+    import subprocess
+    import sys
+
+    script = tmp_path / "burn.py"
+    script.write_text(
+        "import time\n"
+        "from robustdesign.parallel import ProcessBackend\n"
+        "def burn(seconds):\n"
+        "    end = time.process_time() + seconds\n"
+        "    while time.process_time() < end:\n"
+        "        pass\n"
+        "if __name__ == '__main__':\n"
+        "    with ProcessBackend(2, import_main=True) as pool:\n"
+        "        pool.map(burn, [0.5, 0.5])\n")
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    subprocess.run([sys.executable, str(script)], check=True, cwd=tmp_path)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    assert after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime >= 0.9

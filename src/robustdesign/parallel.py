@@ -188,7 +188,31 @@ def _context(name: str):
         # read when the server starts (the first pool of the process); later calls
         # leave the running server as it is
         ctx.set_forkserver_preload(["robustdesign._pool_start"])
+        _stop_server_at_exit()
     return ctx
+
+
+_STOP_REGISTERED = []
+
+
+def _stop_server_at_exit() -> None:
+    """Stop the fork server at exit and wait for it (once per process).
+
+    The workers are the server's children, not this process's: waiting for
+    the server is what makes their CPU time count among this process's
+    children (``resource.getrusage``, ``time``), as a spawned worker's does.
+    """
+    if _STOP_REGISTERED:
+        return
+    _STOP_REGISTERED.append(True)
+    import atexit
+    from multiprocessing import forkserver
+
+    def stop():
+        with contextlib.suppress(OSError, AttributeError, ChildProcessError):
+            forkserver._forkserver._stop()
+
+    atexit.register(stop)
 
 
 def _check_picklable(fn) -> None:

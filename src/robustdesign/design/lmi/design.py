@@ -68,8 +68,17 @@ class LMIDesign:
     models: tuple[str, ...] | None = None
     iters: int = 8
     center: float = 0.0
-    boxes: tuple[str, ...] = ()
+    boxes: tuple = ()
     rounds: int = 3
+
+    def __post_init__(self):
+        if not isinstance(self.start, (SlidingDesign, DiscreteController)):
+            raise TypeError(f"LMIDesign.start must be a SlidingDesign or a DiscreteController "
+                            f"(with one integrator), got {type(self.start).__name__}")
+        bad = [b for b in self.boxes if not isinstance(b, (str, RangeBox))]
+        if bad:
+            raise TypeError(f"LMIDesign.boxes holds box names ('M1', 'M2') or UncertaintyBox "
+                            f"objects, got {type(bad[0]).__name__}")
 
 
 def design_lmi(family: PlantFamily, spec: LMIDesign, *, partner=None, bench=None,

@@ -52,7 +52,7 @@ bench: $(STAMP) kernel
 	$(BIN)/python -m robustdesign.environment
 	$(BIN)/python benchmarks/bench.py
 	$(BIN)/python benchmarks/bench_tune.py
-	$(BIN)/python benchmarks/bench_robust.py
+	$(BIN)/python benchmarks/bench_robust.py --every-c2
 	$(BIN)/python benchmarks/bench_certificate.py
 	$(BIN)/python benchmarks/bench_cli.py
 	$(BIN)/python benchmarks/bench_report.py

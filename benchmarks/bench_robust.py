@@ -17,10 +17,12 @@ after the other), and prints
   under load is between the CPU time and a few times it).
 
 With ``--cli`` it also times the command itself in a new process (start and
-import included).  Asserts nothing.
+import included); with ``--every-c2`` it times the command for every shipped
+C2 (``designs/controllers/*_C2.json``), one after the other, each line with the
+load average.  Asserts nothing.
 
 Run: ``.venv/bin/python benchmarks/bench_robust.py [--design tuned] [--set M2]
-[--cli] [--backend local --workers 2]``.
+[--cli] [--every-c2] [--backend local --workers 2]``.
 """
 from __future__ import annotations
 
@@ -203,11 +205,16 @@ def main() -> None:
     ap.add_argument("--backend", default="serial", choices=("serial", "local"))
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--cli", action="store_true", help="also time the command in a new process")
+    ap.add_argument("--every-c2", action="store_true",
+                    help="also time the command for every shipped C2")
     args = ap.parse_args()
     print(f"load average before: {_load()}")
     profile(args.design, args.set, args.backend, args.workers)
     if args.cli:
         time_cli(args.design, args.set)
+    if args.every_c2:
+        for path in sorted((ROOT / "designs" / "controllers").glob("*_C2.json")):
+            time_cli(path.name.removesuffix("_C2.json"), args.set)
     print(f"\nload average after: {_load()}")
 
 

@@ -5,8 +5,9 @@ All backends share one contract: ``backend.map(fn, items)`` returns
 workers finish in; ``backend.map_batches(fn, items)`` returns the same list
 from a ``fn`` that takes a list of items and returns their results (each
 worker gets a few contiguous batches, so that per-item overhead, like the
-tuner's compiled simulation calls, is paid once per batch).  With a deterministic ``fn`` the three give identical
-results, so a computation's outcome never depends on where it ran.
+tuner's compiled simulation calls, is paid once per batch).  With a
+deterministic ``fn`` the three give identical results, so a computation's
+outcome never depends on where it ran.
 
 ``fn`` must be picklable for the process pool (a module-level function or an
 instance of a module-level class); Dask pickles it with cloudpickle.  Workers
@@ -22,8 +23,12 @@ environment the first time a pool is opened, that loads the simulation
 kernels once (:mod:`robustdesign._pool_start`) and forks every later worker
 with them loaded, so that the second and later pools of a process start in
 milliseconds.  ``"spawn"`` starts each worker as a new interpreter (about a
-second each, for the imports and the kernels' cache load).
-A spawned worker normally re-imports the parent's ``__main__`` (to find
+second each, for the imports and the kernels' cache load).  At exit the
+fork server is stopped and waited for, so that its workers' CPU time counts
+among the process's children, as spawned workers' does.
+
+A worker, spawned or forked by the server, normally re-imports the parent's
+``__main__`` (to find
 functions defined there), which re-runs a script written without an
 ``if __name__ == "__main__":`` guard, and that script's own pool start then
 fails ("An attempt has been made to start a new process before the current

@@ -10,11 +10,28 @@ from pathlib import Path
 from ..controller import ControllerError, load_controller, reference_pid
 
 __all__ = ["BUILTIN", "Failure", "OptionError", "usage_problem", "check_controller_file",
-           "controller_from", "emit", "whole_number", "workers_count", "positive_number"]
+           "controller_from", "emit", "whole_number", "workers_count", "positive_number",
+           "add_definition", "add_progress"]
 
 
 #: Names accepted in place of a controller file.
 BUILTIN = {"pid": reference_pid, "reference": reference_pid}
+
+
+def add_definition(parser) -> None:
+    """``--definition``: the benchmark.toml a command reads (every command has it)."""
+    parser.add_argument("--definition", help="a benchmark.toml (default: the shipped one)")
+
+
+def add_progress(parser, shown: str = "a progress line with the time left",
+                 quiet: str | None = None, elsewhere: str = "") -> None:
+    """``--progress/--no-progress``: ``shown`` on stderr, by default at a terminal
+    (``elsewhere`` adds what happens in a pipe); with a ``quiet`` help, ``--quiet`` too."""
+    parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                        help=f"show {shown} on stderr (default: when it is a terminal"
+                             f"{elsewhere})")
+    if quiet is not None:
+        parser.add_argument("--quiet", action="store_true", help=quiet)
 
 
 class Failure(Exception):

@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from ..benchmark import load_benchmark
-from .common import Failure
+from .common import Failure, add_definition, add_progress
 
 __all__ = ["add_parser", "run"]
 
@@ -32,11 +32,9 @@ def add_parser(sub, argv: list[str] | None) -> None:
                      help="overwrite METHOD_C1.json / METHOD_C2.json in --out")
     des.add_argument("--spec", help="a Python file defining SPECS = {'C1': spec, 'C2': spec} "
                      "(default: the method's shipped specs)")
-    des.add_argument("--definition", help="a benchmark.toml (default: the shipped one)")
-    des.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                     help="a progress line with the time left on stderr (default: at a "
-                          "terminal; elsewhere the steps are printed as lines)")
-    des.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    add_definition(des)
+    add_progress(des, quiet="no progress on stderr",
+                 elsewhere="; elsewhere the steps are printed as lines")
     des.set_defaults(func=run)
 
 

@@ -6,7 +6,8 @@ import sys
 
 from ..benchmark import load_benchmark
 from ..controller import ControllerError
-from .common import Failure, check_controller_file, controller_from, emit
+from .common import (Failure, add_definition, add_progress, check_controller_file,
+                     controller_from, emit)
 
 __all__ = ["add_parser", "run"]
 
@@ -18,12 +19,11 @@ def add_parser(sub) -> None:
     ev.add_argument("--c2", help="C2 (default: C1)")
     ev.add_argument("--quick", action="store_true", help="Mnom only (V_nom, C1 checks)")
     ev.add_argument("--json", action="store_true", help="print the JSON document")
-    ev.add_argument("--definition", help="a benchmark.toml (default: the shipped one)")
+    add_definition(ev)
     ev.add_argument("--integrator", choices=("exact", "rk4"), default="exact",
                     help="plant integrator: the exact per-segment sampled maps (default) or "
                          "the RK4 reference")
-    ev.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                    help="show a progress bar on stderr (default: when it is a terminal)")
+    add_progress(ev, shown="a progress bar")
     ev.add_argument("--model", metavar="FACTORS",
                     help="evaluate C2 (or C1) on one model of your own factors, e.g. "
                          "Jm=1.05,k1=0.9 (others 1)")

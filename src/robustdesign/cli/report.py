@@ -1,14 +1,13 @@
 """``robustdesign report``: evaluate every design of a folder and write the report."""
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 from pathlib import Path
 
 from ..benchmark import load_benchmark
 from ..controller import printable
-from .common import Failure, emit, whole_number
+from .common import Failure, add_definition, add_progress, emit, whole_number
 
 __all__ = ["add_parser", "run", "BOX_SAMPLES"]
 
@@ -23,18 +22,14 @@ def add_parser(sub) -> None:
     rep.add_argument("--designs", default="designs/controllers",
                      help="folder of <name>_C1.json / <name>_C2.json files (default: "
                           "designs/controllers, relative to the current folder)")
-    rep.add_argument("--definition", help="a benchmark.toml (default: the shipped one)")
+    add_definition(rep)
     rep.add_argument("--box-samples", type=whole_number, default=BOX_SAMPLES, metavar="N",
                      help="Sobol' points of the search over the uncertainty boxes per design "
                           f"and box (default: {BOX_SAMPLES}; 0 leaves the section out)")
     rep.add_argument("--no-cache", action="store_true",
                      help="recompute every box analysis (default: read back the unchanged "
                           "ones from $ROBUSTDESIGN_REPORT_CACHE or ~/.cache/robustdesign/report)")
-    rep.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                     help="show a progress line with the time left on stderr (default: when "
-                          "it is a terminal)")
-    rep.add_argument("--quiet", action="store_true",
-                     help="no progress line and no 'designs:' line on stderr")
+    add_progress(rep, quiet="no progress line and no 'designs:' line on stderr")
     rep.set_defaults(func=run)
 
 

@@ -28,8 +28,8 @@ import argparse
 import json
 import math
 
-from .common import (OptionError, check_controller_file, controller_from, positive_number,
-                     whole_number, workers_count)
+from .common import (OptionError, add_definition, add_progress, check_controller_file,
+                     controller_from, positive_number, whole_number, workers_count)
 
 __all__ = ["add_parser", "parse_box", "run", "stability_tests", "margin_checks",
            "rules_checked"]
@@ -75,11 +75,8 @@ def add_parser(sub) -> None:
                    help="check this stored certificate (analysis.box_certificate) instead of "
                         "computing one; a rejected one is reported and proves nothing")
     p.add_argument("--json", action="store_true", help="print the JSON document")
-    p.add_argument("--definition", help="a benchmark.toml (default: the shipped one)")
-    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                   help="show a progress line with the time left on stderr (default: when "
-                        "it is a terminal)")
-    p.add_argument("--quiet", action="store_true", help="no progress line")
+    add_definition(p)
+    add_progress(p, quiet="no progress line")
     p.set_defaults(func=run)
 
 

@@ -37,7 +37,8 @@ from .model_box import ModelBox
 from .robust import QUANTITIES, RadiusMap, RobustStability, WorstCase, grid_margins
 from .uncertainty import UncertaintyError
 
-__all__ = ["ModelRobustStability", "robust_stability_models", "robust_stability", "model_radii"]
+__all__ = ["ModelRobustStability", "robust_stability_models", "robust_stability", "model_radii",
+           "box_radii"]
 
 
 class ModelRobustStability(RobustStability):
@@ -330,6 +331,20 @@ def robust_stability_models(ctrl: DiscreteController, box: ModelBox, samples: in
     object.__setattr__(res, "_box", box)
     object.__setattr__(res, "_ctrl", ctrl)
     return res
+
+
+def box_radii(ctrl, box, points) -> np.ndarray:
+    """Closed-loop spectral radius ``(P, S)`` at normalized points of any box.
+
+    A box of the user's plant: :func:`model_radii` (one column per model, NaN
+    where its function refuses a point); a box of the benchmark: the batched
+    :meth:`robustdesign.analysis.robust.BoxLoop.radii` (one column per gear slope).
+    """
+    if isinstance(box, ModelBox):
+        return model_radii(ctrl, box, points)
+    from .robust import BoxLoop
+
+    return BoxLoop(ctrl, box).radii(points)[0]
 
 
 def robust_stability(ctrl, box, *args, **kwargs):

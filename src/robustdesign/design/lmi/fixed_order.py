@@ -482,25 +482,20 @@ def _scaled(Om, ky):
 
 
 def _box_screen(ctrl: DiscreteController, boxes, region: Region, per_box: int = 2):
-    """Screen the loop over each box's points at every gear slope (batched eigenvalues,
-    :class:`~robustdesign.analysis.robust.BoxLoop`), or every model of a box of one's
-    own plant (:func:`~robustdesign.analysis.model_robust.model_radii`; a point
-    its model function refuses counts as outside).
+    """Screen the loop over each box's points at every gear slope, or every model of a
+    box of one's own plant (:func:`~robustdesign.analysis.model_robust.box_radii`; a
+    point its model function refuses counts as outside).
 
     Returns ``(worst, violators)``: per box name its worst ``(max |z| / r, point,
     segment)``, and the members to add as vertices: for each box the worst
     violating point of each gear slope (``max |z| / r >= 1``), the ``per_box``
     worst of those (a box is screened with ``region.center == 0``).
     """
-    from ...analysis.model_box import ModelBox
-    from ...analysis.model_robust import model_radii
-    from ...analysis.robust import BoxLoop
+    from ...analysis.model_robust import box_radii
 
     worst, add = {}, []
     for box, points in boxes:
-        radii = (model_radii(ctrl, box, points) if isinstance(box, ModelBox)
-                 else BoxLoop(ctrl, box).radii(points)[0])
-        ratio = np.nan_to_num(radii, nan=np.inf) / region.radius
+        ratio = np.nan_to_num(box_radii(ctrl, box, points), nan=np.inf) / region.radius
         i, seg = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
         worst[box.name] = (float(ratio[i, seg]), points[i], int(seg))
         per_slope = [(float(ratio[:, s].max()), int(np.argmax(ratio[:, s])), s)
@@ -546,7 +541,8 @@ def fixed_order(family: PlantFamily, initial: DiscreteController, region: Region
     rounds : int
         Cutting-plane rounds.
     boxes : sequence of (UncertaintyBox, ndarray)
-        Boxes and points of each (normalized coordinates, e.g. ``box.corners()``)
+        Boxes (the benchmark's, or of one's own plant, ``UncertaintyBox.from_model``)
+        and points of each (normalized coordinates, e.g. ``box.corners()``)
         on which the region is screened after each round, at every gear slope;
         the worst violating points (:func:`_box_screen`) become vertices with the
         region and no H2 bound (box vertices), and the problem is solved again.

@@ -41,6 +41,7 @@ in this package), so by default the workers start without it
 from __future__ import annotations
 
 import contextlib
+import functools
 import multiprocessing
 import os
 import threading
@@ -197,19 +198,14 @@ def _context(name: str):
     return ctx
 
 
-_STOP_REGISTERED = []
-
-
+@functools.cache
 def _stop_server_at_exit() -> None:
-    """Stop the fork server at exit and wait for it (once per process).
+    """Stop the fork server at exit and wait for it (registered once per process).
 
     The workers are the server's children, not this process's: waiting for
     the server is what makes their CPU time count among this process's
     children (``resource.getrusage``, ``time``), as a spawned worker's does.
     """
-    if _STOP_REGISTERED:
-        return
-    _STOP_REGISTERED.append(True)
     import atexit
     from multiprocessing import forkserver
 

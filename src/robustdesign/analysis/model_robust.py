@@ -19,9 +19,12 @@ The search of :mod:`robustdesign.analysis.robust` for a
 Robust stability margin ``k`` (robstab's sense, the box scaled about its
 nominal): the upper bound is the smallest scale of a destabilizing point
 found (bisection along the ray from the nominal; without one in the box, the
-same points scaled by ``k_search``); no lower bound is certified for a model
-of the user's (``margin_lower`` is None).  A found instability is certain; a
-search that finds none proves nothing.
+same points scaled by ``k_search``).  The lower bound is certified when the
+model function is a :class:`~robustdesign.analysis.multilinear.MultilinearTF`
+(zero exclusion over the whole frequency range,
+:mod:`robustdesign.analysis.tf_certificate`); a model function that is a
+black box gets none (``margin_lower`` is None).  A found instability is
+certain; a search that finds none proves nothing.
 """
 from __future__ import annotations
 
@@ -61,9 +64,15 @@ class ModelRobustStability(RobustStability):
                          f"{w.omega:9.1f} {'yes' if w.confirmed else 'NO':>9}  {where}")
         up = (f"none found up to x{self.searched_scale:.3g}" if self.margin_upper is None
               else f"{self.margin_upper:.4g}")
-        lines.append(f"verdict: {'no unstable point found' if self.stable else 'UNSTABLE inside the box'}")
-        lines.append(f"stability margin k (box scaled about nominal): lower not certified "
-                     f"for a model of your own, upper {up}")
+        if self.certificate is None:
+            lo = "not certified (the model function is a black box; a MultilinearTF is certified)"
+        elif not self.certificate:
+            lo = f"none certified ({getattr(self, '_certificate_reason', '')})"
+        else:
+            lo = (f"{self.margin_lower:.4g} (certified by zero exclusion, "
+                  f"{self.certificate.items} items, {self.certificate.seconds:.2f} s)")
+        lines.append(f"verdict: {self.verdict()}")
+        lines.append(f"stability margin k (box scaled about nominal): lower {lo}, upper {up}")
         return "\n".join(lines)
 
     def to_dict(self) -> dict:
@@ -256,15 +265,18 @@ def _check(ctrl, box, samples):
 def robust_stability_models(ctrl: DiscreteController, box: ModelBox, samples: int = 256,
                             seed: int = 0, method: str = "sobol", starts: int = 3,
                             maxiter: int = 30, max_corners: int = 4096, margins: bool = True,
-                            k_search: float = 4.0, n_omega: int = 400, **ignored
+                            k_search: float = 4.0, n_omega: int = 400, certify: bool = True,
+                            certify_budget: int = 20_000, certify_steps: int = 10, **ignored
                             ) -> ModelRobustStability:
     """Worst-case stability and margins of ``ctrl`` over a :class:`ModelBox` (module doc).
 
-    Parameters as :func:`robustdesign.analysis.robust.robust_stability`
-    (``certify`` and its budgets are accepted and ignored: nothing is
-    certified for a model of the user's); ``k_search`` is the scale searched
-    for the margin's upper bound when the box itself holds no unstable point,
-    ``n_omega`` the points of the margins' log grid (0.01 rad/s to ``pi/h``).
+    Parameters as :func:`robustdesign.analysis.robust.robust_stability`;
+    ``k_search`` is the scale searched for the margin's upper bound when the
+    box itself holds no unstable point, ``n_omega`` the points of the
+    margins' log grid (0.01 rad/s to ``pi/h``).  ``certify`` (a
+    :class:`MultilinearTF` model only) bisects the certified scale below the
+    upper bound (:func:`~robustdesign.analysis.tf_certificate.certified_margin_tf`
+    with ``certify_steps`` certificates of at most ``certify_budget`` tests).
 
     Returns
     -------
@@ -325,12 +337,32 @@ def robust_stability_models(ctrl: DiscreteController, box: ModelBox, samples: in
         y = np.nan_to_num(r[:, w.segment], nan=0.0)
         coef, *_ = np.linalg.lstsq(X, y, rcond=None)
         influence = {n: float(c) for n, c in zip(box.names, coef[1:])}
+    lower, cert, reason = _certified(ctrl, box, upper, stable, certify, k_search,
+                                     certify_steps, certify_budget)
     res = ModelRobustStability(ctrl.name, box.name, stable, worst,
-                               None, upper, w.omega, k_search, evaluations,
-                               time.perf_counter() - t0, None, influence, None, (pts, r))
+                               lower, upper, w.omega, k_search, evaluations,
+                               time.perf_counter() - t0, cert, influence, None, (pts, r))
+    object.__setattr__(res, "_certificate_reason", reason)
     object.__setattr__(res, "_box", box)
     object.__setattr__(res, "_ctrl", ctrl)
     return res
+
+
+def _certified(ctrl, box, upper, stable, certify, k_search, steps, budget):
+    """``(margin_lower, certificate, reason)``: certificate None when not attempted
+    (a black-box model, ``certify=False``), False when none was found."""
+    from .multilinear import MultilinearTF
+    from .tf_certificate import certified_margin_tf
+
+    if not certify or not isinstance(box.model_fn, MultilinearTF):
+        return None, None, ""
+    if not stable and upper is None:
+        return None, False, "an unstable point was found"
+    lower, cert = certified_margin_tf(ctrl, box, upper, max_scale=k_search, steps=steps,
+                                      budget=budget)
+    if lower is None:
+        return None, False, cert
+    return lower, cert, ""
 
 
 def box_radii(ctrl, box, points) -> np.ndarray:

@@ -93,7 +93,9 @@ def test_readme_python_block_runs_as_a_script(tmp_path, i):
         assert re.search(r"closed-loop spectral radius +0\.998\d+ .* k=60 c=0\.005",
                          proc.stdout)
         assert re.search(r"upper 1\.3\d", proc.stdout)
-        assert proc.stdout.count("verified: True") == 4        # hinf, loopshape, qft, tuned
+        assert re.search(r"proven stable over the servo box \(margin >= 1\.3\d+\)", proc.stdout)
+        assert proc.stdout.count("verified: True") == 5        # hinf, loopshape, qft, tuned, mu
+        assert re.search(r"^mu = 0\.71\d+ \(upper bound", proc.stdout, re.M)   # mu 0.716
     for figure in re.findall(r'savefig\("([^"]+)"\)', code):
         assert (tmp_path / figure).is_file(), figure
 

@@ -184,6 +184,8 @@ def check_weight(W, name: str = "weight", allow_integrator: bool = False):
             raise WeightError(f"{name} must be SISO, got {W.noutputs}x{W.ninputs}")
         num, den = (np.trim_zeros(np.atleast_1d(np.squeeze(c)), "f") for c in
                     (W.num[0][0], W.den[0][0]))
+        if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))):
+            raise WeightError(f"{name} has NaN or infinite coefficients")
         if len(num) > len(den):
             raise WeightError(f"{name} is not proper: numerator degree {len(num) - 1} > "
                               f"denominator degree {len(den) - 1}")

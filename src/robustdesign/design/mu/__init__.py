@@ -9,6 +9,8 @@
 ``scales``     ``fit_scale``: stable minimum-phase rational D scales (the D-step)
 ``dk``         ``UncertainPlant`` (the w/u -> z/y partition), ``dk_iteration`` -> ``DKResult``
 ``weights``    the mu design's own performance weights, ``HinfStart`` (the C2 scales' start)
+``cover``      ``multiplicative_cover``: a box of one's own plant as ``P0 (1 + W Delta)``
+``family``     ``MuFamilyDesign``, ``design_mu_family``: mu-synthesis over that cover
 =============  ==========================================================================
 """
 from .analysis import MuAnalysis, frequency_response, mu_analysis, refined_grid
@@ -27,6 +29,10 @@ __all__ = ["Block", "BlockStructure", "StructureError",
 
 from .synthesis import MuDesign, MuResult, MuSpec, design_mu, mu_synthesis  # noqa: E402
 from .synthesis import _method  # noqa: E402
+from .cover import CoverError, MultiplicativeCover, multiplicative_cover  # noqa: E402
+from .family import MuFamilyDesign, MuFamilyResult, design_mu_family  # noqa: E402
 
 METHOD = _method()
-__all__ += ["MuSpec", "MuResult", "MuDesign", "design_mu", "mu_synthesis", "METHOD"]
+__all__ += ["MuSpec", "MuResult", "MuDesign", "design_mu", "mu_synthesis", "METHOD",
+            "CoverError", "MultiplicativeCover", "multiplicative_cover", "MuFamilyDesign",
+            "MuFamilyResult", "design_mu_family"]

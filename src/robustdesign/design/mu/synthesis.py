@@ -54,10 +54,12 @@ class MuSpec:
         to the w-plane).
     gain : float, optional
         A loop-gain factor ``g > 1`` the loop must tolerate (2.5 for the
-        benchmark's gain check), as the inverse multiplicative real
-        uncertainty ``u_p = u / (1 - r delta)``, ``r = 1 - 1/g``: gains in
-        ``[1/(2 - 1/g), g]`` with the nominal gain 1 at ``delta = 0``
-        (``w = delta z``, ``z = r (u + w)``, ``u_p = u + w``); one more real block.
+        benchmark's gain check), as one more real block: ``w = delta z``,
+        ``z = r u_c``, ``u_c = u + w``, ``r = 1 - 1/g``, and ``w`` enters the
+        plant input once more, ``u_p = u_c + w``, so ``u_p = u (1 + r delta) /
+        (1 - r delta)``: gains in ``[(1 - r)/(1 + r), (1 + r)/(1 - r)]``
+        (0.25 to 4 for ``g = 2.5``), which holds ``[1/(2 - 1/g), g]`` with
+        room; the nominal gain 1 at ``delta = 0``.
     """
 
     weights: MixedSensitivitySpec
@@ -365,11 +367,14 @@ class MuDesign:
     initial: object = None
 
 
-def design_mu(family, spec: MuDesign, *, partner=None, bench=None, progress=None) -> MuResult:
+def design_mu(family, spec, *, partner=None, bench=None, progress=None):
     """The registered entry point: :func:`mu_synthesis` of ``spec`` for its target.
 
     ``family`` gives the members the controller promises stable (Mnom's for
     C1, all for C2); the design model itself is the box's LFT of the spec.
+    A :class:`.family.MuFamilyDesign` spec designs over a box of the user's
+    own plant instead (:func:`.family.design_mu_family`: its multiplicative
+    cover, no benchmark).
 
     Examples
     --------
@@ -382,7 +387,10 @@ def design_mu(family, spec: MuDesign, *, partner=None, bench=None, progress=None
 
     from ...benchmark.definition import load_benchmark
     from ..method import target_members
+    from .family import MuFamilyDesign, design_mu_family
 
+    if isinstance(spec, MuFamilyDesign):
+        return design_mu_family(family, spec, progress=progress)
     bench = bench or load_benchmark()
     initial = None if spec.initial is None else spec.initial.controller(bench)
     res = mu_synthesis(bench, spec.spec, order=spec.order, name=f"mu {spec.target}",
@@ -466,8 +474,13 @@ def _method():
     from ..method import Method
     from ..reproduce import Reproducibility
 
+    from .family import MuFamilyDesign
+
     return Method("mu", "mu-synthesis by D-K iteration on the box's LFT (real parameters "
-                  "as complex blocks), its own hinf-style weights", MuDesign, design_mu,
-                  _defaults, _quick, Reproducibility(freqresp_rtol=1e-3),
-                  benchmark_only="mu-synthesis builds the benchmark's four-mass LFT (its "
-                                 "twelve factors), not a family's models")
+                  "as complex blocks), its own hinf-style weights", (MuDesign, MuFamilyDesign),
+                  design_mu, _defaults, _quick, Reproducibility(freqresp_rtol=1e-3),
+                  benchmark_only="its default specs build the benchmark's four-mass LFT (its "
+                                 "twelve factors), not a family's models; give MuFamilyDesign "
+                                 "specs (design.mu.family: a box of your plant, "
+                                 "UncertaintyBox.from_model) to design over your own plant",
+                  own_specs=(MuFamilyDesign,))

@@ -67,6 +67,8 @@ ASSUMPTIONS = (
 NOMINAL_RADIUS = 1 - 1e-9
 #: Parameter intervals narrower than this fraction of the box are not halved further.
 MIN_WIDTH = 1e-6
+#: Frequency intervals narrower than this fraction of ``pi/h`` are not halved further.
+FREQ_WIDTH = 1e-8
 #: Items evaluated per batch of the branch and bound.
 BATCH = 4096
 
@@ -366,7 +368,9 @@ def certify_tf(ctrl, box: ModelBox, scale: float = 1.0, budget: int = 20_000,
         bad = ~ok
         if bad.any():
             b = tuple(a[bad] for a in batch)
-            tiny = ((b[1] - b[0]) < 1e-8 * W) | (np.max((b[3] - b[2]) / span, axis=1) < MIN_WIDTH)
+            # an item that can no longer be halved: no exclusion at (nearly) one point
+            tiny = ((b[1] - b[0]) < FREQ_WIDTH * W) & np.all((b[3] - b[2]) / span < MIN_WIDTH,
+                                                             axis=1)
             if evaluated > budget or tiny.any():
                 j = int(np.argmax(tiny)) if tiny.any() else 0
                 where = ", ".join(f"{n}={0.5 * (a + c):.4g}" for n, a, c in
@@ -374,7 +378,7 @@ def certify_tf(ctrl, box: ModelBox, scale: float = 1.0, budget: int = 20_000,
                 raise CertificateError(
                     f"not certified over {box.name!r} x{scale:.4g}: "
                     + ("budget of " + str(budget) + " tests spent" if not tiny.any()
-                       else "G_0 reaches 0") + f" near w = {0.5 * (b[0][j] + b[1][j]):.4g} "
+                       else "no exclusion at a point") + f" near w = {0.5 * (b[0][j] + b[1][j]):.4g} "
                     f"rad/s, {where}")
             kids = _split(tf, *b, {k: v[bad] for k, v in res.items()}, qf.h)
             pend = tuple(np.concatenate([r, k]) for r, k in zip(rest, kids))

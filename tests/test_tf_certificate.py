@@ -183,3 +183,20 @@ def test_multilinear_tf_input_errors():
     P = SERVO(k=55.0, c=0.007)
     ref = control.tf([J2, 0.007, 55.0], [J1 * J2, 0.007 * (J1 + J2), 55.0 * (J1 + J2), 0, 0])
     assert np.allclose(P.num[0][0], ref.num[0][0]) and np.allclose(P.den[0][0], ref.den[0][0])
+
+
+def test_a_fixed_parameter_and_an_integrating_controller():
+    """``fixed=`` parameters enter as points; a PI-lead (an integrator) without delay."""
+    box = UncertaintyBox.from_model(SERVO, {"k": (40.0, 60.0)}, h=H, delay=1, fixed={"c": 0.01})
+    lower, cert = certified_margin_tf(lead(0.89), box, upper=None)
+    assert lower >= 1 and cert.check(lead(0.89), box)
+    pts = [{"k": k, "c": 0.01} for k in np.linspace(box.scaled(lower)["k"].lower,
+                                                    box.scaled(lower)["k"].upper, 201)]
+    assert reference_radius(SERVO, lead(0.89), 1, pts).max() < 1
+    pi = rd.DiscreteController.from_control(control.c2d(
+        0.5 * (1 + 5 / S) * (1 + S / 10) / (1 + S / 100), H, "tustin"), "PI lead")
+    box = UncertaintyBox.from_model(SERVO, {"k": (40.0, 60.0), "c": (0.005, 0.02)}, h=H, delay=0)
+    res = robust_stability(pi, box, samples=16, margins=False)
+    assert res.margin_lower >= 0.8 * res.margin_upper
+    alone, _ = certified_margin_tf(pi, box, upper=None, rel=0.01)
+    assert reference_radius(SERVO, pi, 0, grid_points(box, alone, 31)).max() < 1

@@ -42,7 +42,7 @@ def face_points(box, fixed: dict[str, float], n_inner: int, seed: int) -> np.nda
 def loopshape_bound():
     from robustdesign.design.loopshape import _defaults
 
-    return _defaults()["C2"].box_radius
+    return _defaults()["C2"].box.radius
 
 
 def qft_bound():

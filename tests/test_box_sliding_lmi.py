@@ -49,8 +49,8 @@ def face_points(box: UncertaintyBox) -> list[np.ndarray]:
 @pytest.mark.parametrize("method", ["sliding", "lmi"])
 def test_shipped_c2_keeps_its_promised_radius_on_the_stiff_face_of_m2(method, bench):
     spec = get(method).defaults()["C2"]
-    promised = spec.box_radius if method == "sliding" else spec.radius
-    assert "M2" in spec.boxes
+    m2 = next(b for b in spec.boxes if b.name == "M2")
+    promised = m2.radius
     c2 = rd.load_controller(ROOT / "designs" / "controllers" / f"{method}_C2.json")
     box = UncertaintyBox.from_benchmark(bench, "M2")
     worst, where = 0.0, None

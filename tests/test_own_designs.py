@@ -293,7 +293,7 @@ def test_lmi_spec_names_the_models_the_family_has(family):
     with pytest.raises(TypeError, match="LMIDesign.start must be a SlidingDesign or a "
                                         "DiscreteController .*got Structure"):
         LMIDesign("C1", start, 0.9995)
-    with pytest.raises(TypeError, match="LMIDesign.boxes holds box names"):
+    with pytest.raises(TypeError, match="LMIDesign.boxes holds box requirements, box names"):
         LMIDesign("C1", start.controller(start.x0), 0.9995, boxes=(3,))
     with pytest.raises(ValueError, match="no model 'nom' in the family; its models are "
                                          "P1, P2, P3"):

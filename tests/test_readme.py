@@ -94,7 +94,11 @@ def test_readme_python_block_runs_as_a_script(tmp_path, i):
                          proc.stdout)
         assert re.search(r"upper 1\.3\d", proc.stdout)
         assert re.search(r"proven stable over the servo box \(margin >= 1\.3\d+\)", proc.stdout)
-        assert proc.stdout.count("verified: True") == 5        # hinf, loopshape, qft, tuned, mu
+        assert proc.stdout.count("verified: True") == 6   # hinf, loopshape, qft, tuned, mu, held
+        assert re.search(r"^order 6: worst radius 0\.9997\d+ over box servo .* verified: True$",
+                         proc.stdout, re.M)
+        assert re.search(r"^proven stable over the servo box \(margin >= 1\.3\d+\)$",
+                         proc.stdout, re.M)
         assert re.search(r"^mu = 0\.71\d+ \(upper bound", proc.stdout, re.M)   # mu 0.716
     for figure in re.findall(r'savefig\("([^"]+)"\)', code):
         assert (tmp_path / figure).is_file(), figure

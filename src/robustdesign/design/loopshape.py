@@ -53,8 +53,11 @@ order is chosen as the lowest whose controller, besides meeting every
 requirement on the evaluator, keeps the closed-loop spectral radius over the
 box (every gear slope; the nominal point, the 2^12 corners, seeded Sobol'
 samples and a local search: :func:`robustdesign.analysis.robust.robust_stability`)
-at most ``box_radius``.  The worst point found is kept with the result and
-re-checked by :meth:`LoopShapeResult.verify` on its members' closed-loop poles
+at most the requirement's radius (a :class:`~robustdesign.design.box.BoxRequirement`).
+Its own way, not the shared scenario loop of :mod:`robustdesign.design.box`:
+the box search itself is the acceptance of every candidate order (cheap at
+loop shaping's low orders), so no scenario set is left to grow.  The worst
+point found is kept with the result and re-checked by :meth:`LoopShapeResult.verify` on its members' closed-loop poles
 (an independent path: ``Plant.linear`` and ``FamilyMember``).  The box's
 critical models are the stiff-gear corners with soft dampers: a heavy arm
 (the branch between the arm's first resonance and the antiresonance above
@@ -71,6 +74,7 @@ import scipy.linalg
 from ..analysis.convert import balanced_truncation, c2d, d2c
 from ..analysis.family import FamilyMember, worst_radius
 from ..controller import DiscreteController
+from .box import BoxRequirement, as_requirement
 from .method import Method, promised_members, target_members
 from .result import (Check, DesignBound, DesignResult, Verification, reduction_check,
                      stability_checks)
@@ -423,14 +427,16 @@ class LoopShapeDesign:
     reduce : bool
         Reduce to the lowest order that meets every requirement on the
         evaluator and keeps the worst Ms within 10 %.
-    box : str or None
-        An uncertainty box of the definition ("M1", "M2"): the chosen order
-        must also keep the closed-loop spectral radius over it at most
-        ``box_radius`` (module docstring); None: the listed models only.
-    box_radius : float
-        The bound on the box's worst radius found (< 1: a margin).
-    box_samples : int
-        Sobol' samples (seed 0) of the box search, on top of its corners.
+    box : BoxRequirement, str, box or None
+        The uncertainty box the chosen order must hold on
+        (:class:`~robustdesign.design.box.BoxRequirement`: its ``radius`` bounds
+        the box's worst radius found, ``samples`` the search's Sobol' points,
+        seed 0, on top of the corners; module docstring); None: the listed
+        models only.  A name or a box object is made a requirement with the
+        two ``box_*`` fields below.
+    box_radius, box_samples : float, int
+        Deprecated spellings of the requirement's ``radius`` and ``samples``
+        (read only when ``box`` is not a :class:`BoxRequirement`).
     """
 
     target: str
@@ -440,9 +446,13 @@ class LoopShapeDesign:
     factor: float = 1.1
     shift: float = 0.0
     reduce: bool = True
-    box: str | None = None
+    box: BoxRequirement | str | None = None
     box_radius: float = 0.9999
     box_samples: int = 64
+
+    def __post_init__(self):
+        object.__setattr__(self, "box", as_requirement(self.box, self.box_radius,
+                                                       self.box_samples, rounds=1))
 
 
 def design_loopshape(family, spec: LoopShapeDesign, *, partner=None, bench=None,
@@ -498,31 +508,31 @@ def box_worst_radius(ctrl: DiscreteController, box, samples: int = 64):
 
 def _reduce_on_box(make, family, spec: LoopShapeDesign, partner, bench, progress):
     """The lowest order meeting every requirement and the radius bound over the box."""
-    from ..analysis.uncertainty import UncertaintyBox
     from ..evaluation import Evaluator
     from .reduction import lowest_order, requirements_met
 
-    box = UncertaintyBox.from_benchmark(bench, spec.box)
+    req = spec.box
+    box = req.resolve(bench)
     evaluator = Evaluator(bench, keep_signals=False)
     chosen = {} if partner is None else {"C1": partner.controller}
 
     def accept(ctrl):
         return (requirements_met(evaluator, spec.target, ctrl, chosen)
-                and box_worst_radius(ctrl, box, spec.box_samples).value <= spec.box_radius)
+                and box_worst_radius(ctrl, box, req.samples).value <= req.radius)
 
     full = make(None)
     if progress:
         progress(str(full))
     res = lowest_order(make, full, target_members(family, spec.target), accept)
-    worst = box_worst_radius(res.controller, box, spec.box_samples)
+    worst = box_worst_radius(res.controller, box, req.samples)
     if progress:
         progress(f"{spec.target}: order {res.controller.order} (full {full.controller.order}), "
-                 f"worst radius over box {spec.box} {worst.value:.6f} "
-                 f"(bound {spec.box_radius:g}) at k1 = {worst.k1:.4g} Nm/rad")
-    info = dict(res.info, **{f"box {spec.box} worst radius": worst.value,
-                             f"box {spec.box} radius bound": spec.box_radius})
-    return replace(res, info=info, box=spec.box, box_worst=worst, box_members=tuple(box.members(worst.point)),
-                   box_radius=float(spec.box_radius))
+                 f"worst radius over box {req.name} {worst.value:.6f} "
+                 f"(bound {req.radius:g}) at k1 = {worst.k1:.4g} Nm/rad")
+    info = dict(res.info, **{f"box {req.name} worst radius": worst.value,
+                             f"box {req.name} radius bound": req.radius})
+    return replace(res, info=info, box=req.name, box_worst=worst,
+                   box_members=tuple(box.members(worst.point)), box_radius=float(req.radius))
 
 
 def _defaults() -> dict:
@@ -543,7 +553,7 @@ def _defaults() -> dict:
                                   shaping(208.52, 2.778, 65.772, 65.772 * 6.698), shift=2.781),
             "C2": LoopShapeDesign("C2", "M1:2 / k1=110",
                                   shaping(315.782, 2.727, 57.932, 57.932 * 6.630), shift=2.701,
-                                  box="M2")}
+                                  box=BoxRequirement("M2", radius=0.9999, samples=64, rounds=1))}
 
 
 METHOD = Method("loopshape", "Glover-McFarlane loop shaping (normalized coprime factors), "

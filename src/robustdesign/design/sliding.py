@@ -57,9 +57,9 @@ import scipy.linalg
 
 from ..analysis.convert import balanced_truncation
 from ..analysis.family import FamilyMember, PlantFamily
-from ..analysis.uncertainty import UncertaintyBox
 from ..benchmark import Benchmark, load_benchmark
 from ..controller import DiscreteController
+from .box import as_requirement
 from .method import BOX_RADIUS, Method, target_members
 from .result import (Check, DesignBound, DesignResult, Verification, reduction_check,
                      stability_checks)
@@ -475,21 +475,33 @@ class SlidingDesign:
         The design member (one model: the method is single-model).
     order : int or None
         Balanced truncation of the order-10 controller to this order.
-    boxes : tuple of str
-        Uncertainty boxes of the definition (``"M1"``, ``"M2"``; BENCHMARK.md,
-        "Uncertainty boxes") on whose corners (the ``2^12`` extreme members, at
-        every gear slope) the loop is promised a spectral radius below
-        ``box_radius``: screened at design time, checked by ``verify``.  The
-        weights of C2 were searched with this screen (``designs/sliding.py``).
+    boxes : tuple of BoxRequirement (or of box names)
+        Uncertainty boxes (:class:`~robustdesign.design.box.BoxRequirement`;
+        a name ``"M1"``, ``"M2"`` is made one with ``box_radius``) on whose
+        corners (the ``2^12`` extreme members, at every gear slope) the loop
+        is promised a spectral radius below the requirement's ``radius``,
+        one radius for every box: checked at design time and by ``verify``.
+        Its own way, not the shared scenario loop of :mod:`robustdesign.design.box`:
+        the design has no order to choose against scenarios (its order is the
+        spec's), so the corners are a screen of the weights' search.
     box_radius : float
+        Deprecated spelling of the requirements' ``radius`` (for names).
     """
 
     target: str
     weights: SlidingSpec
     member: str = "nom / k1=58.35"
     order: int | None = None
-    boxes: tuple[str, ...] = ()
+    boxes: tuple = ()
     box_radius: float = BOX_RADIUS
+
+    def __post_init__(self):
+        reqs = tuple(as_requirement(b, self.box_radius, samples=0, rounds=1)
+                     for b in self.boxes)
+        if len({r.radius for r in reqs}) > 1:
+            raise ValueError("sliding: every box of a spec is promised one radius, got "
+                             + ", ".join(f"{r.name}: {r.radius:g}" for r in reqs))
+        object.__setattr__(self, "boxes", reqs)
 
 
 def design_sliding(family: PlantFamily, spec: SlidingDesign, *, partner=None, bench=None,
@@ -512,12 +524,12 @@ def design_sliding(family: PlantFamily, spec: SlidingDesign, *, partner=None, be
         reduction = balanced_truncation(ctrl, spec.order, name=ctrl.name)
         ctrl = reduction.controller
     members = tuple(m.name for m in target_members(family, spec.target))
-    boxes = tuple(UncertaintyBox.from_benchmark(bench, s) for s in spec.boxes)
+    boxes = tuple(r.resolve(bench) for r in spec.boxes)
     worst = {b.name: box_corner_worst(ctrl, b) for b in boxes}
     info = {**res.info, **{f"box {k} worst corner |z|": v[0] for k, v in worst.items()}}
     return replace(res, controller=ctrl, info=info, full=res.controller, reduction=reduction,
                    designed_for=members, box_worst=worst, boxes=boxes,
-                   box_radius=spec.box_radius)
+                   box_radius=spec.boxes[0].radius if spec.boxes else spec.box_radius)
 
 
 def box_corner_worst(ctrl: DiscreteController, box) -> tuple[float, np.ndarray, int]:

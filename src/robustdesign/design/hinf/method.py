@@ -4,73 +4,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-import numpy as np
-
-from ...analysis.family import worst_radius
-from ...controller import DiscreteController
+from ..box import BoxDesignError, BoxRequirement, BoxRound, as_requirement, design_for_box
 from ..method import BOX_RADIUS, Method, promised_members, target_members
 from ..reproduce import Reproducibility
-from ..result import Check
 from ..weights import WeightError
 from .mixsyn import HinfResult, MixedSensitivitySpec, hinf_mixsyn
 from .synthesis import HinfError
 
 __all__ = ["BoxRound", "HinfDesign", "design_hinf", "WEIGHT_PARAMETERS", "weights_from",
            "BOX_PARAMS", "METHOD"]
-
-
-@dataclass(frozen=True)
-class BoxRound:
-    """One round of a design for an uncertainty box (:func:`design_hinf`).
-
-    Attributes
-    ----------
-    order : int
-        Order of the controller the round chose.
-    radius : float
-        The largest closed-loop spectral radius the box search
-        (:func:`robustdesign.analysis.robust.robust_stability`) found for it.
-    k1 : float
-        Gear slope (Nm/rad) of that worst loop.
-    factors : dict
-        The worst point's factors.
-    box : str
-        The box's name (``[uncertainty]`` of the definition).
-
-    Examples
-    --------
-    >>> from robustdesign import reference_pid
-    >>> b = BoxRound(2, 0.99, 100.0, {"k1": 1.0}, "M1")    # the nominal point of M1
-    >>> c = b.check(reference_pid(), 1.0)                  # stable, lightly damped
-    >>> c.ok, bool(0.999 < c.value < 1)
-    (True, True)
-    """
-
-    order: int
-    radius: float
-    k1: float
-    factors: dict
-    box: str
-
-    def __str__(self) -> str:
-        where = " ".join(f"{k}={v:.3f}" for k, v in self.factors.items())
-        return (f"order {self.order}: worst radius {self.radius:.6f} over box {self.box} at "
-                f"k1 = {self.k1:.4g} Nm/rad ({where})")
-
-    def check(self, ctrl: DiscreteController, target: float, bench=None) -> Check:
-        """The worst point's loops re-checked: poles of every gear slope, computed afresh.
-
-        :meth:`UncertaintyBox.members` builds the point's sampled models and
-        :meth:`FamilyMember.closed_loop_poles` their loops (not the batched
-        path of the box search).
-        """
-        from ...analysis.uncertainty import UncertaintyBox
-
-        box = UncertaintyBox.from_benchmark(bench, self.box)
-        point = box.coordinates(self.factors)
-        r = worst_radius(ctrl, box.members(point))
-        return Check(f"closed-loop radius at the worst point found in box {self.box}", r,
-                     target, r <= target)
 
 
 @dataclass(frozen=True)
@@ -87,17 +29,14 @@ class HinfDesign:
         Reduce to the lowest order that meets every requirement on the
         evaluator and keeps the worst Ms within 10 %
         (:func:`robustdesign.design.reduction.reduce_to_requirements`).
-    box : str or None
-        An uncertainty box of the definition (``"M1"``, ``"M2"``) the
-        controller must hold on: see :func:`design_hinf`.
-    box_radius : float
-        The largest closed-loop spectral radius allowed over the box (below
-        1: a margin for the points no search has seen).
-    box_samples : int
-        Sobol' points of the box on top of its corners, for the order's
-        acceptance (seed 0) and for each round's search (seed 1).
-    box_rounds : int
-        Rounds of the adversarial loop at most.
+    box : BoxRequirement, str, box or None
+        The uncertainty box the controller must hold on, and how
+        (:class:`~robustdesign.design.box.BoxRequirement`): see
+        :func:`design_hinf`.  A name (``"M1"``, ``"M2"``) or a box object is
+        made a requirement with the three ``box_*`` fields below.
+    box_radius, box_samples, box_rounds : float, int, int
+        Deprecated spellings of the requirement's ``radius``, ``samples`` and
+        ``rounds`` (read only when ``box`` is not a :class:`BoxRequirement`).
     cost_slack : float or None
         With a number, a reduced order must also keep the target's share of
         the benchmark cost (``V_nom`` for C1, ``beta_1 V1 + beta_2 V2`` for
@@ -110,11 +49,15 @@ class HinfDesign:
     member: str
     weights: MixedSensitivitySpec
     reduce: bool = True
-    box: str | None = None
+    box: BoxRequirement | str | None = None
     box_radius: float = BOX_RADIUS
     box_samples: int = 256
     box_rounds: int = 4
     cost_slack: float | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "box", as_requirement(self.box, self.box_radius,
+                                                       self.box_samples, self.box_rounds))
 
 
 def design_hinf(family, spec: HinfDesign, *, partner=None, bench=None,
@@ -148,73 +91,37 @@ def design_hinf(family, spec: HinfDesign, *, partner=None, bench=None,
 def _design_for_box(make, family, spec: HinfDesign, partner, bench, progress) -> HinfResult:
     """The lowest order that meets every requirement and holds on ``spec.box``.
 
-    An adversarial loop over the reduction (Calafiore & Campi's scenario
-    approach with the scenarios found by a worst-case search, *IEEE TAC*
-    51(5), 2006, in its simplest form): the accepted order must meet every
-    requirement on the evaluator (as :func:`reduce_to_requirements`) and keep
-    the closed-loop spectral radius at or below ``spec.box_radius`` on the
-    scenarios: the box's corners and ``box_samples`` Sobol' points (seed 0),
-    at every gear slope.  The box search of
-    :func:`robustdesign.analysis.robust.robust_stability` (its own Sobol'
-    sample, seed 1, and local optimization from the worst points) then looks
-    for a worse point; if it finds one above the limit, that point joins
-    the scenarios and the order is chosen again.  With ``spec.cost_slack``
-    the accepted order must also keep its cost within that of the full
-    order's (:func:`robustdesign.design.reduction.cost_acceptance`).  Deterministic: fixed seeds,
-    no clock.  Raises :class:`HinfError` when no order (the full one
-    included) holds after ``box_rounds`` rounds: the weights must change.
+    :func:`robustdesign.design.box.design_for_box` with this acceptance: on
+    the benchmark's family, every requirement met on the evaluator (as
+    :func:`reduce_to_requirements`; with ``spec.cost_slack`` the cost within
+    that of the full order's, :func:`robustdesign.design.reduction.cost_acceptance`);
+    on a family of one's own plant, the loops of the family stable (the
+    reduction's own test).  Deterministic: fixed seeds, no clock.  Raises
+    :class:`HinfError` when no order holds after the requirement's rounds.
     """
-    from ...analysis.robust import BoxLoop, robust_stability
-    from ...analysis.uncertainty import UncertaintyBox
     from ...benchmark import load_benchmark
     from ...evaluation import Evaluator
-    from ..reduction import cost_acceptance, lowest_order
+    from ..reduction import cost_acceptance
 
-    bench = bench if bench is not None else load_benchmark()
-    box = UncertaintyBox.from_benchmark(bench, spec.box)
-    if not (0 < spec.box_radius <= 1) or spec.box_samples < 0 or spec.box_rounds < 1:
-        raise HinfError(f"box design needs 0 < box_radius <= 1, box_samples >= 0 and "
-                        f"box_rounds >= 1, got {spec.box_radius!r}, {spec.box_samples!r}, "
-                        f"{spec.box_rounds!r}")
-    scenarios = [box.corners()] + ([box.sample(spec.box_samples, seed=0)]
-                                   if spec.box_samples else [])
-    evaluator = Evaluator(bench, keep_signals=False)
-    chosen = {} if partner is None else {"C1": partner.controller}
-
-    def holds(ctrl):
-        r, _ = BoxLoop(ctrl, box).radii(np.vstack(scenarios))
-        return float(r.max()) <= spec.box_radius
-
+    req = spec.box
+    members = target_members(family, spec.target)
     full = make(None)
-    meets = cost_acceptance(evaluator, spec.target, full.controller, chosen, spec.cost_slack)
-
-    def accept(ctrl):
-        return meets(ctrl) and holds(ctrl)
-
+    if any(m.set == "own" for m in family):
+        accept = (lambda ctrl: True)
+    else:
+        bench = bench if bench is not None else load_benchmark()
+        chosen = {} if partner is None else {"C1": partner.controller}
+        accept = cost_acceptance(Evaluator(bench, keep_signals=False), spec.target,
+                                 full.controller, chosen, spec.cost_slack)
     if progress:
         progress(str(full))
-    members = target_members(family, spec.target)
-    rounds = []
-    for _ in range(spec.box_rounds):
-        res = lowest_order(make, full, members, accept) if spec.reduce else full
-        if res is full and not accept(full.controller):
-            break
-        found = robust_stability(res.controller, box, samples=spec.box_samples, seed=1,
-                                 margins=False, certify=False).worst["radius"]
-        rounds.append(BoxRound(res.controller.order, float(found.value), float(found.k1),
-                               dict(found.factors), box.name))
-        if progress:
-            progress(f"{spec.target}: box round {len(rounds)}: {rounds[-1]}")
-        if found.value <= spec.box_radius:
-            info = dict(res.info, **{f"box {box.name} round {i + 1}": str(b)
-                                     for i, b in enumerate(rounds)})
-            return replace(res, info=info, box_rounds=tuple(rounds),
-                           box_target=float(spec.box_radius))
-        scenarios.append(np.atleast_2d(found.point))
-    raise HinfError(f"no order of the design holds on box {box.name} with radius <= "
-                    f"{spec.box_radius} and meets every requirement after {len(rounds)} "
-                    f"round(s) ({'; '.join(map(str, rounds)) or 'the full order fails'}): "
-                    f"change the weights")
+    try:
+        res, rounds = design_for_box(make, full, members, req, accept, reduce=spec.reduce,
+                                     bench=bench, progress=progress, label=spec.target)
+    except BoxDesignError as exc:
+        raise HinfError(f"{exc}".replace("change the design's spec", "change the weights")) \
+            from None
+    return replace(res, box_rounds=rounds, box_target=float(req.radius))
 
 
 #: The numbers :func:`weights_from` builds a :class:`MixedSensitivitySpec` from
@@ -328,8 +235,8 @@ def _box_defaults() -> dict:
     C1, C2 = BOX_PARAMS["C1"], BOX_PARAMS["C2"]
     return {
         "C1": HinfDesign("C1", "nom / k1=58.35", weights_from(C1, 0.1682), cost_slack=0.5),
-        "C2": HinfDesign("C2", "nom / k1=79.17", weights_from(C2, 1.448), box="M2",
-                         box_radius=BOX_RADIUS, cost_slack=0.5),
+        "C2": HinfDesign("C2", "nom / k1=79.17", weights_from(C2, 1.448),
+                         box=BoxRequirement("M2"), cost_slack=0.5),
     }
 
 

@@ -23,9 +23,9 @@ from dataclasses import dataclass, replace
 
 from ...analysis.family import PlantFamily
 from ...analysis._ranges import RangeBox
-from ...analysis.uncertainty import UncertaintyBox
 from ...benchmark import load_benchmark
 from ...controller import DiscreteController
+from ..box import BoxRequirement, as_requirement
 from ..method import BOX_RADIUS, Method, target_members
 from ..reproduce import Reproducibility
 from ..sliding import DEFAULT_WEIGHTS, SlidingDesign, design_sliding, spec_from_log10
@@ -54,10 +54,15 @@ class LMIDesign:
     iters : int
         Iterations per phase of :func:`fixed_order`.
     center : float
-    boxes : tuple of str or UncertaintyBox
+    boxes : tuple of BoxRequirement, str or box
         Uncertainty boxes whose corners are screened and added as vertices
-        (:func:`fixed_order`'s ``boxes``): the definition's by name (``"M1"``,
-        ``"M2"``) or any box object (``UncertaintyBox.from_model``).
+        (:func:`fixed_order`'s ``boxes``): requirements
+        (:class:`~robustdesign.design.box.BoxRequirement`, their radius the
+        region's), the definition's boxes by name (``"M1"``, ``"M2"``) or any box
+        object (``UncertaintyBox.from_model``), each made a requirement at
+        ``radius``.  Its own way, not the shared scenario loop of
+        :mod:`robustdesign.design.box`: the screen's worst points become
+        vertices of the LMI, which then proves the region on them.
     rounds : int
         Cutting-plane rounds of :func:`fixed_order`.
     """
@@ -75,10 +80,16 @@ class LMIDesign:
         if not isinstance(self.start, (SlidingDesign, DiscreteController)):
             raise TypeError(f"LMIDesign.start must be a SlidingDesign or a DiscreteController "
                             f"(with one integrator), got {type(self.start).__name__}")
-        bad = [b for b in self.boxes if not isinstance(b, (str, RangeBox))]
+        bad = [b for b in self.boxes if not isinstance(b, (str, RangeBox, BoxRequirement))]
         if bad:
-            raise TypeError(f"LMIDesign.boxes holds box names ('M1', 'M2') or UncertaintyBox "
-                            f"objects, got {type(bad[0]).__name__}")
+            raise TypeError(f"LMIDesign.boxes holds box requirements, box names ('M1', 'M2') "
+                            f"or UncertaintyBox objects, got {type(bad[0]).__name__}")
+        reqs = tuple(as_requirement(b, self.radius, samples=0, rounds=1) for b in self.boxes)
+        off = [r for r in reqs if r.radius != self.radius]
+        if off:
+            raise ValueError(f"LMIDesign: box {off[0].name}'s radius {off[0].radius:g} is not "
+                             f"the region's {self.radius:g} (the LMI proves one region)")
+        object.__setattr__(self, "boxes", reqs)
 
 
 def design_lmi(family: PlantFamily, spec: LMIDesign, *, partner=None, bench=None,
@@ -92,9 +103,7 @@ def design_lmi(family: PlantFamily, spec: LMIDesign, *, partner=None, bench=None
     start = (spec.start if isinstance(spec.start, DiscreteController)
              else design_sliding(family, spec.start, bench=bench).controller)
     members = target_members(family, spec.target)
-    boxes = [(b, b.corners()) for b in (
-        box if isinstance(box, RangeBox) else UncertaintyBox.from_benchmark(bench, box)
-        for box in spec.boxes)]
+    boxes = [(b, b.corners()) for b in (req.resolve(bench) for req in spec.boxes)]
     # the benchmark's gain and delay tests belong to the arm's nominal model
     res = fixed_order(members, start, Region(spec.center, spec.radius),
                       vertices=_vertex_names(family, spec.models), iters=spec.iters,

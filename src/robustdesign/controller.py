@@ -15,6 +15,8 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from ._tolerances import DT_RTOL
+
 __all__ = ["COEF_MAX", "DT_RTOL", "ControllerError", "DiscreteController", "NonlinearController", "printable",
            "reference_pid", "REFERENCE_NAME", "load_controller"]
 
@@ -44,8 +46,12 @@ class NonlinearController(Protocol):
 #: 1e150 keeps every such product far from the float overflow at 1.8e308.
 COEF_MAX = 1e150
 
-#: Relative tolerance of :meth:`DiscreteController.check_sample_time`.
-DT_RTOL = 1e-12
+# DT_RTOL (1e-12, from robustdesign._tolerances): the relative tolerance of
+# DiscreteController.check_sample_time, shared by every sample-time comparison.
+
+#: ``dc_gain``: ``I - A`` is singular (a pole at ``z = 1``, an integrator) when
+#: ``|det(I - A)|`` is below this times ``max(1, max|I - A|^n)``.
+DC_SINGULAR_RTOL = 1e-14
 
 
 def _leaf(x: Any, name: str, where: str) -> float:
@@ -319,7 +325,7 @@ class DiscreteController:
         """Gain at z = 1 (``inf`` with an integrator)."""
         n = self.order
         M = np.eye(n) - self.A
-        if n and abs(np.linalg.det(M)) < 1e-14 * max(1.0, np.abs(M).max() ** n):
+        if n and abs(np.linalg.det(M)) < DC_SINGULAR_RTOL * max(1.0, np.abs(M).max() ** n):
             return math.inf
         x = np.linalg.solve(M, self.B) if n else np.zeros((0, 1))
         return float((self.C @ x + self.D)[0, 0])

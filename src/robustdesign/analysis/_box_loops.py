@@ -15,6 +15,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .._tolerances import TIE_BREAK
 from ..benchmark import Benchmark
 from ..benchmark.definition import FACTOR_FIELDS
 from ..controller import DiscreteController
@@ -22,6 +23,13 @@ from ..sampled import closed_loop_matrix
 
 __all__ = ["physical", "continuous_stack", "zoh_stack", "LoopStructure", "radii",
            "thread_map"]
+
+#: ``(e^x - 1)/x`` is taken as its series ``1 + x/2`` for ``|x| <`` this (error about
+#: ``x^2/6 < 2e-17``, below the rounding of 1).
+PHI_SERIES = 1e-8
+#: ``zoh_stack`` falls back to ``expm`` when the 1-norm condition number of the
+#: eigenvector matrix exceeds this.
+MODAL_COND_MAX = 1e6
 
 _IDX = {f: i for i, f in enumerate(FACTOR_FIELDS)}
 
@@ -87,13 +95,13 @@ def zoh_stack(A: np.ndarray, B: np.ndarray, h: float, modal: bool = False):
     Bb = np.broadcast_to(B, A.shape[:-2] + (n,))
     lam, V = np.linalg.eig(A)
     x = lam * h
-    small = np.abs(x) < 1e-8
+    small = np.abs(x) < PHI_SERIES
     phi = h * np.where(small, 1 + x / 2, np.expm1(x) / np.where(small, 1, x))
     Vinv = np.linalg.inv(V)
     Ad = np.einsum("...ik,...k,...kj->...ij", V, np.exp(x), Vinv).real
     Bd = np.einsum("...ik,...k,...kj,...j->...i", V, phi, Vinv, Bb).real
     # 1-norm condition number of V (exact, from V^-1 at hand; within a factor n of the 2-norm's)
-    bad = np.abs(V).sum(axis=-2).max(axis=-1) * np.abs(Vinv).sum(axis=-2).max(axis=-1) > 1e6
+    bad = np.abs(V).sum(axis=-2).max(axis=-1) * np.abs(Vinv).sum(axis=-2).max(axis=-1) > MODAL_COND_MAX
     if np.any(bad):
         M = np.zeros(A[bad].shape[:-2] + (n + 1, n + 1))
         M[..., :n, :n] = A[bad] * h
@@ -148,7 +156,7 @@ def radii(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Spectral radius and the critical pole (largest modulus, upper half-plane) of each matrix."""
     ev = np.linalg.eigvals(M)
     mod = np.abs(ev)
-    i = np.argmax(mod + 1e-12 * (ev.imag >= 0), axis=-1)
+    i = np.argmax(mod + TIE_BREAK * (ev.imag >= 0), axis=-1)
     crit = np.take_along_axis(ev, i[..., None], axis=-1)[..., 0]
     return mod.max(axis=-1), np.where(crit.imag < 0, crit.conj(), crit)
 

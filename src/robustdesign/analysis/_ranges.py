@@ -13,6 +13,12 @@ import numpy as np
 __all__ = ["UncertaintyError", "RangeParameter", "RangeBox", "SAMPLING_METHODS",
            "box_corners", "box_samples"]
 
+#: A range is symmetric about its nominal when its two half-widths agree to this
+#: (relative, ``math.isclose``; rounding of the bounds only).
+SYMMETRY_RTOL = 1e-12
+#: Absolute part of that test (half-widths near 0).
+SYMMETRY_ATOL = 1e-15
+
 #: Sampling methods of :meth:`UncertaintyBox.sample`.
 SAMPLING_METHODS = ("uniform", "lhs", "sobol")
 
@@ -115,7 +121,7 @@ class RangeParameter:
     def symmetric(self) -> bool:
         """``nominal`` is the midpoint of the range."""
         return math.isclose(self.upper - self.nominal, self.nominal - self.lower,
-                            rel_tol=1e-12, abs_tol=1e-15)
+                            rel_tol=SYMMETRY_RTOL, abs_tol=SYMMETRY_ATOL)
 
     @property
     def center(self) -> float:

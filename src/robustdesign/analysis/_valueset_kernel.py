@@ -23,6 +23,10 @@ __all__ = ["corner_stats", "corner_values", "VERTICES"]
 
 VERTICES = 4 ** 7
 
+#: Rounding allowance of a proven bound: the square roots of the squared moduli are
+#: rounded up by this factor (a few ulps).  A plain float: numba freezes it.
+SQRT_ROUND_UP = 1.0 + 1e-15
+
 _OPTS = dict(cache=True, nogil=True, fastmath=False, error_model="numpy")
 
 
@@ -92,7 +96,7 @@ def _item(cv, cd, zv, zd, a0, a1, qc, qd, lam, u, delta, n, out_g, out_dg, store
                                     dgmax = dg_abs
                                 v += 1
     # squared moduli compared above; rounded up by a few ulps for the square roots
-    up = 1.0 + 1e-15
+    up = SQRT_ROUND_UP
     return (best, best0, np.sqrt(nmax) * up, np.sqrt(dmax) * up, np.sqrt(gmax) * up,
             np.sqrt(dgmax) * up)
 

@@ -20,11 +20,15 @@ from pathlib import Path
 
 import numpy as np
 
+from .._tolerances import NYQUIST_RTOL
 from . import zero_exclusion as zx
 from .family import worst_radius
 
 __all__ = ["BoxCertificate", "CertificateCheck", "find_certificate", "certified_margin",
            "load_certificate", "shipped_certificate", "controller_digest", "plant_digest"]
+
+#: ``certified_margin`` tries scales at most this (relative) below the box's largest scale.
+MAX_SCALE_INSET = 1e-9
 
 FORMAT = "robustdesign box certificate 1"
 
@@ -382,7 +386,7 @@ def find_certificate(ctrl, box, scale: float, delay: int | None = None,
     bench = box.bench
     delay = bench.control.delay_samples if delay is None else int(delay)
     qf = zx.ControllerFactor(ctrl, delay)
-    w_end = math.pi / bench.h * (1 + 1e-12)
+    w_end = math.pi / bench.h * (1 + NYQUIST_RTOL)
     if not _nominal_radius(ctrl, box, delay) < 1 - zx.LAPACK_TOL:
         return None, {"reason": "the nominal loop is unstable", "items": 0}
     covers, crit, items = [], (math.inf, math.nan), 0
@@ -416,7 +420,7 @@ def certified_margin(ctrl, box, k_max: float, delay: int | None = None, steps: i
     (float or None, BoxCertificate or None, dict)
         The scale, the certificate, and ``attempts``: ``[(scale, ok), ...]``.
     """
-    k_max = min(float(k_max), box.max_scale * (1 - 1e-9))
+    k_max = min(float(k_max), box.max_scale * (1 - MAX_SCALE_INSET))
     lo, hi = 0.0, k_max
     k = first * k_max
     best, attempts = None, []

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._tolerances import REAL_AXIS_TOL
 from ..controller import DiscreteController
 from ._response import grid_points, ss_response
 from ..sampled import zoh
@@ -49,6 +50,14 @@ C2D_METHODS = ("tustin", "matched", "zoh")
 ORIGIN_TOL = 1e-9
 #: Largest relative imaginary part a real matrix logarithm may carry (rounding).
 REAL_LOG_TOL = 1e-9
+#: ``fractional_delay``: a delay within this of an integer number of samples is that integer.
+INTEGER_DELAY_TOL = 1e-12
+#: Tustin ``d2c``: ``|det(A + I)|`` below this is a pole at ``z = -1`` (``s = infinity``).
+TUSTIN_SINGULAR_TOL = 1e-12
+#: Matched ``d2c``: a discrete pole or zero of modulus below this is at ``z = 0``.
+Z_ORIGIN_TOL = 1e-12
+#: Matched ``d2c``: a zero within this of ``z = -1`` came from ``s = infinity`` (dropped).
+MINUS_ONE_TOL = 1e-6
 
 
 # -- conversions between the accepted types ---------------------------------------
@@ -282,7 +291,7 @@ def fractional_delay(samples: float, h: float, order: int | None = None,
         raise ValueError(f"a Thiran filter of order {N} is stable only for delays above "
                          f"{N - 1} samples, got {D}")
     label = name or f"delay {D:g} samples"
-    if abs(D - round(D)) < 1e-12 and (order is None or N == round(D)):
+    if abs(D - round(D)) < INTEGER_DELAY_TOL and (order is None or N == round(D)):
         den = np.zeros(N + 1)
         den[0] = 1.0
         return DiscreteController.from_tf([1.0], den, h, label)
@@ -370,7 +379,7 @@ def tustin_inverse(A, B, C, D, alpha: float):
     A, B, C, D = (np.atleast_2d(np.asarray(X, dtype=float)) for X in (A, B, C, D))
     n = A.shape[0]
     P = A + np.eye(n)
-    if abs(np.linalg.det(P)) < 1e-12:
+    if abs(np.linalg.det(P)) < TUSTIN_SINGULAR_TOL:
         raise ValueError("Tustin d2c: a pole at z = -1 maps to s = infinity")
     Pinv = np.linalg.inv(P)
     r = math.sqrt(2 * alpha)
@@ -562,7 +571,7 @@ def d2c(ctrl: DiscreteController, method: str = "tustin", prewarp: float | None 
         return control.ss([], [], [], Dd)
     if method == "zoh":
         E = np.block([[Ad, Bd], [np.zeros((1, n)), np.eye(1)]])
-        if np.any((np.abs(np.linalg.eigvals(Ad).imag) < 1e-12)
+        if np.any((np.abs(np.linalg.eigvals(Ad).imag) < REAL_AXIS_TOL)
                   & (np.linalg.eigvals(Ad).real <= 0)):
             raise ValueError("ZOH d2c: a pole on the negative real axis (or at 0) has no "
                              "continuous counterpart")
@@ -583,9 +592,9 @@ def _matched_d2c(ctrl):
 
     h = ctrl.dt
     z_d, p_d = _zpk(np.array(ctrl.A), np.array(ctrl.B), np.array(ctrl.C), np.array(ctrl.D))
-    if np.any(np.abs(p_d) < 1e-12) or np.any(np.abs(z_d) < 1e-12):
+    if np.any(np.abs(p_d) < Z_ORIGIN_TOL) or np.any(np.abs(z_d) < Z_ORIGIN_TOL):
         raise ValueError("matched d2c: a pole or zero at z = 0 has no continuous counterpart")
-    keep = np.abs(z_d + 1) > 1e-6                     # zeros at -1 came from s = infinity
+    keep = np.abs(z_d + 1) > MINUS_ONE_TOL           # zeros at -1 came from s = infinity
     zs, ps = np.log(z_d[keep].astype(complex)) / h, np.log(p_d.astype(complex)) / h
     num, den = np.real(np.poly(zs)), np.real(np.poly(ps))
     singular = np.any(np.abs(zs) < ORIGIN_TOL) or np.any(np.abs(ps) < ORIGIN_TOL)

@@ -51,6 +51,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._tolerances import NYQUIST_RTOL
 from ..controller import DiscreteController
 from ._response import SisoResponse
 from .convert import fractional_delay, series
@@ -58,6 +59,12 @@ from .family import INPUTS, OUTPUTS, FamilyMember, PlantFamily
 
 __all__ = ["margins", "loop_margins", "LoopMargins", "MarginReport", "Crossing",
            "frequency_grid"]
+
+#: A gain crossing found by root finding is on the negative real axis when
+#: ``|Im L| <=`` this times ``|L|``.
+CROSSING_RTOL = 1e-8
+#: ``L`` at ``z = -1`` (real there) counts as real when ``|Im L| <=`` this times ``|L|``.
+NYQUIST_REAL_RTOL = 1e-9
 
 #: Relative gain step of the closed-loop cross-check.
 CHECK_EPS = 1e-3
@@ -519,10 +526,10 @@ def _gain_crossings(L, omega, roots) -> tuple:
     found = []
     if roots:
         for w, v in zip(roots, L(np.asarray(roots))):
-            if v.real < 0 and abs(v.imag) <= 1e-8 * abs(v):
+            if v.real < 0 and abs(v.imag) <= CROSSING_RTOL * abs(v):
                 found.append(Crossing(float(w), float(-1 / v.real)))
     top = L(omega[-1])[0]                            # z = -1: L is real there
-    if top.real < 0 and abs(top.imag) <= 1e-9 * abs(top):
+    if top.real < 0 and abs(top.imag) <= NYQUIST_REAL_RTOL * abs(top):
         found.append(Crossing(float(omega[-1]), float(-1 / top.real)))
     return tuple(found)
 
@@ -615,7 +622,7 @@ def loop_margins(ctrl: DiscreteController, member: FamilyMember, omega=None,
     omega = np.asarray(omega, dtype=float)
     if omega.ndim != 1 or omega.size < 2 or np.any(np.diff(omega) <= 0) or omega[0] <= 0:
         raise ValueError("omega must be an increasing 1-D grid of positive frequencies")
-    if omega[-1] > math.pi / member.h * (1 + 1e-12):
+    if omega[-1] > math.pi / member.h * (1 + NYQUIST_RTOL):
         raise ValueError(f"omega must stay below the Nyquist frequency pi/h = "
                          f"{math.pi / member.h:g} rad/s")
     Lw = L(omega)

@@ -33,6 +33,7 @@ import time
 
 import numpy as np
 
+from .._tolerances import DT_RTOL, SCALE_INSET, TIE_BREAK
 from ..controller import DiscreteController
 from ._response import ss_response
 from ..sampled import closed_loop_matrix, delay_line
@@ -42,6 +43,10 @@ from .uncertainty import UncertaintyError
 
 __all__ = ["ModelRobustStability", "robust_stability_models", "robust_stability", "model_radii",
            "box_radii"]
+
+#: A worst radius is confirmed when python-control's closed loop agrees with the fast
+#: path to this (absolute; both are moduli of eigenvalues near 1).
+CONFIRM_TOL = 1e-6
 
 
 class ModelRobustStability(RobustStability):
@@ -153,12 +158,12 @@ def _confirm_radius(ctrl, box, point, seg) -> WorstCase:
     K = control.ss(ctrl.A, ctrl.B, ctrl.C, ctrl.D, ctrl.dt)
     poles = np.asarray(control.poles(control.feedback(K * G, 1)), dtype=complex)
     fast = float(_radius_of(ctrl, box, [box.sampled(point)[seg]])[0])
-    j = int(np.argmax(np.abs(poles) + 1e-12 * (poles.imag >= 0)))
+    j = int(np.argmax(np.abs(poles) + TIE_BREAK * (poles.imag >= 0)))
     pole = poles[j] if poles[j].imag >= 0 else np.conj(poles[j])
     r = float(np.abs(poles).max())
     return WorstCase("radius", r, np.array(point, float), box.factors(point), int(seg),
                      math.nan, complex(pole), float(abs(np.angle(pole)) / box.h),
-                     abs(r - fast) < 1e-6)
+                     abs(r - fast) < CONFIRM_TOL)
 
 
 _FIELDS = {"disk": ("disk_alpha", "disk_omega", None),
@@ -237,12 +242,12 @@ def _upper_margin(ctrl, box, pts, unstable, starts, maxiter, rounds=3):
     upper = _scale_of(ctrl, box, sorted(unstable, key=lambda p: float(np.abs(p).max()))[:starts])
     n = 0
     for _ in range(rounds):
-        inner = pts * upper * (1 - 1e-6)
+        inner = pts * upper * (1 - SCALE_INSET)
         rr = np.nan_to_num(model_radii(ctrl, box, inner), nan=0.0).max(axis=1)
         n += len(inner)
         i = int(np.argmax(rr))
         seg = int(np.argmax(model_radii(ctrl, box, inner[i:i + 1])[0]))
-        x, v = _local_max(ctrl, box, inner[i], seg, maxiter, upper * (1 - 1e-6))
+        x, v = _local_max(ctrl, box, inner[i], seg, maxiter, upper * (1 - SCALE_INSET))
         bad = [inner[j] for j in np.argsort(-rr, kind="stable")[:starts] if rr[j] >= 1]
         bad += [x] if v >= 1 else []
         if not bad:
@@ -255,7 +260,7 @@ def _check(ctrl, box, samples):
     if not isinstance(ctrl, DiscreteController):
         raise TypeError(f"robust stability needs a DiscreteController, got "
                         f"{type(ctrl).__name__}")
-    if abs(ctrl.dt - box.h) > 1e-12 * box.h:
+    if abs(ctrl.dt - box.h) > DT_RTOL * box.h:
         raise UncertaintyError(f"the controller samples at dt = {ctrl.dt:g} s, the box's "
                                f"models at h = {box.h:g} s; build the box with h=ctrl.dt")
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 0:

@@ -29,6 +29,7 @@ from typing import Iterable
 
 import numpy as np
 
+from .._tolerances import REAL_AXIS_TOL
 from ..plant import LinearPlant
 from ..sampled import delay_line, zoh
 from .family import INPUTS, OUTPUTS, FamilyMember, PlantFamily, StateSpaceModel
@@ -91,7 +92,7 @@ def _continuous_of(Ad: np.ndarray, Bd: np.ndarray, C: np.ndarray, h: float):
     from .convert import d2c
 
     ev = np.linalg.eigvals(Ad)
-    if np.any((np.abs(ev.imag) < 1e-12) & (ev.real <= 0)):
+    if np.any((np.abs(ev.imag) < REAL_AXIS_TOL) & (ev.real <= 0)):
         raise PlantError("the discrete plant has a pole on the negative real axis or at 0, "
                          "so no continuous model samples to it; pass the continuous model "
                          "instead (it is sampled by ZOH at the controller's dt)")

@@ -45,6 +45,7 @@ from typing import Callable
 
 import numpy as np
 
+from .._tolerances import FACTOR_TOL, SCALE_INSET, TIE_BREAK
 from ..controller import DiscreteController
 from . import _box_loops as bl
 from ._response import SisoResponse
@@ -57,6 +58,9 @@ _COUNTING = threading.Lock()
 #: A worst radius is confirmed when the member-by-member recomputation agrees with the
 #: batched screen to this (absolute; both are moduli of eigenvalues near 1).
 CONFIRM_TOL = 1e-9
+#: Smallest pole angle (rad) used as a frequency point of the disk margin: keeps
+#: ``z = 1`` (an integrator, ``C`` infinite) out.
+MIN_ANGLE = 1e-6
 #: Threads of a box analysis by default: the screen's chunks, the searches side by side.
 THREADS = min(2, os.cpu_count() or 1)
 
@@ -200,7 +204,7 @@ class BoxLoop:
 
         upper = np.where(ev.imag > 0, np.abs(ev), 0.0)
         idx = np.argsort(-upper, axis=-1)[..., :n]
-        th = np.clip(np.angle(np.take_along_axis(ev, idx, axis=-1)), 1e-6, math.pi)
+        th = np.clip(np.angle(np.take_along_axis(ev, idx, axis=-1)), MIN_ANGLE, math.pi)
         z = np.exp(1j * th).reshape(-1, th.shape[-1])                    # (loops, n)
         cz = (self.ctrl_siso(z.ravel()) * z.ravel() ** (-self.delay)).reshape(z.shape)
         flat = [np.ascontiguousarray(a.reshape(-1, a.shape[-1]), dtype=complex)
@@ -423,7 +427,7 @@ class RobustStability:
             vs = f"{v:.6f}" if q == "radius" else f"{v:.4g}"
             lines.append(f"{text + (' (' + unit + ')' if unit else ''):<28} {vs:>10} "
                          f"{w.k1:10.4g} {w.omega:9.1f} {'yes' if w.confirmed else 'NO':>9}  "
-                         f"{off_nominal(w.factors, tol=1e-12)}")
+                         f"{off_nominal(w.factors, tol=FACTOR_TOL)}")
         lo = ("not computed" if self.certificate is None
               else "none certified" if self.margin_lower is None else f"{self.margin_lower:.4g}")
         up = (f"none found up to x{self.searched_scale:.3g}" if self.margin_upper is None
@@ -531,7 +535,7 @@ def _confirm_radius(loop: BoxLoop, point, segment) -> WorstCase:
     member = loop.box.members(point, loop.delay)[segment]
     poles = member.closed_loop_poles(loop.ctrl)
     r_fast = float(loop.radii(point)[0][0, segment])
-    j = int(np.argmax(np.abs(poles) + 1e-12 * (poles.imag >= 0)))
+    j = int(np.argmax(np.abs(poles) + TIE_BREAK * (poles.imag >= 0)))
     pole = poles[j] if poles[j].imag >= 0 else np.conj(poles[j])
     r = float(np.abs(poles).max())
     return WorstCase("radius", r, np.array(point), loop.box.factors(point), int(segment),
@@ -646,7 +650,7 @@ def _upper_margin(loop: BoxLoop, unit_pts, found, starts, maxiter, k_search, rou
         return None, None
     shrink(cands)
     for _ in range(rounds):
-        cands = unstable_in(box_k * (1 - 1e-6), max(1, starts // 2))
+        cands = unstable_in(box_k * (1 - SCALE_INSET), max(1, starts // 2))
         if not cands:
             break
         shrink(cands)

@@ -50,9 +50,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._tolerances import TINY
 from .model_box import ModelBox
 from .multilinear import MultilinearTF
-from .zero_exclusion import LAPACK_TOL, ROUNDING, CertificateError, ControllerFactor
+from .zero_exclusion import LAPACK_TOL, ROUND_UP, ROUNDING, CertificateError, ControllerFactor
 
 __all__ = ["TFCertificate", "tf_box", "item_margins", "certify_tf", "certified_margin_tf"]
 
@@ -64,11 +65,18 @@ ASSUMPTIONS = (
 )
 
 #: Nominal closed-loop spectral radius below which the nominal loop counts as stable.
-NOMINAL_RADIUS = 1 - 1e-9
+NOMINAL_RADIUS = 1 - LAPACK_TOL
 #: Parameter intervals narrower than this fraction of the box are not halved further.
 MIN_WIDTH = 1e-6
 #: Frequency intervals narrower than this fraction of ``pi/h`` are not halved further.
 FREQ_WIDTH = 1e-8
+#: The tiles of a certificate lie inside the box to this (relative to each bound).
+INSIDE_RTOL = 1e-12
+#: The tiles' volumes (fractions of the box and of ``[0, pi/h]``) sum to 1 to this.
+VOLUME_TOL = 1e-9
+#: The nominal plant has a hidden mode at a root ``lam`` (``Re >= 0``) of ``D`` when
+#: ``|N(lam)| <=`` this times ``sum|N| max(1, |lam|)^len(N)``.
+HIDDEN_MODE_RTOL = 1e-9
 #: Items evaluated per batch of the branch and bound.
 BATCH = 4096
 
@@ -115,7 +123,7 @@ def _poly_sup(coef: np.ndarray, R: np.ndarray, order: int) -> np.ndarray:
     for j in range(order):
         fall = fall * np.maximum(k - j, 0)
     powers = np.where(k >= order, R[:, None] ** np.maximum(k - order, 0), 0.0)
-    return (coef * fall * powers).sum(axis=1) * (1 + 1e-12)
+    return (coef * fall * powers).sum(axis=1) * ROUND_UP
 
 
 def _evaluate(coef: np.ndarray, s: np.ndarray):
@@ -144,7 +152,7 @@ def _alias(aN: np.ndarray, aD: np.ndarray, dmin: np.ndarray, w_lo: np.ndarray,
     series = ((k + w_lo[:, None]) ** -(r + 1.0) + (k - w_hi[:, None]) ** -(r + 1.0)).sum(axis=1)
     tail = 2 * h / (2 * math.pi * r) * (2 * math.pi * terms / h - w_hi) ** -float(r)
     with np.errstate(divide="ignore"):
-        return np.where(b > 0, a / np.where(b > 0, b, 1) * (series + tail) * (1 + 1e-12), np.inf)
+        return np.where(b > 0, a / np.where(b > 0, b, 1) * (series + tail) * ROUND_UP, np.inf)
 
 
 def item_margins(tf: MultilinearTF, qf: ControllerFactor, w_lo, w_hi, lo, hi, angle=None):
@@ -262,8 +270,8 @@ class TFCertificate:
         width = np.where(hi > lo, hi - lo, 1.0)
         vol = ((self.w_hi - self.w_lo) / (math.pi / qf.h)
                * np.prod(np.where(hi > lo, (self.hi - self.lo) / width, 1.0), axis=1)).sum()
-        inside = np.all(self.lo >= lo - 1e-12 * np.abs(lo)) and np.all(self.hi <= hi + 1e-12 * np.abs(hi))
-        return bool(ok and inside and abs(vol - 1) < 1e-9 and _nominal_ok(ctrl, box))
+        inside = np.all(self.lo >= lo - INSIDE_RTOL * np.abs(lo)) and np.all(self.hi <= hi + INSIDE_RTOL * np.abs(hi))
+        return bool(ok and inside and abs(vol - 1) < VOLUME_TOL and _nominal_ok(ctrl, box))
 
     def summary(self) -> str:
         return (f"certified: stable over {self.box} x{self.scale:.4g} ({self.items} items, "
@@ -271,9 +279,11 @@ class TFCertificate:
 
 
 def _nominal_ok(ctrl, box: ModelBox) -> bool:
-    from .model_robust import model_radii
+    """The nominal closed loop's eigenvalues inside :data:`NOMINAL_RADIUS` (every model)."""
+    from ..sampled import closed_loop_matrix
 
-    return bool(np.nanmax(model_radii(ctrl, box, np.zeros((1, box.dim)))) < NOMINAL_RADIUS)
+    return all(np.abs(np.linalg.eigvals(closed_loop_matrix(Ad, Bd, C, ctrl, 1.0, box.delay))).max()
+               < NOMINAL_RADIUS for Ad, Bd, C in box.sampled(np.zeros(box.dim)))
 
 
 def _preconditions(tf: MultilinearTF, ctrl, box: ModelBox, lo, hi) -> None:
@@ -291,7 +301,7 @@ def _preconditions(tf: MultilinearTF, ctrl, box: ModelBox, lo, hi) -> None:
     nom.update({n: float(v) for n, v in box.fixed.items() if n in nom})
     N, D = tf.coefficients(nom)
     for lam in np.roots(D[::-1]):
-        if lam.real >= 0 and abs(np.polyval(N[::-1], lam)) <= 1e-9 * np.abs(N).sum() * max(1, abs(lam)) ** len(N):
+        if lam.real >= 0 and abs(np.polyval(N[::-1], lam)) <= HIDDEN_MODE_RTOL * np.abs(N).sum() * max(1, abs(lam)) ** len(N):
             raise CertificateError(f"box {box.name!r}: the nominal plant has a hidden mode at "
                                    f"s = {lam:.4g} (N and D share a root with Re s >= 0)")
     if not _nominal_ok(ctrl, box):
@@ -364,7 +374,7 @@ def certify_tf(ctrl, box: ModelBox, scale: float = 1.0, budget: int = 20_000,
         evaluated += len(batch[0])
         ok = res["margin"] > 0
         done.append(tuple(a[ok] for a in batch) + (res["angle"][ok],
-                    res["hull0"][ok] / np.maximum(res["penalty"][ok] + res["hull0"][ok], 1e-300)))
+                    res["hull0"][ok] / np.maximum(res["penalty"][ok] + res["hull0"][ok], TINY)))
         bad = ~ok
         if bad.any():
             b = tuple(a[bad] for a in batch)

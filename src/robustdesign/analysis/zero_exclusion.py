@@ -63,6 +63,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._tolerances import TINY
 from ._box_loops import physical
 
 __all__ = ["PHYS", "CertificateError", "ControllerFactor", "ChainBox", "SegmentCover",
@@ -78,6 +79,15 @@ LAPACK_TOL = 1e-9
 INTEGRATOR_TOL = 1e-9
 #: Relative error bound of the corner values (of their absolute-value evaluation).
 ROUNDING = 1e-11
+#: Rounding allowance of a proven bound: a bound summed in floating point (a few dozen
+#: roundings) is multiplied by this.
+ROUND_UP = 1 + 1e-12
+#: Below this ``|x|``, ``psi(x) = (1 - e^-x)/x`` is its series ``1 - x/2 + x^2/6`` (error
+#: about ``|x|^3/24 < 5e-14``).
+PSI_SERIES = 1e-4
+#: An item failing its first test is accepted with a re-aimed direction when that
+#: margin exceeds this fraction of the item's largest corner value.
+ACCEPT_MARGIN = 1e-9
 #: sum over odd n >= 3 of 1/n^3 (= 7 zeta(3)/8 - 1 = 0.05179...), rounded up.
 _ODD_CUBES = 0.0518
 
@@ -227,7 +237,7 @@ class ControllerFactor:
         if self.integrator:
             return (1 - zi) * zi ** d, zi ** (d + 1)
         x = 1j * omega * h
-        psi = np.where(np.abs(x) < 1e-4, 1 - x / 2 + x * x / 6, -np.expm1(-x) / np.where(x == 0, 1, x))
+        psi = np.where(np.abs(x) < PSI_SERIES, 1 - x / 2 + x * x / 6, -np.expm1(-x) / np.where(x == 0, 1, x))
         return h * psi * zi ** d, np.zeros_like(zi)
 
     def values(self, omega) -> np.ndarray:
@@ -279,7 +289,7 @@ class ControllerFactor:
                 dist = np.abs(z[:, None] - self.poles[None, :])
                 near = eps[:, None] < dist
                 terms = np.abs(self.residues)[None, :] / (dist ** 2 * np.where(near, dist - eps[:, None], 1))
-                pf = np.where(near.all(axis=1), eps ** 2 * terms.sum(axis=1) * (1 + 1e-9), np.inf)
+                pf = np.where(near.all(axis=1), eps ** 2 * terms.sum(axis=1) * (1 + LAPACK_TOL), np.inf)
                 rc = np.minimum(rc, pf)
             rc = rc + np.abs(dz) * eps ** 2 / 2
         zi = np.exp(-1j * center * h)
@@ -291,7 +301,7 @@ class ControllerFactor:
             g2 = h * h * (d + 1) ** 2
         else:
             x = 1j * center * h
-            small = np.abs(x) < 1e-4
+            small = np.abs(x) < PSI_SERIES
             xs = np.where(small, 1, x)
             # phi1 = h e^{-xd} psi(x), psi = (1 - e^-x)/x, psi' = (e^-x (1 + x) - 1)/x^2
             psi = np.where(small, 1 - x / 2 + x * x / 6, -np.expm1(-x) / xs)
@@ -347,7 +357,7 @@ def _poly_sup(coef: np.ndarray, R: np.ndarray, order: int) -> np.ndarray:
     for j in range(order):
         fall = fall * np.maximum(k - j, 0)
     powers = np.where(k >= order, R[:, None] ** np.maximum(k - order, 0), 0.0)
-    return (coef * fall * powers).sum(axis=1) * (1 + 1e-12)
+    return (coef * fall * powers).sum(axis=1) * ROUND_UP
 
 
 def _alias_bound(lo: np.ndarray, hi: np.ndarray, w_max: np.ndarray, h: float) -> np.ndarray:
@@ -476,7 +486,7 @@ def item_margins(qf: ControllerFactor, w_lo, w_hi, lo, hi, u=None):
     g0, dg0 = _center_values(cv, cd, zv, zd, a0, a1, qc, qd)
     lam = dg0 / np.where(g0 == 0, 1, g0)
     if u is None:
-        u = np.conj(g0) / np.maximum(np.abs(g0), 1e-300)
+        u = np.conj(g0) / np.maximum(np.abs(g0), TINY)
     u = np.asarray(u, dtype=complex)
     cv, cd, zv, zd, n = _compact(*_impedances(s, lo, hi), lo, hi)
     st = _stats(cv, cd, zv, zd, a0, a1, qc, qd, lam, u, delta, n)
@@ -491,7 +501,7 @@ def item_margins(qf: ControllerFactor, w_lo, w_hi, lo, hi, u=None):
     qsup = np.abs(qc) + delta * np.abs(qd) + rq
     esup = qsup * R * dsup * _alias_bound(lo, hi, w_hi, h)
     gabs = h * _poly_sup(bD, R, 0) + np.abs(qc) * _poly_sup(aN, R, 0)
-    err = (ROUNDING * gabs * (1 + 9 * delta / np.maximum(R, 1e-300))
+    err = (ROUNDING * gabs * (1 + 9 * delta / np.maximum(R, TINY))
            + LAPACK_TOL * (np.abs(qc) + delta * np.abs(qd)) * nsup)
     qn = rq * nsup + delta ** 2 * np.abs(qd) * n1
     # H = e^{-lam t} G_0: its first-order model is in the corners' test; the rest
@@ -612,7 +622,7 @@ def _closest_direction(points: np.ndarray) -> complex | None:
     if np.all(cross > 0):                             # the origin is inside
         return None
     e = b - a
-    t = np.clip(-(a * e).sum(axis=1) / np.maximum((e * e).sum(axis=1), 1e-300), 0, 1)
+    t = np.clip(-(a * e).sum(axis=1) / np.maximum((e * e).sum(axis=1), TINY), 0, 1)
     near = a + t[:, None] * e
     x = near[int(np.argmin(np.hypot(near[:, 0], near[:, 1])))]
     x = complex(x[0], x[1])
@@ -698,15 +708,15 @@ def cover_segment(qf: ControllerFactor, cb: ChainBox, w_max: float, n0: int = 51
         open_, children = [], []
         for i, item in enumerate(queue):
             if res["margin"][i] > 0:
-                accept(item, res["u"][i], res["margin"][i], max(abs(res["hull0"][i]), 1e-300))
+                accept(item, res["u"][i], res["margin"][i], max(abs(res["hull0"][i]), TINY))
                 continue
             # the best direction, and the margin it gives (the penalty does not depend on it)
             g, dg = corner_arrays(qf, w[i, 0], w[i, 1], lo[i], hi[i])
             delta, lam = 0.5 * (w[i, 1] - w[i, 0]), res["lam"][i]
             u = _best_direction(g, dg, delta, res["u"][i], lam)
             hull = float(np.min((u * g).real - delta * np.abs((u * (dg - lam * g)).real)))
-            if hull - res["penalty"][i] > 1e-9 * np.abs(g).max():
-                accept(item, u, hull - res["penalty"][i], max(abs(res["hull0"][i]), 1e-300))
+            if hull - res["penalty"][i] > ACCEPT_MARGIN * np.abs(g).max():
+                accept(item, u, hull - res["penalty"][i], max(abs(res["hull0"][i]), TINY))
                 continue
             u0 = _best_direction(g, dg, 0.0, u)
             d0 = float((u0 * g).real.min())

@@ -19,6 +19,12 @@ try:  # Python >= 3.11
 except ModuleNotFoundError:  # pragma: no cover
     import tomli as tomllib
 
+#: The gear curve's tabulated torques must continue its slopes to this (relative to
+#: ``max(1, |torque|)``).
+CONTINUITY_RTOL = 1e-9
+#: ``plant.Td`` must equal ``control.delay_samples * control.h`` to this (s).
+DELAY_TOL = 1e-12
+
 #: The shipped copy of the definition (``benchmark.toml``, ``model_sets.csv``, ``BENCHMARK.md``).
 DATA = Path(__file__).resolve().parent / "data"
 
@@ -372,7 +378,7 @@ def _gear(r: _Reader) -> GearCurve:
                               "and increase (torque 0 at 0)")
     for i in range(segments - 1):
         expected = tq[i] + sl[i] * (bp[i + 1] - bp[i])
-        if abs(expected - tq[i + 1]) > 1e-9 * max(1.0, abs(expected)):
+        if abs(expected - tq[i + 1]) > CONTINUITY_RTOL * max(1.0, abs(expected)):
             raise DefinitionError(
                 f"{r.file}: field '{r.where}.torque_at_breakpoints' is not continuous at "
                 f"segment {i + 1}: {tq[i + 1]} given, {expected} from the slopes")
@@ -557,5 +563,5 @@ def _check_consistency(bench: Benchmark, file: str) -> None:
     for s in ("M1", "M2"):
         if s not in bench.model_sets:
             raise DefinitionError(f"model set {s} is missing from the model sets file")
-    if abs(bench.plant.Td - bench.control.delay_samples * bench.control.h) > 1e-12:
+    if abs(bench.plant.Td - bench.control.delay_samples * bench.control.h) > DELAY_TOL:
         raise DefinitionError(f"{file}: plant.Td is not control.delay_samples * control.h")

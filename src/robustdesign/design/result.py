@@ -25,6 +25,12 @@ from ..controller import DiscreteController
 __all__ = ["Check", "DesignBound", "DesignError", "DesignResult", "Verification", "stability_checks",
            "reduction_check"]
 
+#: ``reduction_check``: the grid error of a reduced controller may exceed the proven
+#: bound by this (relative) plus ``BOUND_ATOL`` (rounding of the two responses).
+BOUND_RTOL = 1e-9
+#: Absolute part of that allowance (a bound of 0: nothing was discarded).
+BOUND_ATOL = 1e-12
+
 
 class DesignError(ValueError):
     """A design that cannot deliver a controller (the message says why)."""
@@ -154,7 +160,7 @@ def reduction_check(reduction, n_grid: int = 2000) -> Check:
     err = float(np.abs(reduction.original.freqresp(omega)
                        - reduction.controller.freqresp(omega)).max())
     return Check("reduction error max|C - C_r| (grid)", err, reduction.bound,
-                 err <= reduction.bound * (1 + 1e-9) + 1e-12)
+                 err <= reduction.bound * (1 + BOUND_RTOL) + BOUND_ATOL)
 
 
 @dataclass(frozen=True, eq=False)

@@ -28,6 +28,10 @@ import numpy as np
 
 __all__ = ["BoxSettings", "BoxResult", "Offender", "check_box", "search_box"]
 
+#: Two offenders whose box points differ by at most this in every coordinate are the
+#: same one (listed once).
+SAME_POINT_TOL = 1e-6
+
 
 @dataclass(frozen=True)
 class BoxSettings:
@@ -153,7 +157,7 @@ class BoxResult:
                 out.append(Offender(self.box, np.asarray(v.point, float), v.factors, why, r))
         distinct: list[Offender] = []
         for o in out:
-            if all(np.max(np.abs(o.point - d.point)) > 1e-6 for d in distinct):
+            if all(np.max(np.abs(o.point - d.point)) > SAME_POINT_TOL for d in distinct):
                 distinct.append(o)
         return distinct[:limit]
 

@@ -25,6 +25,7 @@ from typing import Callable, Mapping
 
 import numpy as np
 
+from .._tolerances import FACTOR_TOL
 from ..analysis.uncertainty import UncertaintyBox, UncertaintyError, off_nominal
 from ..benchmark import Benchmark, load_benchmark
 from ..benchmark.definition import FACTOR_FIELDS
@@ -90,7 +91,7 @@ def parse_factors(text: str) -> dict[str, float]:
 def _default_set(bench: Benchmark, factors: Mapping[str, float]) -> str:
     for s in ("M1", "M2"):
         spec = bench.uncertainty.get(s)
-        if spec and all(spec.bounds(f)[0] - 1e-12 <= v <= spec.bounds(f)[1] + 1e-12
+        if spec and all(spec.bounds(f)[0] - FACTOR_TOL <= v <= spec.bounds(f)[1] + FACTOR_TOL
                         for f, v in factors.items()):
             return s
     raise UncertaintyError("the model lies outside the M1 and M2 boxes: name the set whose "

@@ -22,6 +22,13 @@ from .synthesis import HinfError, closed_loop, hinfsyn, shift_poles, sigma_max, 
 __all__ = ["MixedSensitivitySpec", "checked_weights", "generalized_plant", "weight_blocks",
            "HinfResult", "hinf_mixsyn"]
 
+#: ``integral`` within this (relative) of ``shift`` is refused: the zero of ``WI`` would lie
+#: on the shifted imaginary axis, where the rank condition of ``P12`` fails.
+SHIFT_RTOL = 1e-3
+#: ``verify``: the grid peak of the shifted weighted loop may exceed ``gamma`` by this
+#: (relative): the grid against the synthesis' bisection.
+PEAK_RTOL = 1e-6
+
 
 @dataclass(frozen=True)
 class MixedSensitivitySpec:
@@ -98,7 +105,7 @@ def checked_weights(spec: MixedSensitivitySpec) -> dict:
         raise WeightError(f"shift must be >= 0 rad/s, got {spec.shift!r}")
     if not (np.isfinite(spec.integral) and spec.integral > 0):
         raise WeightError(f"integral must be a positive frequency, got {spec.integral!r}")
-    if abs(spec.integral - spec.shift) < 1e-3 * spec.integral:
+    if abs(spec.integral - spec.shift) < SHIFT_RTOL * spec.integral:
         raise WeightError(f"integral = {spec.integral!r} equals shift: the zero of WI would lie "
                           f"on the shifted imaginary axis (rank condition of P12 fails)")
     Wv = spec.Wv if spec.Wv is not None else control.tf([1.0, 0.0], [1.0, 2.0 + spec.shift])
@@ -312,7 +319,7 @@ class HinfResult(DesignResult):
         checks = [Check("shifted weighted loop stable (max Re of its poles < 0)",
                         float(stable), 1.0, stable),
                   Check("peak sigma_max of the shifted weighted loop (grid)", peak, self.gamma,
-                        peak <= self.gamma * (1 + 1e-6))]
+                        peak <= self.gamma * (1 + PEAK_RTOL))]
         checks += stability_checks(self.controller, family, self.designed_for)
         if self.reduction is not None:
             checks.append(reduction_check(self.reduction))

@@ -65,6 +65,13 @@ UNDER_PENALTY = 30.0
 FIT_TOP = 1e7
 #: Fitted data below this fraction of the largest relative error are raised to it.
 ERROR_FLOOR = 1e-9
+#: A pole or zero of modulus below this is at ``z = 0``: its angle is no mode frequency.
+ZERO_MODULUS = 1e-6
+#: The fit's start lies this far inside its bounds (``least_squares`` wants it strictly
+#: inside).
+BOUND_INSET = 1e-9
+#: Floor of the log-frequency spacing that weights the fitted points.
+SPACING_FLOOR = 1e-12
 
 
 class CoverError(DesignError):
@@ -104,7 +111,7 @@ def _poles(member) -> np.ndarray:
 def _mode_frequencies(member, omega) -> np.ndarray:
     """Frequencies (rad/s) of the member's sampled poles inside the grid's range."""
     p = _poles(member)
-    w = np.abs(np.angle(p[np.abs(p) > 1e-6])) / member.h
+    w = np.abs(np.angle(p[np.abs(p) > ZERO_MODULUS])) / member.h
     return w[(w > omega[0]) & (w < omega[-1])]
 
 
@@ -223,7 +230,7 @@ def _fit(omega_w, target, spacing, order: int, shift: float, starts: int = 3):
             theta += [np.log(0.5), centres[2 * c] - 0.5, np.log(0.3), centres[2 * c] + 0.3]
         if order % 2:
             theta += [centres[-1] - 0.5, centres[-1] + 0.5]
-        x0 = np.clip(np.array(theta), lb + 1e-9, ub - 1e-9)
+        x0 = np.clip(np.array(theta), lb + BOUND_INSET, ub - BOUND_INSET)
         res = least_squares(residual, x0, bounds=(lb, ub), method="trf", max_nfev=200)
         if best is None or res.cost < best.cost:
             best = res
@@ -523,7 +530,7 @@ def multiplicative_cover(box, order: int = 2, points=None, n_grid: int = 600,
     omega = cover_grid(box.h, n_grid, omega_min)
     extra = [_mode_frequencies(m, omega) for m in members + [P0]]
     z0 = _nominal_zeros(P0)
-    extra.append(np.abs(np.angle(z0[np.abs(z0) > 1e-6])) / box.h)
+    extra.append(np.abs(np.angle(z0[np.abs(z0) > ZERO_MODULUS])) / box.h)
     omega = np.unique(np.concatenate([omega] + [e[(e > omega[0]) & (e < omega[-1])]
                                                for e in extra]))
     for m in members:
@@ -548,7 +555,7 @@ def _build(box, P0, omega, rel, pts, members, order, margin, shift) -> Multiplic
     target = np.log(np.maximum(errors[inside], ERROR_FLOOR * errors.max()))
     lw = np.log(omega[inside])
     spacing = np.gradient(lw) if lw.size > 1 else np.ones(1)
-    num, den, rms = _fit(ww, target, np.maximum(spacing, 1e-12), int(order), float(shift))
+    num, den, rms = _fit(ww, target, np.maximum(spacing, SPACING_FLOOR), int(order), float(shift))
     gain, zz, zp = _discrete(num, den, h)
     if np.any(np.abs(zp) >= 1) or np.any(np.abs(zz) >= 1):
         raise CoverError("the fitted weight is not stable and minimum phase (a root on the "

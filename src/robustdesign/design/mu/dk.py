@@ -65,6 +65,10 @@ from .structure import Block, BlockStructure, StructureError
 
 __all__ = ["UncertainPlant", "DKStep", "DKResult", "dk_iteration", "scaled_plant", "as_generalized"]
 
+#: ``DKResult.monotone``: an iteration's mu may exceed the previous one by this (relative,
+#: rounding) and still count as not increasing.
+MONOTONE_RTOL = 1e-9
+
 
 @dataclass(frozen=True)
 class UncertainPlant:
@@ -287,7 +291,7 @@ class DKResult:
         True
         """
         m = self.mu_per_iteration
-        return all(b <= a * (1 + 1e-9) for a, b in zip(m, m[1:]))
+        return all(b <= a * (1 + MONOTONE_RTOL) for a, b in zip(m, m[1:]))
 
     @property
     def bound_per_iteration(self) -> list[float]:

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..._tolerances import DT_RTOL
 from ..hinf import MixedSensitivitySpec, checked_weights, w_plane, weight_blocks
 from ..result import (Check, DesignBound, DesignError, DesignResult, Verification,
                       reduction_check)
@@ -401,7 +402,7 @@ def design_mu_family(family, spec: MuFamilyDesign, *, progress=None) -> MuFamily
     from ..method import target_members
 
     box, say = spec.box, progress or (lambda text: None)
-    if any(abs(m.h - box.h) > 1e-12 * box.h for m in family):
+    if any(abs(m.h - box.h) > DT_RTOL * box.h for m in family):
         raise DesignError(f"mu {spec.target}: the box samples at h = {box.h:g} s, the family "
                           f"at {family[0].h:g} s")
     W = _weights(spec.weights)

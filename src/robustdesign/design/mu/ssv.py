@@ -33,10 +33,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..._tolerances import TINY
 from .structure import Block, BlockStructure
 
 __all__ = ["MuPoint", "mu_upper", "perron_upper", "mu_upper_lmi", "certificate_holds", "mu_lower",
            "structured_delta"]
+
+#: A 1 x 1 complex value with ``|Im| <=`` this times its modulus is real (AB13MD returns 0
+#: for a 1 x 1 real block, so it is answered here).
+REAL_RTOL = 1e-14
+#: ``certificate_holds``: the D scales of a complex block must be equal to this (relative).
+BLOCK_SCALE_RTOL = 1e-9
+#: ``mu_upper_lmi``: the bisection starts above ``sigma_max`` by this factor (rounding
+#: allowance), so the bound lies in ``[0, 1]`` after the scaling.
+UPPER_ROUND_UP = 1.0 + 1e-9
+#: ``mu_lower``: step of the forward-difference gradient in the block angles.
+FD_STEP = 1e-7
 
 
 @dataclass(frozen=True)
@@ -81,7 +93,7 @@ def mu_upper(M, structure) -> MuPoint:
     sizes, types = s.scalar_blocks()
     if Z.shape == (1, 1):                      # AB13MD returns 0 for a 1 x 1 real block
         z = complex(Z[0, 0])
-        beta = abs(z) if (types[0] == 2 or abs(z.imag) <= 1e-14 * abs(z)) else 0.0
+        beta = abs(z) if (types[0] == 2 or abs(z.imag) <= REAL_RTOL * abs(z)) else 0.0
         return MuPoint(beta, np.ones(1), np.zeros(1))
     if not np.all(np.isfinite(Z)):
         raise ValueError("M has NaN or infinite entries")
@@ -130,12 +142,12 @@ def perron_upper(M, structure) -> MuPoint:
         for j in range(k):
             blk = Z[edges[i]:edges[i + 1], edges[j]:edges[j + 1]]
             B[i, j] = np.linalg.norm(blk, 2)
-    B += PERRON_FLOOR * max(B.max(), 1e-300)
+    B += PERRON_FLOOR * max(B.max(), TINY)
     w, V = np.linalg.eig(B)
     x = np.abs(V[:, int(np.argmax(w.real))].real)
     w, V = np.linalg.eig(B.T)
     y = np.abs(V[:, int(np.argmax(w.real))].real)
-    scale = np.sqrt(np.maximum(y, 1e-300) / np.maximum(x, 1e-300))
+    scale = np.sqrt(np.maximum(y, TINY) / np.maximum(x, TINY))
     d = np.repeat(scale / scale.max(), sizes)
     beta = float(np.linalg.norm((d[:, None] * Z) / d[None, :], 2))
     return MuPoint(beta, d, np.zeros_like(d))
@@ -162,14 +174,14 @@ def certificate_holds(M, structure, point: MuPoint, rtol: float = 1e-6) -> bool:
     if d.shape != (Z.shape[0],) or g.shape != d.shape or np.any(d <= 0):
         return False
     for b, (p, n) in zip(s.blocks, s.offsets()):
-        if b.kind == "complex" and (np.ptp(d[p:p + n]) > 1e-9 * d[p:p + n].max()
+        if b.kind == "complex" and (np.ptp(d[p:p + n]) > BLOCK_SCALE_RTOL * d[p:p + n].max()
                                     or np.any(g[p:p + n] != 0)):
             return False
     D2, G = np.diag(d ** 2), np.diag(g)
     H = Z.conj().T @ D2 @ Z + 1j * (G @ Z - Z.conj().T @ G) - point.beta ** 2 * D2
     H = (H + H.conj().T) / 2
     return bool(np.linalg.eigvalsh(H).max() <= rtol * point.beta ** 2 * d.max() ** 2
-                + 1e-300)
+                + TINY)
 
 
 def _lmi_problem(Z, s: BlockStructure):
@@ -236,7 +248,7 @@ def mu_upper_lmi(M, structure, rtol: float = 1e-4, upper: float | None = None) -
     hi = float(np.linalg.norm(Z, 2)) if upper is None else float(upper)
     if hi == 0.0:
         return 0.0
-    hi *= 1.0 + 1e-9
+    hi *= UPPER_ROUND_UP
     lo = 0.0
     prob, beta2 = _lmi_problem(Z / hi, s)        # scaled: the bound lies in [0, 1]
     lo_s, hi_s = lo, 1.0
@@ -314,9 +326,9 @@ def _make_real(Z, s, theta, tol, steps: int = 30):
         grad = np.empty(theta.size)
         for i in range(theta.size):
             t = theta.copy()
-            t[i] += 1e-7
+            t[i] += FD_STEP
             ev = np.linalg.eigvals(Z @ structured_delta(s, t))
-            grad[i] = (ev[int(np.argmin(np.abs(ev - lam)))].imag - lam.imag) / 1e-7
+            grad[i] = (ev[int(np.argmin(np.abs(ev - lam)))].imag - lam.imag) / FD_STEP
         if not np.any(grad):
             break
         theta = theta - lam.imag * grad / (grad @ grad)

@@ -22,6 +22,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..._tolerances import DT_RTOL
 from ...analysis.family import worst_radius
 from ...controller import DiscreteController
 from ..result import Check, DesignBound, DesignError, DesignResult, Verification, stability_checks
@@ -30,6 +31,10 @@ from .objective import F_LINEAR
 from .search import cma_strategy, run_generations
 
 __all__ = ["FamilyTuning", "FamilyTuneResult", "tune_family", "step_iae"]
+
+#: ``verify``: the cost recomputed on the family agrees with the claimed one to this
+#: (relative to ``max(1, |cost|)``; the same computation, so rounding only).
+COST_RTOL = 1e-9
 
 
 def _step_response(ctrl: DiscreteController, member, steps: int) -> np.ndarray:
@@ -145,7 +150,7 @@ class FamilyTuneResult(DesignResult):
         stable by its closed-loop poles, below the radius limit."""
         again = float(self.cost(self.controller, family))
         checks = [Check("cost recomputed", again, self.cost_value,
-                        bool(abs(again - self.cost_value) <= 1e-9 * max(1.0, abs(again))))]
+                        bool(abs(again - self.cost_value) <= COST_RTOL * max(1.0, abs(again))))]
         checks += stability_checks(self.controller, family, self.designed_for)
         if self.radius_limit < 1:
             radius = worst_radius(self.controller, family)
@@ -184,7 +189,7 @@ def tune_family(family, spec: FamilyTuning) -> FamilyTuneResult:
     members = list(family)
     if not members:
         raise DesignError("tuned: the family has no members")
-    if any(abs(m.h - structure.h) > 1e-12 * m.h for m in members):
+    if any(abs(m.h - structure.h) > DT_RTOL * m.h for m in members):
         raise DesignError(f"tuned: the structure's sample time {structure.h:g} s differs from "
                           f"the family's {members[0].h:g} s")
 

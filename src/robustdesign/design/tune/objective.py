@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from ..._tolerances import DT_RTOL
 from ...sampled import closed_loop_matrix, spectral_radius, zoh
 from ...benchmark import Benchmark, load_benchmark
 from ...controller import ControllerError, DiscreteController
@@ -186,7 +187,7 @@ class TuningObjective:
         if not 0.0 < radius_limit <= 1.0:
             raise ValueError(f"radius_limit must lie in (0, 1], got {radius_limit!r}")
         self.bench = bench if bench is not None else load_benchmark()
-        if abs(structure.h - self.bench.h) > 1e-12 * self.bench.h:
+        if abs(structure.h - self.bench.h) > DT_RTOL * self.bench.h:
             raise ValueError(f"the structure samples at {structure.h:g} s, the benchmark "
                              f"at {self.bench.h:g} s")
         self.structure, self.target, self.margin = structure, target, float(margin)

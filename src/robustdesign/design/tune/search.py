@@ -13,6 +13,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ..._tolerances import TINY
 from ...benchmark import Benchmark, load_benchmark
 from ...controller import DiscreteController
 from ...evaluation import Evaluation, Evaluator
@@ -22,6 +23,10 @@ from ..result import Check, DesignBound, DesignResult, Verification, stability_c
 from ..structures import Structure
 from .objective import Score, TuningObjective
 
+
+#: ``verify``: the Evaluator's cost of the shipped controller agrees with the claimed one
+#: to this (relative; the same simulation, rerun).
+CLAIM_RTOL = 1e-6
 
 #: Logger of the tuner: one INFO record per generation, one at the end.
 log = logging.getLogger("robustdesign.tune")
@@ -162,10 +167,10 @@ class TuneResult(DesignResult):
             rel = math.inf
         else:
             rel = abs(target_cost(bench, self.target, V) - self.cost) / max(abs(self.cost),
-                                                                            1e-300)
+                                                                            TINY)
         claimed = bool(self.info.get("met", self.met))
-        checks = [Check("Evaluator cost vs claimed (relative difference)", rel, 1e-6,
-                        rel <= 1e-6),
+        checks = [Check("Evaluator cost vs claimed (relative difference)", rel, CLAIM_RTOL,
+                        rel <= CLAIM_RTOL),
                   Check("Evaluator verdict 'met' vs claimed", float(ev.met), float(claimed),
                         ev.met == claimed)]
         checks += stability_checks(self.controller, family, self.designed_for)

@@ -25,7 +25,7 @@ Each candidate is designed at full order on the method's design member
 
 The search prints each improvement and writes the best point as JSON
 (``--out``); its numbers, to five digits, are what
-``design.hinf.method._box_defaults`` holds.  The runs behind them (AB09MD reducer):
+``designs/specs/hinf.py`` holds.  The runs behind them (AB09MD reducer):
 
 * C1: ``--start C1 --budget 400`` (cost 68.67 -> 62.09), then
   ``--start <its JSON> --budget 300 --sigma 0.15`` (-> 58.71);

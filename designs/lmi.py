@@ -30,7 +30,7 @@ Run from the repository root::
     vertices (the region, no H2 bound) and the problem is solved again.
 
 The orders, radii, vertex models, iterations, screened boxes and rounds are
-the registered method's default specs (``robustdesign.design.lmi.design.DEFAULTS``).
+the registered method's default specs (``designs/specs/lmi.py``).
 
 Writes ``designs/controllers/lmi_{C1,C2}.json`` and prints the convergence,
 each design's verification (the certificates' smallest eigenvalues, the H2

@@ -11,7 +11,7 @@ Each controller: shape the plant with ``W1 = kp (s + wi)/s (s/wd + 1)/(s/wl + 1)
 stability sigma), then reduce the order to the lowest that still meets every
 requirement on the evaluator and keeps the worst-case Ms within 10 % of the
 full-order controller's.  The shaping numbers are the registered method's
-default specs (``robustdesign.design.loopshape._defaults``: a Nelder-Mead
+default specs (``designs/specs/loopshape.py``: a Nelder-Mead
 search of V over (kp, wi, wd, wl/wd, sigma) on the evaluator; C2 on the
 stiff, light corner model M1:2, the design member from which every model of
 the family stays stable).  C2 is designed for the M2 box: its

@@ -9,7 +9,7 @@ Each controller: :func:`robustdesign.design.mu.synthesis.mu_synthesis` with the
 method's own weights on the LFT of the four-mass plant at the design slope
 58.35 Nm/rad, the registered method's default specs
 (``registry.get("mu").defaults()``: :func:`robustdesign.design.mu.synthesis.mu_design_from`
-of ``weights.C1_PARAMS`` and ``weights.C2_PARAMS``, found by the CMA-ES
+of ``designs/specs/mu.py`` (``PARAMS``), found by the CMA-ES
 searches of ``designs/mu_weights.py`` on the benchmark's cost):
 
 * C1: two real parameters, the gear slope (a few per cent of the gear

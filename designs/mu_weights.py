@@ -52,7 +52,7 @@ the M1 and M2 boxes as a constraint):
   gear curve times M2's range) and the x2.5 gain block, as in the
   benchmark; the real blocks are treated as complex in the iteration.  The
   search keeps the box and the gain block and moves the weights only,
-  from the hinf method's C2 numbers (``design.mu.weights.C2_PARAMS``): V1 + 0.3 V2
+  from the hinf method's C2 numbers (``designs/specs/mu.py``, ``PARAMS``): V1 + 0.3 V2
   108.07 -> 99.98, with ``alpha`` 1.93 (the performance block counts
   more than the box: the robust performance level is far above 1 and
   promises no robust performance) and a lag ``Wp`` of low-frequency gain
@@ -92,7 +92,7 @@ import robustdesign as rd
 from hinf_weights import weakly_damped_face  # designs/hinf_weights.py, beside this script
 from robustdesign.analysis.robust import BoxLoop
 from robustdesign.analysis.uncertainty import UncertaintyBox
-from robustdesign.design.hinf import BOX_PARAMS
+from robustdesign.design.shipped import shipped_value
 from robustdesign.design.mu import weights as muw
 from robustdesign.design.mu.synthesis import mu_design_from, mu_synthesis
 from robustdesign.design.reduction import evaluate_target
@@ -111,9 +111,9 @@ START = {
            "wt_hf": 44.82, "wv": 1.0, "alpha": 0.05, "k1_fraction": 1.0, "box_fraction": 1.0,
            "gain": 2.5, "gamma_excess": 0.02},
 }
-#: ``--start C2-box``: the hinf method's C2 numbers (``hinf.BOX_PARAMS``, without its
+#: ``--start C2-box``: the hinf method's C2 numbers (``designs/specs/hinf.py`` ``PARAMS``, without its
 #: spring channel: the box is the uncertainty) on the whole M2 box and the x2.5 gain block.
-START["C2-box"] = dict({k: v for k, v in BOX_PARAMS["C2"].items()
+START["C2-box"] = dict({k: v for k, v in shipped_value("hinf", "PARAMS")["C2"].items()
                         if k not in ("stiffness_radius", "wk")},
                        alpha=1.0, k1_fraction=1.0, box_fraction=1.0, gain=2.5, gamma_excess=0.02)
 FIXED = {"C1": ("alpha", "box_fraction", "gamma_excess"), "C2": ()}

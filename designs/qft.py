@@ -20,7 +20,7 @@ Writes ``designs/controllers/qft_{C1,C2}.json`` and the figures
 ``designs/figures/qft_{C1,C2}_{templates,nichols}.{png,svg}``, prints each
 design's table, verification, worst-case margins and the evaluation summary.
 
-Record of the shipped specs (``design.qft.design._defaults``):
+Record of the shipped specs (``designs/specs/qft.py``):
 The shipped specs (redesigned for the box requirement: V 142.9 -> 134.6). C1
 (judged on Mnom alone) starts from :func:`arm_mode_loop`; its bounds are chosen
 for the benchmark's disturbances: ``|z/w|`` capped at 0.25 mm/Nm (was 0.8: the

@@ -40,17 +40,18 @@ def face_points(box, fixed: dict[str, float], n_inner: int, seed: int) -> np.nda
 
 
 def loopshape_bound():
-    from robustdesign.design.loopshape import _defaults
+    from robustdesign.design.shipped import shipped_specs
 
-    return _defaults()["C2"].box.radius
+    return shipped_specs("loopshape")["C2"].box.radius
 
 
 def qft_bound():
     """The radius the QFT C2's box loops are held to, ``exp(-decay_rate["M2 box"] h)``."""
     from robustdesign.benchmark import load_benchmark
-    from robustdesign.design.qft.design import _box_target, _defaults
+    from robustdesign.design.qft.design import _box_target
+    from robustdesign.design.shipped import shipped_specs
 
-    return _box_target(_defaults()["C2"], load_benchmark().h)
+    return _box_target(shipped_specs("qft")["C2"], load_benchmark().h)
 
 
 @pytest.mark.parametrize("name, bound", [("loopshape", loopshape_bound), ("qft", qft_bound)])
@@ -82,9 +83,10 @@ def test_shipped_qft_c2_keeps_its_decay_rate_at_the_box_template_points(bench):
     ``FamilyMember.closed_loop_poles`` (the shaper uses batched matrices).
     The shipped design's adversarial search found no point outside that
     radius, so its box templates are :func:`box_family` alone."""
-    from robustdesign.design.qft.design import _defaults, box_family
+    from robustdesign.design.qft.design import box_family
+    from robustdesign.design.shipped import shipped_specs
 
-    spec = _defaults()["C2"]
+    spec = shipped_specs("qft")["C2"]
     ctrl = load_controller(SHIPPED / "qft_C2.json")
     fam = box_family(UncertaintyBox.from_benchmark(bench, spec.box), spec.box_samples)
     rate = spec.decay_rate[f"{spec.box} box"]

@@ -17,7 +17,8 @@ from robustdesign.design.hinf import HinfDesign, HinfError, MixedSensitivitySpec
 from robustdesign.design.lmi.design import LMIDesign
 from robustdesign.design.loopshape import LoopShapeDesign
 from robustdesign.design.method import BOX_RADIUS, target_members
-from robustdesign.design.sliding import SlidingDesign, spec_from_log10, DEFAULT_WEIGHTS
+from robustdesign.design.shipped import shipped_value
+from robustdesign.design.sliding import SlidingDesign, spec_from_log10
 from robustdesign.design.weights import constant, high_pass, shaping
 
 J1, J2, H = 1e-3, 2e-3, 1e-3
@@ -60,11 +61,11 @@ def test_every_box_spec_carries_a_requirement():
     assert spec.box == BoxRequirement("M1", radius=0.9995, samples=256, rounds=4)
     assert LoopShapeDesign("C2", "M1:2 / k1=110", shaping(1, 1, 10, 100), box="M2").box \
         == BoxRequirement("M2", radius=0.9999, samples=64, rounds=1)
-    sliding = SlidingDesign("C2", spec_from_log10(DEFAULT_WEIGHTS["C2"]), boxes=("M1", "M2"))
+    sliding = SlidingDesign("C2", spec_from_log10(shipped_value("sliding", "LOG10_WEIGHTS")["C2"]), boxes=("M1", "M2"))
     assert [b.name for b in sliding.boxes] == ["M1", "M2"]
     assert {b.radius for b in sliding.boxes} == {BOX_RADIUS}
     with pytest.raises(ValueError, match="one radius"):
-        SlidingDesign("C2", spec_from_log10(DEFAULT_WEIGHTS["C2"]),
+        SlidingDesign("C2", spec_from_log10(shipped_value("sliding", "LOG10_WEIGHTS")["C2"]),
                       boxes=(BoxRequirement("M1", 0.999), BoxRequirement("M2", 0.9999)))
     with pytest.raises(ValueError, match="the region's"):
         LMIDesign("C2", rd.reference_pid(), 0.9995, boxes=(BoxRequirement("M2", 0.9999),))

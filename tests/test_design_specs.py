@@ -7,12 +7,15 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from pathlib import Path
 
 import control
 import pytest
 
 import robustdesign as rd
 from robustdesign.design import DesignError, registry
+
+ROOT = Path(__file__).resolve().parents[1]
 
 J1, J2, C_DAMP = 1e-3, 2e-3, 0.01
 
@@ -118,3 +121,26 @@ def test_a_spec_file_of_the_wrong_type_names_every_accepted_type(tmp_path):
     with pytest.raises(ValueError, match=r"SPECS\['C1'\] must be a TunedDesign or "
                                          r"FamilyTuning, got int"):
         registry.load_specs(registry.get("tuned"), f)
+
+
+@pytest.mark.parametrize("name", registry.names())
+def test_shipped_specs_are_the_data_files_beside_the_controllers(name):
+    """``defaults()`` are the SPECS of ``designs/specs/<method>.py``, read as ``design --spec``
+    reads a file, and each file names the record of how its numbers were found."""
+    from robustdesign.design.shipped import spec_file
+
+    path = spec_file(name)
+    assert path.parent == ROOT / "designs" / "specs"
+    read = registry.load_specs(registry.get(name), path)      # control systems: by repr
+    assert {k: repr(v) for k, v in read.items()} == \
+        {k: repr(v) for k, v in registry.get(name).defaults().items()}
+    text = path.read_text()
+    assert f"designs/controllers/{name}_{{C1,C2}}.json" in text and "(the record)" in text
+
+
+def test_missing_spec_folder_is_named(monkeypatch, tmp_path):
+    from robustdesign.design import shipped
+
+    monkeypatch.setenv(shipped.SPECS_ENV, str(tmp_path))
+    with pytest.raises(FileNotFoundError, match=r"hinf\.py: no such spec file.*designs/specs"):
+        shipped.shipped_specs("hinf")

@@ -62,7 +62,7 @@ point found is kept with the result and re-checked by :meth:`LoopShapeResult.ver
 critical models are the stiff-gear corners with soft dampers: a heavy arm
 (the branch between the arm's first resonance and the antiresonance above
 it, near 72 rad/s) and a light arm (near 49 rad/s); the shipped weights
-(:func:`_defaults`) balance the two.
+(``designs/specs/loopshape.py``) balance the two.
 """
 from __future__ import annotations
 
@@ -75,6 +75,7 @@ from ..analysis.convert import balanced_truncation, c2d, d2c
 from ..analysis.family import FamilyMember, worst_radius
 from ..controller import DiscreteController
 from .box import BoxRequirement, as_requirement
+from .shipped import shipped_specs
 from .method import Method, promised_members, target_members
 from .result import (Check, DesignBound, DesignResult, Verification, reduction_check,
                      stability_checks)
@@ -535,27 +536,7 @@ def _reduce_on_box(make, family, spec: LoopShapeDesign, partner, bench, progress
                    box_members=tuple(box.members(worst.point)), box_radius=float(req.radius))
 
 
-def _defaults() -> dict:
-    """The shipped shapes: ``W1 = kp (s + wi)/s (s/wd + 1)/(s/wl + 1)`` and sigma.
-
-    Found by a Nelder-Mead search of V (C1: V_nom; C2: V1 + 0.3 V2) over (kp,
-    wi, wd, wl/wd, sigma) on the evaluator, from kp = 60, wi = 5, wd = 20,
-    wl = 200, sigma = 3 (C2: from C1's numbers, on the stiff, light corner model
-    M1:2, the design member from which every model of the family stays stable).
-    C2's search was then continued with a penalty on the largest closed-loop
-    spectral radius over the M2 box's corners above 0.9994 (the record:
-    ``designs/loopshape.py``).  C2 is designed for the M2 box (which
-    contains M1), its order chosen on it.
-    """
-    from .weights import shaping
-
-    return {"C1": LoopShapeDesign("C1", "nom / k1=58.35",
-                                  shaping(208.52, 2.778, 65.772, 65.772 * 6.698), shift=2.781),
-            "C2": LoopShapeDesign("C2", "M1:2 / k1=110",
-                                  shaping(315.782, 2.727, 57.932, 57.932 * 6.630), shift=2.701,
-                                  box=BoxRequirement("M2", radius=0.9999, samples=64, rounds=1))}
-
-
 METHOD = Method("loopshape", "Glover-McFarlane loop shaping (normalized coprime factors), "
-                "reduced order", LoopShapeDesign, design_loopshape, _defaults,
-                lambda: replace(_defaults()["C1"], reduce=False))
+                "reduced order", LoopShapeDesign, design_loopshape,
+                lambda: shipped_specs("loopshape"),
+                lambda: replace(shipped_specs("loopshape")["C1"], reduce=False))

@@ -60,6 +60,7 @@ from ..analysis.family import FamilyMember, PlantFamily
 from ..benchmark import Benchmark, load_benchmark
 from ..controller import DiscreteController
 from .box import as_requirement
+from .shipped import shipped_specs, shipped_value
 from .method import BOX_RADIUS, Method, target_members
 from .result import (Check, DesignBound, DesignResult, Verification, reduction_check,
                      stability_checks)
@@ -553,24 +554,17 @@ def box_corner_worst(ctrl: DiscreteController, box) -> tuple[float, np.ndarray, 
     return float(r[i, seg]), corners[i], int(seg)
 
 
-#: Search results (``designs/sliding.py --search``): CMA-ES (seed 1, population 8)
-#: on the vector of :func:`spec_from_log10`, minimizing the target's cost plus 50 per
-#: unmet requirement; C2's search also screens the corners of the M1 and M2 boxes
-#: (spectral radius below 0.99962 there).  Orders: the lowest meeting every
-#: requirement within 1 % of the full order's cost (and, for C2, the box promise).
-DEFAULT_WEIGHTS = {"C1": [-4.283, 0.106, -6.078, 0.649, -1.619, -0.320],
-                   "C2": [-3.231, -1.618, -5.432, 0.469, -1.432, 0.049]}
-DEFAULT_ORDER = {"C1": 5, "C2": 5}
-#: The boxes whose corners each controller is promised to hold on (C2: both).
-DEFAULT_BOXES = {"C1": (), "C2": ("M1", "M2")}
+def __getattr__(name):
+    if name == "DEFAULT_WEIGHTS":       # deprecated: designs/specs/sliding.py LOG10_WEIGHTS
+        import warnings
 
-
-def _defaults() -> dict:
-    return {k: SlidingDesign(k, spec_from_log10(DEFAULT_WEIGHTS[k]), order=DEFAULT_ORDER[k],
-                             boxes=DEFAULT_BOXES[k])
-            for k in ("C1", "C2")}
+        warnings.warn("sliding.DEFAULT_WEIGHTS is deprecated: shipped_value('sliding', "
+                      "'LOG10_WEIGHTS') (designs/specs/sliding.py)", DeprecationWarning,
+                      stacklevel=2)
+        return shipped_value("sliding", "LOG10_WEIGHTS")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 METHOD = Method("sliding", "linear discrete sliding mode (observer, LQ surface, reaching law)",
-                SlidingDesign, design_sliding, _defaults,
-                lambda: SlidingDesign("C1", spec_from_log10(DEFAULT_WEIGHTS["C1"])))
+                SlidingDesign, design_sliding, lambda: shipped_specs("sliding"),
+                lambda: replace(shipped_specs("sliding")["C1"], order=None))

@@ -73,7 +73,7 @@ lower, because the shifted loop is the unshifted one seen along Re s = sigma.
                  the box rounds, the shipped designs' weights)
 ===============  =========================================================================
 """
-from .method import (BOX_PARAMS, METHOD, WEIGHT_PARAMETERS, BoxRound, HinfDesign, design_hinf,
+from .method import (METHOD, WEIGHT_PARAMETERS, BoxRound, HinfDesign, design_hinf,
                      weights_from)
 from .mixsyn import (HinfResult, MixedSensitivitySpec, checked_weights, generalized_plant,
                      hinf_mixsyn, weight_blocks)
@@ -82,4 +82,12 @@ from .synthesis import HinfError, closed_loop, hinfsyn, shift_poles, sigma_max, 
 __all__ = ["HinfError", "MixedSensitivitySpec", "HinfResult", "hinf_mixsyn",
            "generalized_plant", "hinfsyn", "closed_loop", "w_plane", "shift_poles", "sigma_max",
            "HinfDesign", "BoxRound", "design_hinf", "WEIGHT_PARAMETERS", "weights_from",
-           "checked_weights", "weight_blocks", "BOX_PARAMS", "METHOD"]
+           "checked_weights", "weight_blocks", "METHOD"]
+
+
+def __getattr__(name):
+    if name == "BOX_PARAMS":            # deprecated alias (hinf.method.__getattr__)
+        from . import method
+
+        return method.BOX_PARAMS
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

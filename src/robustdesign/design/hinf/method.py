@@ -7,12 +7,13 @@ from dataclasses import dataclass, replace
 from ..box import BoxDesignError, BoxRequirement, BoxRound, as_requirement, design_for_box
 from ..method import BOX_RADIUS, Method, promised_members, target_members
 from ..reproduce import Reproducibility
+from ..shipped import shipped_specs, shipped_value
 from ..weights import WeightError
 from .mixsyn import HinfResult, MixedSensitivitySpec, hinf_mixsyn
 from .synthesis import HinfError
 
 __all__ = ["BoxRound", "HinfDesign", "design_hinf", "WEIGHT_PARAMETERS", "weights_from",
-           "BOX_PARAMS", "METHOD"]
+           "METHOD"]
 
 
 @dataclass(frozen=True)
@@ -178,69 +179,17 @@ def weights_from(params: dict, integral_gap: float) -> MixedSensitivitySpec:
         Wt=series(constant(1 / p["wn"]), high_pass(p["wt_dc"], p["wt_wc"], p["wt_hf"])))
 
 
-def _defaults() -> dict:
-    """The nominal-model specs: hinf's designs before they were made for the box.
+def __getattr__(name):
+    if name == "BOX_PARAMS":            # deprecated: the numbers live in designs/specs/hinf.py
+        import warnings
 
-    Not the registered defaults (those are :func:`_box_defaults`): the mu
-    design (:mod:`.mu.synthesis`) scales these weights, so they stay as they
-    were, and the contract test's quick spec is C1's.  Found by a
-    Nelder-Mead search of V (C1: V_nom; C2: V1 + 0.3 V2; requirements
-    as penalties, the closed-loop spectral radii over the family as the penalty
-    while unstable, and a penalty on the worst Ms above 3 (C1) or 4 (C2)) over
-    the weights on the evaluator.  C2 as C1, on a stiffer design member with a
-    wider k1 channel.  In both, the weight on the motor angle with the noise
-    input (Wn) bounds T by gamma / |W_T| (robust stability against
-    multiplicative uncertainty at the measurement, S&P 2005 eq. 7.33).
-    """
-    from control import series
-
-    from ..weights import constant, high_pass
-
-    return {
-        "C1": HinfDesign("C1", "nom / k1=58.35", MixedSensitivitySpec(
-            Wp=constant(1.209), Wu=high_pass(0.1299, 38.02, 7.771), integral=2.633 + 1.0,
-            shift=2.633, stiffness_radius=34.01, Wn=6.808e-4,
-            Wt=series(constant(1 / 6.808e-4), high_pass(0.134, 661.3, 51.5)))),
-        "C2": HinfDesign("C2", "nom / k1=79.17", MixedSensitivitySpec(
-            Wp=constant(1.191), Wu=high_pass(0.1327, 63.21, 7.112), integral=2.542 + 1.0,
-            shift=2.542, stiffness_radius=58.26, Wn=3.73e-4,
-            Wt=series(constant(1 / 3.73e-4), high_pass(0.07444, 97.72, 44.82)))),
-    }
-
-
-#: The fourteen numbers (:func:`weights_from`) of the shipped designs, found by
-#: ``designs/hinf_weights.py`` (:func:`_box_defaults`).
-BOX_PARAMS = {
-    "C1": dict(kp=0.24241, zero=896.73, pole=3.2399, wu_dc=0.005245, wu_wc=176.58,
-               wu_hf=9.6266, shift=0.95071, stiffness_radius=20.222, wn=0.00032428,
-               wt_dc=0.22752, wt_wc=3822.1, wt_hf=2.7118, wv=0.048212, wk=0.096432),
-    "C2": dict(kp=8.9294, zero=23.229, pole=1.3818, wu_dc=0.35291, wu_wc=18.895, wu_hf=2.844,
-               shift=1.2557, stiffness_radius=15.746, wn=4.1253e-4, wt_dc=0.22468,
-               wt_wc=73.417, wt_hf=121.96, wv=3.5649, wk=0.21939),
-}
-
-
-def _box_defaults() -> dict:
-    """The shipped designs' specs (the registered defaults).
-
-    The weights are the fourteen numbers of :func:`weights_from`
-    (:data:`BOX_PARAMS`): C1's designed on the nominal member at the middle
-    slope, C2's on the nominal member at 79.17 Nm/rad for the M2 box
-    (``box="M2"``, :func:`_design_for_box`: every corner, 256 Sobol' points
-    and the adversarial search at radius <= ``BOX_RADIUS``).  Both keep
-    their reduced order's cost within 0.5 of the full order's
-    (``cost_slack``).  How the numbers were found, and what they changed
-    against the earlier weights: ``designs/hinf_weights.py``.
-    """
-    C1, C2 = BOX_PARAMS["C1"], BOX_PARAMS["C2"]
-    return {
-        "C1": HinfDesign("C1", "nom / k1=58.35", weights_from(C1, 0.1682), cost_slack=0.5),
-        "C2": HinfDesign("C2", "nom / k1=79.17", weights_from(C2, 1.448),
-                         box=BoxRequirement("M2"), cost_slack=0.5),
-    }
+        warnings.warn("hinf.BOX_PARAMS is deprecated: shipped_value('hinf', 'PARAMS') "
+                      "(designs/specs/hinf.py)", DeprecationWarning, stacklevel=2)
+        return shipped_value("hinf", "PARAMS")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 METHOD = Method("hinf", "mixed-sensitivity H-infinity (SB10AD in the w-plane), reduced order",
-                HinfDesign, design_hinf, _box_defaults,
-                lambda: replace(_defaults()["C1"], reduce=False),
+                HinfDesign, design_hinf, lambda: shipped_specs("hinf"),
+                lambda: replace(shipped_specs("hinf")["C1"], reduce=False),
                 Reproducibility(freqresp_rtol=1e-4))

@@ -28,7 +28,8 @@ from ...controller import DiscreteController
 from ..box import BoxRequirement, as_requirement
 from ..method import BOX_RADIUS, Method, target_members
 from ..reproduce import Reproducibility
-from ..sliding import DEFAULT_WEIGHTS, SlidingDesign, design_sliding, spec_from_log10
+from ..shipped import shipped_specs
+from ..sliding import SlidingDesign, design_sliding
 from .fixed_order import FixedOrderResult, fixed_order
 from .region import Region
 
@@ -125,26 +126,9 @@ def _vertex_names(family: PlantFamily, models) -> list[str]:
     return [m.name for m in extremes if m.model in models]
 
 
-#: Design order (integrator included), region radius (decay rate -ln(r)/h: 1.0 /s for
-#: C1, 0.6 /s for C2), vertex models (C2: the corner models, soft/heavy/weakly damped
-#: and stiff/light/well damped), iterations per phase (C2 has 14 vertices), the boxes
-#: whose corners are screened (C2: both) and the cutting-plane rounds.
-DEFAULTS = {"C1": dict(order=5, radius=0.9995, models=("nom",), iters=6, boxes=(), rounds=3),
-            "C2": dict(order=6, radius=BOX_RADIUS, models=("nom", "M1:1", "M1:2", "M2:1", "M2:2"),
-                       iters=3, boxes=("M1", "M2"), rounds=5)}
-
-
-def _spec(key: str, iters: int | None = None, radius: float | None = None) -> LMIDesign:
-    d = DEFAULTS[key]
-    start = SlidingDesign(key, spec_from_log10(DEFAULT_WEIGHTS[key]), order=d["order"])
-    return LMIDesign(key, start, d["radius"] if radius is None else radius, d["models"],
-                     d["iters"] if iters is None else iters, boxes=d["boxes"],
-                     rounds=d["rounds"])
-
-
 METHOD = Method("lmi", "fixed-order robust design by dilated LMIs (pole region + H2 bound)",
-                LMIDesign, design_lmi, lambda: {k: _spec(k) for k in ("C1", "C2")},
-                lambda: _spec("C1", iters=1, radius=0.9999),
+                LMIDesign, design_lmi, lambda: shipped_specs("lmi"),
+                lambda: replace(shipped_specs("lmi")["C1"], iters=1, radius=0.9999),
                 Reproducibility(freqresp_rtol=None, cost_rtol=5e-3, chaotic=(
                     "the interior-point iterates of each LMI step (cvxpy + Clarabel) move "
                     "with the BLAS's last digits, and the alternating steps amplify it")))

@@ -402,26 +402,6 @@ def design_mu(family, spec, *, partner=None, bench=None, progress=None):
 DESIGN_SLOPE = 58.35
 
 
-def _defaults() -> dict:
-    """The shipped designs' specs (``designs/mu.py``): :func:`mu_design_from`
-    of :data:`.weights.C1_PARAMS` and :data:`.weights.C2_PARAMS`.
-
-    * C1: the gear slope's block (a few per cent of the gear curve) and the
-      loop gain's; three D-K iterations from unit scales with first-order
-      scales; order 10.
-    * C2: the twelve factors of the M2 box (``k1``: the gear curve times
-      M2's range), the whole box (the searched fractions are 1), and the
-      x2.5 loop gain; one D-K iteration: the D-step fits constant scales to
-      :func:`.weights.c2_start`'s loop, the K-step designs on them; order 8.
-    """
-    from ...benchmark.definition import load_benchmark
-    from .weights import C1_PARAMS, C2_PARAMS
-
-    bench = load_benchmark()
-    return {"C1": mu_design_from(C1_PARAMS, "C1", bench),
-            "C2": mu_design_from(C2_PARAMS, "C2", bench)}
-
-
 def mu_design_from(params: dict, target: str, bench=None):
     """The registered spec (a ``synthesis.MuDesign``) of searched numbers.
 
@@ -466,19 +446,23 @@ def mu_design_from(params: dict, target: str, bench=None):
 
 def _quick() -> MuDesign:
     """The C1 default with one K-step (D = I) on a coarse grid (the contract test)."""
-    c1 = _defaults()["C1"]
+    from ..shipped import shipped_specs
+
+    c1 = shipped_specs("mu")["C1"]
     return MuDesign("C1", replace(c1.spec, iterations=1, n_grid=30))
 
 
 def _method():
     from ..method import Method
     from ..reproduce import Reproducibility
+    from ..shipped import shipped_specs
 
     from .family import MuFamilyDesign
 
     return Method("mu", "mu-synthesis by D-K iteration on the box's LFT (real parameters "
                   "as complex blocks), its own hinf-style weights", (MuDesign, MuFamilyDesign),
-                  design_mu, _defaults, _quick, Reproducibility(freqresp_rtol=1e-3),
+                  design_mu, lambda: shipped_specs("mu"), _quick,
+                  Reproducibility(freqresp_rtol=1e-3),
                   benchmark_only="its default specs build the benchmark's four-mass LFT (its "
                                  "twelve factors), not a family's models; give MuFamilyDesign "
                                  "specs (design.mu.family: a box of your plant, "

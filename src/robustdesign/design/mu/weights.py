@@ -13,7 +13,7 @@ problem (:func:`.synthesis.mu_design_from`): ``alpha`` multiplies the error weig
 uncertainty channels), ``k1_fraction`` and ``box_fraction`` shrink (< 1) or
 widen (> 1) the box's ranges about their centres (:func:`searched_factors`),
 ``gain`` is the loop-gain block (gains in ``[1/(2 - 1/g), g]``).  They are
-held here (:data:`C1_PARAMS`, :data:`C2_PARAMS`), not read from the hinf
+held in ``designs/specs/mu.py`` (its ``PARAMS``), not read from the hinf
 method's defaults, so that a redesign of hinf leaves the mu pair unchanged.
 
 Both sets were found by CMA-ES on the benchmark's cost; the search, its runs
@@ -28,8 +28,8 @@ import numpy as np
 from ..hinf import MixedSensitivitySpec
 from ..weights import WeightError, constant, high_pass
 
-__all__ = ["scaled", "HinfStart", "c2_start", "MU_PARAMETERS", "C1_PARAMS", "C2_PARAMS",
-           "searched_weights", "searched_factors"]
+__all__ = ["scaled", "HinfStart", "c2_start", "MU_PARAMETERS", "searched_weights",
+           "searched_factors"]
 
 
 def scaled(w: MixedSensitivitySpec, alpha: float) -> MixedSensitivitySpec:
@@ -127,22 +127,16 @@ MU_PARAMETERS = ("kp", "zero", "pole", "wu_dc", "wu_wc", "wu_hf", "shift", "wn",
                  "gamma_excess")
 
 
-#: C1's searched numbers (``designs/mu_weights.py C1``, its record there).
-C1_PARAMS = {
-    "kp": 25.45, "zero": 191.3, "pole": 0.9255, "wu_dc": 0.1646, "wu_wc": 47.49,
-    "wu_hf": 1.807, "shift": 0.8969, "wn": 0.000167, "wt_dc": 0.0651, "wt_wc": 19960.0,
-    "wt_hf": 8.021, "wv": 0.07229, "alpha": 1.0, "k1_fraction": 0.04032, "box_fraction": 1.0,
-    "gain": 1.1, "gamma_excess": 0.02}
+def __getattr__(name):
+    if name in ("C1_PARAMS", "C2_PARAMS"):   # deprecated: designs/specs/mu.py PARAMS
+        import warnings
 
-#: C2's searched numbers, to full precision (``designs/mu_weights.py C2``, its record
-#: there).
-C2_PARAMS = {
-    "kp": 2.459732126594114, "zero": 92.00479737134674, "pole": 1.2486680163991941,
-    "wu_dc": 0.3112467950486727, "wu_wc": 8.245434242362334, "wu_hf": 2.8493708985391355,
-    "shift": 1.2480569365650145, "wn": 0.0003809044232627557, "wt_dc": 0.20680153584032465,
-    "wt_wc": 69.1303499728662, "wt_hf": 179.92219143109426, "wv": 6.754324511852051,
-    "alpha": 1.9285020223818077, "k1_fraction": 1.0, "box_fraction": 1.0, "gain": 2.5,
-    "gamma_excess": 0.013254971316103535}
+        from ..shipped import shipped_value
+
+        warnings.warn(f"mu.weights.{name} is deprecated: shipped_value('mu', 'PARAMS')"
+                      f"[{name[:2]!r}] (designs/specs/mu.py)", DeprecationWarning, stacklevel=2)
+        return shipped_value("mu", "PARAMS")[name[:2]]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def searched_weights(params: dict) -> MixedSensitivitySpec:

@@ -53,6 +53,7 @@ from ...analysis.uncertainty import UncertaintyBox
 from ...controller import reference_pid
 from ..method import Method, target_members
 from ..reproduce import Reproducibility
+from ..shipped import shipped_specs
 from .bounds import (ControlEffort, InputDisturbance, RobustStability, Sensitivity,
                      ToolDisturbance, compute_bounds)
 from .family import QFTFamilyDesign, design_qft_family
@@ -392,27 +393,6 @@ def _box_search(ctrl, box: UncertaintyBox, spec: QFTDesign, h: float):
                             certify=False).worst["radius"]
 
 
-def _defaults() -> dict:
-    """The shipped specs.
-
-    C1 (judged on Mnom alone) starts from :func:`arm_mode_loop`: ``|z/w|``
-    capped at 0.25 mm/Nm, ``|z/v|`` at 8 mm/Nm, the noise bound 1200 Nm/rad
-    above 500 rad/s, the gain/delay checks at ``|T| <= 20``, decay rate 1 /s.
-    C2 starts from :func:`initial_loop`, caps ``|z/w|`` at 1 mm/Nm, noise
-    2000 Nm/rad, and is designed for the M2 box: templates of its least
-    damped faces and 16 Sobol' points in the robust stability bound, their
-    loops held to decay 0.6 /s (radius 0.9997), and up to two adversarial
-    rounds.  Why these numbers (what each changed against the earlier
-    spec): the record in ``designs/qft.py``.
-    """
-    return {"C1": QFTDesign("C1", mu=2.4, cap_w=0.25e-3, cap_v=8e-3, noise=1200.0,
-                            check_mu=20.0, decay_rate=1.0, start="arm"),
-            "C2": QFTDesign("C2", mu=3.0, stiff=2.5, stiff_v=1.2, cap_w=1.0e-3, cap_v=8e-3,
-                            noise=2000.0, check_mu=20.0,
-                            decay_rate={"nom": 1.5, "M1": 1.5, "M2": 0.5, "M2 box": 0.6},
-                            box="M2", box_rounds=2)}
-
-
 def _quick() -> QFTDesign:
     return QFTDesign("C1", decay_rate=1.5, max_evals=120,
                      omega_coarse=(1.0, 10.0, 30.0, 100.0, 300.0, 1000.0),
@@ -420,7 +400,8 @@ def _quick() -> QFTDesign:
 
 
 METHOD = Method("qft", "quantitative feedback theory: templates, bounds, automatic Nichols "
-                "loop shaping", (QFTDesign, QFTFamilyDesign), design_qft, _defaults, _quick,
+                "loop shaping", (QFTDesign, QFTFamilyDesign), design_qft,
+                lambda: shipped_specs("qft"), _quick,
                 Reproducibility(freqresp_rtol=None, cost_rtol=1e-2, chaotic=(
                     "the automatic loop shaping (CMA-ES, then SLSQP) follows another path "
                     "once a last digit differs, to another loop meeting the same bounds")))

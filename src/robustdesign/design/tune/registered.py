@@ -11,6 +11,7 @@ from ...benchmark import load_benchmark
 from ...parallel import get_backend
 from ..method import Method, target_members
 from ..reproduce import Reproducibility
+from ..shipped import shipped_specs
 from ..structures import PID, Biquad, Structure, pid_structure
 from .family import FamilyTuneResult, FamilyTuning, tune_family
 from .rounds import tune_robust
@@ -137,22 +138,8 @@ def design_tuned(family, spec: TunedDesign | FamilyTuning, *, partner=None, benc
                    designed_for=members)
 
 
-def _defaults() -> dict:
-    from ...evaluation.boxcheck import BoxSettings
-
-    # C2 must hold on the M1 and M2 boxes (the box requirement), with margins: no closed-loop
-    # pole modulus above 0.9998 (a decay of 0.4 1/s at h = 0.5 ms), no settling time
-    # or TNOISE above 95 % of its limit, as far as 1024 Sobol' points + the corners
-    # (linear) and 16 + the linear worst points (nonlinear) can tell
-    box = BoxSettings(samples=1024, runs=16, certify=False, margins=False,
-                      radius_limit=0.9998, ratio_limit=0.95)
-    return {"C1": TunedDesign("C1", budget=3000, sigma=0.15, divergence="order"),
-            "C2": TunedDesign("C2", budget=2000, sigma=0.2, integrator="exact", box=box,
-                              rounds=6, round_budget=800, polish=(2500, 0.07))}
-
-
 METHOD = Method("tuned", "direct tuning of a PID + biquads on the benchmark cost (CMA-ES)",
-                (TunedDesign, FamilyTuning), design_tuned, _defaults,
+                (TunedDesign, FamilyTuning), design_tuned, lambda: shipped_specs("tuned"),
                 lambda: TunedDesign("C1", budget=12, sigma=0.15, pid_budget=12, popsize=6,
                                     backend="serial", workers=1),
                 Reproducibility(freqresp_rtol=None, cost_rtol=1e-2, chaotic=(

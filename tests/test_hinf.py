@@ -171,12 +171,12 @@ def test_spring_channel_is_the_lft_of_a_stiffness_change(member, channel, dk):
 
     from robustdesign import load_benchmark
     from robustdesign.analysis.family import FamilyMember
-    from robustdesign.design.hinf.mixsyn import _plant, _spring_radii
+    from robustdesign.design.hinf.mixsyn import _spring_radii, channel_plant
 
     s = spec(stiffness_radius=dk if channel == 0 else 0.0,
              arm_stiffness=dk if channel else 0.0)
     radii = [r if i == channel else 0.0 for i, r in enumerate(_spring_radii(member, s))]
-    G = _plant(member, radii)                       # inputs (up, vp, k), outputs (y, z, e_k)
+    G = channel_plant(member, radii)                       # inputs (up, vp, k), outputs (y, z, e_k)
     closed = G.feedback(_selector(), sign=1)
     bench = load_benchmark()
     p = Plant.from_benchmark(bench, "nom")

@@ -77,7 +77,7 @@ def box_samples(dim: int, n: int, seed: int = 0, method: str = "sobol") -> np.nd
     return 2.0 * u - 1.0
 
 
-def _finite(value, what: str) -> float:
+def finite_value(value, what: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
         raise UncertaintyError(f"{what} must be a number, got {value!r}")
     if not math.isfinite(value):
@@ -98,9 +98,9 @@ def checked_range(name: str, lower, upper, nominal) -> tuple[float, float, float
     ...
     robustdesign.analysis._ranges.UncertaintyError: range of k is empty or inverted: [60, 40] (need lower < upper)
     """
-    lo = _finite(lower, f"lower bound of {name}")
-    hi = _finite(upper, f"upper bound of {name}")
-    nom = _finite(nominal, f"nominal of {name}")
+    lo = finite_value(lower, f"lower bound of {name}")
+    hi = finite_value(upper, f"upper bound of {name}")
+    nom = finite_value(nominal, f"nominal of {name}")
     if not lo < hi:
         raise UncertaintyError(f"range of {name} is empty or inverted: "
                                f"[{lo:g}, {hi:g}] (need lower < upper)")

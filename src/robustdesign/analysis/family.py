@@ -134,7 +134,7 @@ def _set_of(model: str) -> str:
     return "nom" if model == "nom" else model.partition(":")[0]
 
 
-def _discrete_matrices(plant: LinearPlant, h: float, delay: int):
+def discrete_matrices(plant: LinearPlant, h: float, delay: int):
     """ZOH of all three inputs with ``delay`` measurement-delay states (module doc)."""
     Ad, Bd = zoh(plant.A, plant.B, h)
     n = Ad.shape[0]
@@ -301,7 +301,7 @@ class FamilyMember:
         safe = label.replace(".", "_")
         Cc = np.vstack([plant.C, plant.E])
         cont = StateSpaceModel(plant.A, plant.B, Cc, np.zeros((2, 3)), None, safe)
-        disc = StateSpaceModel(*_discrete_matrices(plant, h, int(delay)), h, safe)
+        disc = StateSpaceModel(*discrete_matrices(plant, h, int(delay)), h, safe)
         return cls(label, model, _set_of(model), float(plant.k1), int(segment), plant,
                    float(h), int(delay), (cont, disc), int(n_segments))
 

@@ -37,8 +37,8 @@ import numpy as np
 
 from ..sampled import zoh
 from .family import FamilyMember, PlantFamily
-from .models import PlantError, _matrices, plant_member
-from ._ranges import RangeBox, RangeParameter, UncertaintyError, _finite, checked_range
+from .models import PlantError, siso_matrices, plant_member
+from ._ranges import RangeBox, RangeParameter, UncertaintyError, finite_value, checked_range
 
 __all__ = ["ModelParameter", "ModelBox"]
 
@@ -79,7 +79,7 @@ class ModelParameter(RangeParameter):
 
     def scaled(self, k: float) -> "ModelParameter":
         """The range grown (``k > 1``) or shrunk about the nominal by ``k``."""
-        k = _finite(k, "scale factor")
+        k = finite_value(k, "scale factor")
         if not k > 0:
             raise UncertaintyError(f"scale factor must be positive, got {k:g}")
         return ModelParameter(self.name, self.nominal - k * (self.nominal - self.lower),
@@ -208,7 +208,7 @@ class ModelBox(RangeBox):
         """``(Ad, Bd, C)`` of each model at a point, without the delay (fast path)."""
         out = []
         for m in self.model(point):
-            A, B, C, D, dt = _matrices(m)
+            A, B, C, D, dt = siso_matrices(m)
             if np.any(D != 0):
                 raise PlantError("the plant has direct feedthrough (D != 0)")
             out.append((A, B, C) if dt is not None else (*zoh(A, B, self.h), C))

@@ -57,7 +57,7 @@ def _is_lti(obj) -> bool:
     return isinstance(obj, control.LTI)
 
 
-def _matrices(obj):
+def siso_matrices(obj):
     """``(A, B, C, D, dt)`` of a SISO model (``dt`` None when continuous)."""
     if isinstance(obj, LinearPlant):
         return (np.asarray(obj.A, float), np.asarray(obj.B, float)[:, :1],
@@ -141,7 +141,7 @@ def plant_member(model, h: float, delay: int = 0, name: str = "P") -> FamilyMemb
         raise PlantError(f"delay must be a whole number of samples >= 0, got {delay!r}")
     if not (isinstance(h, (int, float)) and math.isfinite(h) and h > 0):
         raise PlantError(f"sample time h must be positive, got {h!r}")
-    A, B, C, D, dt = _matrices(model)
+    A, B, C, D, dt = siso_matrices(model)
     if np.any(D != 0):
         raise PlantError("the plant has direct feedthrough (D != 0); the sampled loop needs "
                          "a strictly proper plant u -> y: pass the model without D (or with "

@@ -504,7 +504,7 @@ def _local(fun, x0, bound: float, maxiter: int):
     return res.x, float(res.fun)
 
 
-def _distinct_starts(values: np.ndarray, pts: np.ndarray, n: int, worse_is_larger: bool):
+def distinct_starts(values: np.ndarray, pts: np.ndarray, n: int, worse_is_larger: bool):
     """Indices (point, segment) of the n worst finite values, distinct points."""
     v = np.where(np.isfinite(values), values, -np.inf if worse_is_larger else np.inf)
     order = np.argsort(-v if worse_is_larger else v, axis=None, kind="stable")
@@ -523,7 +523,7 @@ def _distinct_starts(values: np.ndarray, pts: np.ndarray, n: int, worse_is_large
 def _search_radius(loop: BoxLoop, pts, r, starts: int, bound: float, maxiter: int):
     """Local maximization of each slope's radius from the worst starts."""
     best = None
-    for i, s in _distinct_starts(r, pts, starts, True):
+    for i, s in distinct_starts(r, pts, starts, True):
         x, f = _local(lambda t, s=s: -loop.radii(t, s)[0][:, 0], pts[i], bound, maxiter)
         cand = (-f, x, s) if -f >= r[i, s] else (r[i, s], pts[i], s)
         if best is None or cand[0] > best[0]:
@@ -581,7 +581,7 @@ def _search_margins(loop: BoxLoop, pts, starts: int, maxiter: int, g: dict | Non
         larger_worse = QUANTITIES[q][2]
         sign = -1.0 if larger_worse else 1.0
         cands = []
-        for i, s in _distinct_starts(g[q], pts, starts, larger_worse):
+        for i, s in distinct_starts(g[q], pts, starts, larger_worse):
             def fun(t, s=s, q=q):
                 v = loop.margins(t, s)[q][:, 0]
                 return np.where(np.isfinite(v), sign * v, 1e6)

@@ -36,7 +36,7 @@ import numpy as np
 
 from ..benchmark import Benchmark, load_benchmark
 from ..benchmark.definition import FACTOR_FIELDS
-from ._ranges import (SAMPLING_METHODS, RangeBox, RangeParameter, UncertaintyError, _finite,
+from ._ranges import (SAMPLING_METHODS, RangeBox, RangeParameter, UncertaintyError, finite_value,
                       box_corners, box_samples, checked_range)
 from ..plant import Plant
 from .family import FamilyMember, PlantFamily
@@ -94,8 +94,8 @@ class UncertainParameter(RangeParameter):
         >>> UncertainParameter.relative("d1", 0.5).lower
         0.5
         """
-        r = _finite(half_range, f"half-range of {name}")
-        ru = r if upper_half_range is None else _finite(upper_half_range,
+        r = finite_value(half_range, f"half-range of {name}")
+        ru = r if upper_half_range is None else finite_value(upper_half_range,
                                                          f"upper half-range of {name}")
         if r < 0 or ru < 0:
             raise UncertaintyError(f"half-range of {name} must be >= 0, got {min(r, ru):g}")
@@ -109,7 +109,7 @@ class UncertainParameter(RangeParameter):
 
     def scaled(self, k: float) -> "UncertainParameter":
         """The range grown (``k > 1``) or shrunk about the nominal by ``k``."""
-        k = _finite(k, "scale factor")
+        k = finite_value(k, "scale factor")
         if not k > 0:
             raise UncertaintyError(f"scale factor must be positive, got {k:g}")
         lo = self.nominal - k * (self.nominal - self.lower)

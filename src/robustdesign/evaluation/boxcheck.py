@@ -175,11 +175,11 @@ class BoxResult:
 
 def _sampled_offenders(lin, box, settings: BoxSettings, limit: int) -> tuple:
     """Distinct searched points with a radius at or above the limit, worst first."""
-    from ..analysis.robust import _distinct_starts
+    from ..analysis.robust import distinct_starts
 
     pts, r = lin.samples
     out = []
-    for i, seg in _distinct_starts(r, pts, limit, True):
+    for i, seg in distinct_starts(r, pts, limit, True):
         if r[i, seg] < settings.radius_limit:
             break
         m = box.members(pts[i])[seg]

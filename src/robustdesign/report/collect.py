@@ -280,7 +280,7 @@ class _MarginJob:
 def _all_margins(ctrls: list, names: list, bench: Benchmark, cache, workers: int, progress):
     """:class:`_MarginJob` of each controller: read back from ``cache`` or computed."""
     from .cache import key
-    from .robustness import _map
+    from .robustness import map_jobs
 
     keys = [key(c, bench, "margins") if cache is not None else None for c in ctrls]
     out = [cache.get(k) if cache is not None else None for k in keys]
@@ -291,7 +291,7 @@ def _all_margins(ctrls: list, names: list, bench: Benchmark, cache, workers: int
         if progress:
             progress(f"{names[i]} margins (read back from the cache)", done, len(ctrls))
     todo = [i for i, m in enumerate(out) if m is None]
-    for i, m in zip(todo, _map(_MarginJob(bench), [ctrls[i] for i in todo], workers)):
+    for i, m in zip(todo, map_jobs(_MarginJob(bench), [ctrls[i] for i in todo], workers)):
         out[i] = m
         if cache is not None:
             cache.put(keys[i], m)

@@ -70,7 +70,7 @@ def box_robustness(data, settings: BoxSettings = BoxSettings(),
     for i in (i for i, r in enumerate(out) if r is not None):
         report(i)
     job = _BoxJob(bench, settings)
-    for i, res in zip(todo, _map(job, [jobs[i] for i in todo], workers)):
+    for i, res in zip(todo, map_jobs(job, [jobs[i] for i in todo], workers)):
         out[i] = res
         if cache is not None:
             cache.put(keys[i], res)
@@ -121,7 +121,7 @@ class _BoxJob:
             return BoxResult(name, s, error=" ".join(str(exc).split()))
 
 
-def _map(job, items: list, workers: int):
+def map_jobs(job, items: list, workers: int):
     """``job`` of each item, yielded in order: here, or on a pool of ``workers`` processes."""
     if workers <= 1 or len(items) < 2:
         for x in items:

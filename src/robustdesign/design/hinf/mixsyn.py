@@ -162,7 +162,7 @@ def generalized_plant(member: FamilyMember, spec: MixedSensitivitySpec):
 
     W = checked_weights(spec)
     radii = _spring_radii(member, spec)
-    G = _plant(member, radii)
+    G = channel_plant(member, radii)
     blocks = [G, *weight_blocks(W),
               control.summing_junction(["u", "dd"], "up", name="sum_u"),
               control.summing_junction(["y", "nn"], "y_m", name="sum_y")]
@@ -217,7 +217,7 @@ def _spring_radii(member: FamilyMember, spec) -> list[float]:
     return [spec.stiffness_radius, spec.arm_stiffness * k2, spec.arm_stiffness * k3]
 
 
-def _plant(member: FamilyMember, radii):
+def channel_plant(member: FamilyMember, radii):
     """w-plane plant: inputs (up, vp, k1p, k2p, k3p), outputs (y, z [mm], e_k1, e_k2, e_k3).
 
     Spring channel i (``radii[i] > 0`` only): a torque pair ``dk_i (q_{i-1} -
@@ -228,7 +228,7 @@ def _plant(member: FamilyMember, radii):
     import control
     from dataclasses import replace
 
-    from ...analysis.family import _discrete_matrices
+    from ...analysis.family import discrete_matrices
 
     lp = member.plant
     A0, B0 = lp.A, lp.B
@@ -249,7 +249,7 @@ def _plant(member: FamilyMember, radii):
     if extra:
         lp = replace(lp, B=np.column_stack([B0] + extra))
         cols += list(range(3, 3 + len(extra)))
-    A, B, C, D = _discrete_matrices(lp, member.h, member.delay)
+    A, B, C, D = discrete_matrices(lp, member.h, member.delay)
     B, D = B[:, cols], D[:, cols]
     C = C.copy()
     C[1] *= 1e3                       # tool position in mm

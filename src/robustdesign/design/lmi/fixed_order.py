@@ -58,7 +58,7 @@ from ...benchmark import Benchmark, load_benchmark
 from ...controller import DiscreteController
 from .._lmi_tools import DEFAULT_SOLVER, SolverError, min_eig, solve, sym
 from ..result import Check, DesignBound, DesignError, DesignResult, Verification
-from .region import STABLE, Region, Vertex, _h2_lmis, _region_lmi, _vertex
+from .region import STABLE, Region, Vertex, h2_lmis, region_lmi, vertex_lmis
 
 __all__ = ["FixedOrderResult", "fixed_order", "certify"]
 
@@ -114,9 +114,9 @@ class FixedOrderResult(DesignResult):
             A, B, C, D = v.closed_loop(self.omega)
             reg = v.pole_region(self.region)
             e = {"P_D": min_eig(c["P_D"]),
-                 "region": min_eig(_region_lmi(c["P_D"], c["G_D"], A, reg))}
+                 "region": min_eig(region_lmi(c["P_D"], c["G_D"], A, reg))}
             if v.performance:
-                l1, l2 = _h2_lmis(c["P_H"], c["G_H"], c["W"], A, B, C, D)
+                l1, l2 = h2_lmis(c["P_H"], c["G_H"], c["W"], A, B, C, D)
                 e.update({"P_H": min_eig(c["P_H"]), "H2 (P)": min_eig(l1), "H2 (W)": min_eig(l2)})
             out.append(e)
         return out
@@ -199,7 +199,7 @@ def _convex_step(vertices, region, Om_fixed, G_fixed, phase: int, solver: str, G
         A, B, C, D = v.closed_loop(Om)
         c = {"P_D": cp.Variable((n, n), symmetric=True)}
         c["G_D"] = cp.Variable((n, n)) if G_fixed is None else G_fixed[i]["G_D"]
-        F = _region_lmi(c["P_D"], c["G_D"], A, v.pole_region(region))
+        F = region_lmi(c["P_D"], c["G_D"], A, v.pole_region(region))
         Gr = sym(G_ref[i]["G_D"])
         Mref = scipy.linalg.block_diag(Gr, Gr)
         cons += [cp.trace(c["P_D"]) == n, F >> (t if phase == 1 else eps[i]) * Mref]
@@ -207,7 +207,7 @@ def _convex_step(vertices, region, Om_fixed, G_fixed, phase: int, solver: str, G
             c["P_H"] = cp.Variable((n, n), symmetric=True)
             c["W"] = cp.Variable((C.shape[0], C.shape[0]), symmetric=True)
             c["G_H"] = cp.Variable((n, n)) if G_fixed is None else G_fixed[i]["G_H"]
-            l1, l2 = _h2_lmis(c["P_H"], c["G_H"], c["W"], A, B, C, D)
+            l1, l2 = h2_lmis(c["P_H"], c["G_H"], c["W"], A, B, C, D)
             cons += [l1 >> 1e-10 * np.eye(l1.shape[0]), l2 >> 1e-10 * np.eye(l2.shape[0]),
                      cp.trace(c["W"]) <= mu]
         certs.append(c)
@@ -594,22 +594,22 @@ def fixed_order(family: PlantFamily, initial: DiscreteController, region: Region
     ky = np.maximum(np.abs(Om0[nk, nk:]), 1e-12)
     names = list(vertices) if vertices is not None else [
         m.name for m in family.k1_extremes()]
-    Om = _balance_controller(_scaled(Om0, ky), _vertex(family[names[0]], nk, ky))
+    Om = _balance_controller(_scaled(Om0, ky), vertex_lmis(family[names[0]], nk, ky))
     sigma = bench.noise.sigma
     extra = []
     if stability_checks:
         nom = family.nominal() if len(family.nominal()) else PlantFamily.from_benchmark(
             bench, sets=("nom",))
         for m in nom.k1_extremes():
-            extra += [_vertex(m, nk, ky, Om, gain=bench.requirements.gain_factor,
+            extra += [vertex_lmis(m, nk, ky, Om, gain=bench.requirements.gain_factor,
                               performance=False, weights=weights, sigma=sigma),
-                      _vertex(m, nk, ky, Om, delay=bench.requirements.delay_test_samples,
+                      vertex_lmis(m, nk, ky, Om, delay=bench.requirements.delay_test_samples,
                               performance=False, weights=weights, sigma=sigma)]
     history, seconds, box_members, box_worst = [], 0.0, [], {}
     for rnd in range(rounds):
-        verts = ([_vertex(family[nm], nk, ky, Om, weights=weights, sigma=sigma)
+        verts = ([vertex_lmis(family[nm], nk, ky, Om, weights=weights, sigma=sigma)
                   for nm in names]
-                 + [_vertex(m, nk, ky, Om, performance=False, in_region=True,
+                 + [vertex_lmis(m, nk, ky, Om, performance=False, in_region=True,
                             weights=weights, sigma=sigma) for m in box_members] + extra)
         log(f"round {rnd}: {len(names)} vertices + {len(box_members)} box vertices + "
             f"{len(extra)} stability-only")

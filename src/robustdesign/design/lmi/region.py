@@ -1,8 +1,8 @@
 """The pole region of the fixed-order design, its loop vertices and their LMI conditions.
 
 A :class:`Region` is the disk ``|z - c| < r``; a :class:`Vertex` is one member's
-closed loop, affine in the controller variable ``Omega``; ``_region_lmi``
-and ``_h2_lmis`` are the dilated conditions of de Oliveira, Bernussou &
+closed loop, affine in the controller variable ``Omega``; ``region_lmi``
+and ``h2_lmis`` are the dilated conditions of de Oliveira, Bernussou &
 Geromel (1999) and de Oliveira, Geromel & Bernussou (2002) (see
 :mod:`robustdesign.design.lmi.fixed_order`).
 """
@@ -71,7 +71,7 @@ def _loop_scaling(A, Bu, Cy, Om) -> np.ndarray:
     return T
 
 
-def _vertex(member: FamilyMember, nk: int, ky: np.ndarray, Om_ref=None, gain: float = 1.0,
+def vertex_lmis(member: FamilyMember, nk: int, ky: np.ndarray, Om_ref=None, gain: float = 1.0,
             delay: int | None = None, performance: bool = True, in_region: bool = False,
             weights=(1e3, 1.0), sigma: float = 1e-4) -> Vertex:
     """Augmented plant ``[x; delay line; xi]`` of one member, measured ``[e; xi] * ky``."""
@@ -139,7 +139,7 @@ class Region:
 STABLE = Region(0.0, 1.0 - 1e-6)
 
 
-def _region_lmi(P, G, A, region: Region):
+def region_lmi(P, G, A, region: Region):
     """de Oliveira et al. (1999): ``[[P, (A - cI) G / r], [*, G + G^T - P]]``."""
     import cvxpy as cp
 
@@ -149,7 +149,7 @@ def _region_lmi(P, G, A, region: Region):
     return sym(cp.bmat(blocks)) if _is_expr(P, G, A) else sym(np.block(blocks))
 
 
-def _h2_lmis(P, G, W, A, B, C, D):
+def h2_lmis(P, G, W, A, B, C, D):
     """de Oliveira, Geromel & Bernussou (2002), extended H2 conditions."""
     import cvxpy as cp
 

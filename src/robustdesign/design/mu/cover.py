@@ -199,7 +199,7 @@ def _fit(omega_w, target, spacing, order: int, shift: float, starts: int = 3):
     """
     from scipy.optimize import least_squares
 
-    from .scales import _log_mag, _polynomials
+    from .scales import log_magnitude, scale_polynomials
 
     if order == 0:
         return np.array([math.exp(target.max())]), np.array([1.0]), float(np.std(target))
@@ -219,7 +219,7 @@ def _fit(omega_w, target, spacing, order: int, shift: float, starts: int = 3):
     rng = np.random.default_rng(0)
 
     def residual(theta):
-        r = _log_mag(theta, omega_w, order, shift) - target
+        r = log_magnitude(theta, omega_w, order, shift) - target
         return np.where(r < 0, UNDER_PENALTY * r, sw * r)
 
     best = None
@@ -234,8 +234,8 @@ def _fit(omega_w, target, spacing, order: int, shift: float, starts: int = 3):
         res = least_squares(residual, x0, bounds=(lb, ub), method="trf", max_nfev=200)
         if best is None or res.cost < best.cost:
             best = res
-    num, den = _polynomials(best.x, order, shift)
-    r = _log_mag(best.x, omega_w, order, shift) - target
+    num, den = scale_polynomials(best.x, order, shift)
+    r = log_magnitude(best.x, omega_w, order, shift) - target
     return num, den, float(np.sqrt(np.mean(r ** 2)))
 
 

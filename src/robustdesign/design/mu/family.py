@@ -125,9 +125,9 @@ def _interconnection(member, W: dict, cover: MultiplicativeCover, integral: bool
     """
     import control
 
-    from ..hinf.mixsyn import _plant
+    from ..hinf.mixsyn import channel_plant
 
-    G = _plant(member, [0.0, 0.0, 0.0])            # (up, vp) -> (y, z [x 1e3]), w-plane
+    G = channel_plant(member, [0.0, 0.0, 0.0])            # (up, vp) -> (y, z [x 1e3]), w-plane
     blocks = weight_blocks(W)
     if not integral:
         blocks[0] = control.ss([], [], [], [[1.0]], inputs="u0", outputs="u", name="WI")

@@ -91,7 +91,7 @@ class UncertainFactor:
         return 0.5 * (self.upper - self.lower)
 
 
-def _as_factor(p) -> UncertainFactor:
+def as_factor(p) -> UncertainFactor:
     if isinstance(p, UncertainFactor):
         return p
     if isinstance(p, (tuple, list)) and len(p) == 3:
@@ -154,7 +154,7 @@ class FourMassLFT:
         >>> FourMassLFT.build(load_benchmark(), [("fa", 0.5, 1.5)], 100.0).structure.blocks
         (Block(kind='real', rows=3, cols=3, name='fa'),)
         """
-        fs = tuple(_as_factor(p) for p in factors)
+        fs = tuple(as_factor(p) for p in factors)
         if not fs:
             raise StructureError("the box has no uncertain parameter: nothing to build an "
                                  "LFT of")
@@ -439,7 +439,7 @@ def box_stability(ctrl, bench, box, omega=None, mixed_points: int | None = None,
     """
     from .analysis import mu_analysis
 
-    factors = box_factors(bench, box) if isinstance(box, str) else [_as_factor(f) for f in box]
+    factors = box_factors(bench, box) if isinstance(box, str) else [as_factor(f) for f in box]
     grid = (np.logspace(0, np.log10(0.999 * np.pi / bench.h), 150) if omega is None
             else np.asarray(omega, dtype=float))
     out = []

@@ -91,7 +91,7 @@ def _factors(theta, order):
     return np.exp(theta[0]), num, den
 
 
-def _log_mag(theta, omega, order, shift=0.0):
+def log_magnitude(theta, omega, order, shift=0.0):
     k, num, den = _factors(theta, order)
     p = shift + 1j * omega                       # d(j w) = d~(j w + shift)
     out = np.full(omega.shape, np.log(k))
@@ -102,7 +102,7 @@ def _log_mag(theta, omega, order, shift=0.0):
     return out
 
 
-def _polynomials(theta, order, shift=0.0):
+def scale_polynomials(theta, order, shift=0.0):
     """``d(s) = d~(s + shift)``: the roots of d~ moved left by ``shift``."""
     k, num, den = _factors(theta, order)
     zeros = np.concatenate([np.roots(a) for a in num]) - shift if order else np.zeros(0)
@@ -184,10 +184,10 @@ def fit_scale(omega, d, order: int, weight=None, starts: int = 8, seed: int = 0,
         if order % 2:
             wc = centres[-1] + (rng.normal(0, 0.5) if j else 0.0)
             theta += [wc + 0.2, wc - 0.2]
-        res = least_squares(lambda t: wt * (_log_mag(t, omega, order, shift) - target),
+        res = least_squares(lambda t: wt * (log_magnitude(t, omega, order, shift) - target),
                             np.array(theta), method="trf", x_scale=1.0, max_nfev=2000)
         if best is None or res.cost < best.cost:
             best = res
-    num, den = _polynomials(best.x, order, shift)
+    num, den = scale_polynomials(best.x, order, shift)
     err = float(np.sqrt(np.mean(best.fun ** 2)))
     return ScaleFit(order, num, den, err)

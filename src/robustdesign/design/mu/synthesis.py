@@ -26,7 +26,7 @@ import numpy as np
 from ..hinf import MixedSensitivitySpec, checked_weights, w_plane, weight_blocks
 from ..result import DesignResult
 from .dk import DKResult, UncertainPlant, dk_iteration
-from .four_mass import FourMassLFT, _as_factor, robust_stability_loop
+from .four_mass import FourMassLFT, as_factor, robust_stability_loop
 from .structure import Block, BlockStructure, StructureError
 
 __all__ = ["MuSpec", "MuResult", "uncertain_plant", "mu_synthesis", "mu_design_from"]
@@ -85,7 +85,7 @@ def uncertain_plant(bench, spec: MuSpec) -> tuple[UncertainPlant, FourMassLFT]:
     """
     import control
 
-    factors = tuple(_as_factor(f) for f in spec.factors)
+    factors = tuple(as_factor(f) for f in spec.factors)
     if not factors:
         raise StructureError("the box has no uncertain parameter: mu-synthesis needs one")
     lft = FourMassLFT.build(bench, factors, spec.k1)
@@ -452,7 +452,7 @@ def _quick() -> MuDesign:
     return MuDesign("C1", replace(c1.spec, iterations=1, n_grid=30))
 
 
-def _method():
+def registered_method():
     from ..method import Method
     from ..reproduce import Reproducibility
     from ..shipped import shipped_specs

@@ -53,7 +53,8 @@ import numpy as np
 from .._tolerances import TINY
 from .model_box import ModelBox
 from .multilinear import MultilinearTF
-from .zero_exclusion import LAPACK_TOL, ROUND_UP, ROUNDING, CertificateError, ControllerFactor
+from .zero_exclusion import (LAPACK_TOL, ROUND_UP, ROUNDING, CertificateError, ControllerFactor,
+                             poly_sup)
 
 __all__ = ["TFCertificate", "tf_box", "item_margins", "certify_tf", "certified_margin_tf"]
 
@@ -114,16 +115,6 @@ def tf_box(box: ModelBox, scale: float = 1.0) -> tuple[MultilinearTF, np.ndarray
             raise CertificateError(f"parameter {name} of the model is neither in box "
                                    f"{box.name!r} nor fixed")
     return tf, np.array(lo), np.array(hi)
-
-
-def _poly_sup(coef: np.ndarray, R: np.ndarray, order: int) -> np.ndarray:
-    """``sum_k c_k k!/(k-order)! R^(k-order)``: bounds ``|p^(order)(s)|`` for ``|s| <= R``."""
-    k = np.arange(coef.shape[1], dtype=float)
-    fall = np.ones_like(k)
-    for j in range(order):
-        fall = fall * np.maximum(k - j, 0)
-    powers = np.where(k >= order, R[:, None] ** np.maximum(k - order, 0), 0.0)
-    return (coef * fall * powers).sum(axis=1) * ROUND_UP
 
 
 def _evaluate(coef: np.ndarray, s: np.ndarray):
@@ -190,13 +181,13 @@ def item_margins(tf: MultilinearTF, qf: ControllerFactor, w_lo, w_hi, lo, hi, an
     aN, aD = np.abs(cN).max(axis=1), np.abs(cD).max(axis=1)
     bD = aD if m == 1 else np.pad(aD, ((0, 0), (1, 0)))
     R = w_hi
-    n1 = _poly_sup(aN, R, 1)
+    n1 = poly_sup(aN, R, 1)
     nsup = np.abs(N).max(axis=1) + delta * n1
-    dsup = np.abs(D).max(axis=1) + delta * _poly_sup(aD, R, 1)
-    r2 = 0.5 * delta ** 2 * (h * _poly_sup(bD, R, 2) + np.abs(qc) * _poly_sup(aN, R, 2))
+    dsup = np.abs(D).max(axis=1) + delta * poly_sup(aD, R, 1)
+    r2 = 0.5 * delta ** 2 * (h * poly_sup(bD, R, 2) + np.abs(qc) * poly_sup(aN, R, 2))
     qsup = np.abs(qc) + delta * np.abs(qd) + rq
     alias = qsup * R * dsup * _alias(aN, aD, np.abs(cD[:, :, -1]).min(axis=1), w_lo, w_hi, h)
-    gabs = h * _poly_sup(bD, R, 0) + np.abs(qc) * _poly_sup(aN, R, 0)
+    gabs = h * poly_sup(bD, R, 0) + np.abs(qc) * poly_sup(aN, R, 0)
     err = ROUNDING * gabs + LAPACK_TOL * (np.abs(qc) + delta * np.abs(qd)) * nsup
     penalty = r2 + rq * nsup + delta ** 2 * np.abs(qd) * n1 + alias + err
     if angle is None:

@@ -67,7 +67,7 @@ from .._tolerances import TINY
 from ._box_loops import physical
 
 __all__ = ["PHYS", "CertificateError", "ControllerFactor", "ChainBox", "SegmentCover",
-           "item_margins", "chain_box", "polynomials", "corner_arrays", "cover_segment"]
+           "item_margins", "chain_box", "polynomials", "poly_sup", "corner_arrays", "cover_segment"]
 
 #: The fourteen physical parameters of the chain, in the order of every array here.
 PHYS = ("Jm", "Ja1", "Ja2", "Ja3", "fm", "fa1", "fa2", "fa3",
@@ -350,7 +350,7 @@ def polynomials(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return np.abs(D), np.abs(e2)
 
 
-def _poly_sup(coef: np.ndarray, R: np.ndarray, order: int) -> np.ndarray:
+def poly_sup(coef: np.ndarray, R: np.ndarray, order: int) -> np.ndarray:
     """``sum_k c_k k!/(k-order)! R^(k-order)``: a bound on ``|p^(order)(s)|`` for ``|s| <= R``."""
     k = np.arange(coef.shape[1], dtype=float)
     fall = np.ones_like(k)
@@ -494,13 +494,13 @@ def item_margins(qf: ControllerFactor, w_lo, w_hi, lo, hi, u=None):
     aD, aN = polynomials(lo, hi)
     R = w_hi
     bD = aD if m == 1 else np.pad(aD, ((0, 0), (1, 0)))[:, :aD.shape[1] + 1]
-    r2 = 0.5 * delta ** 2 * (h * _poly_sup(bD, R, 2) + np.abs(qc) * _poly_sup(aN, R, 2))
-    n1 = _poly_sup(aN, R, 1)
+    r2 = 0.5 * delta ** 2 * (h * poly_sup(bD, R, 2) + np.abs(qc) * poly_sup(aN, R, 2))
+    n1 = poly_sup(aN, R, 1)
     nsup = nmax + delta * n1
-    dsup = dmax + delta * _poly_sup(aD, R, 1)
+    dsup = dmax + delta * poly_sup(aD, R, 1)
     qsup = np.abs(qc) + delta * np.abs(qd) + rq
     esup = qsup * R * dsup * _alias_bound(lo, hi, w_hi, h)
-    gabs = h * _poly_sup(bD, R, 0) + np.abs(qc) * _poly_sup(aN, R, 0)
+    gabs = h * poly_sup(bD, R, 0) + np.abs(qc) * poly_sup(aN, R, 0)
     err = (ROUNDING * gabs * (1 + 9 * delta / np.maximum(R, TINY))
            + LAPACK_TOL * (np.abs(qc) + delta * np.abs(qd)) * nsup)
     qn = rq * nsup + delta ** 2 * np.abs(qd) * n1

@@ -40,6 +40,9 @@ the whole box (:func:`~robustdesign.analysis.robust.robust_stability`:
 corners, Sobol' points, local search); a worst point outside the promised
 radius ``exp(-decay_rate["<box> box"] h)`` joins the box's templates and
 watched loops and the dense stage is shaped again from the loop found.
+This is QFT's own adversarial loop, not the shared one of
+:mod:`robustdesign.design.box`: in QFT the box enters the design itself,
+as templates whose bounds the loop is shaped against.
 """
 from __future__ import annotations
 

@@ -1,5 +1,10 @@
 """Robust tuning: the boxes' worst points as scenarios, in adversarial rounds.
 
+The tuner's own adversarial loop, not the shared one of
+:mod:`robustdesign.design.box`: its scenarios are nonlinear runs of the cost
+and the requirements (settings: :class:`~robustdesign.evaluation.boxcheck.BoxSettings`,
+over every box of the family), not closed-loop radii at a chosen order.
+
 Part of :mod:`robustdesign.design.tune` (the problem and the penalty: its docstring).
 """
 from __future__ import annotations

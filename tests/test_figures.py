@@ -12,7 +12,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from robustdesign import load_controller  # noqa: E402
-from robustdesign.plotting.report import plot_controller_bode  # noqa: E402
+from robustdesign.plotting.comparison import plot_controller_bode  # noqa: E402
 
 
 @pytest.mark.parametrize("name", ["hinf", "loopshape", "mu", "qft", "sliding", "tuned", "lmi"])
@@ -55,7 +55,7 @@ def test_m4_points_keep_every_runs_extremes_of_a_noisy_torque():
     and largest sample, so every run's range and the whole range are the signal's."""
     from robustdesign import load_benchmark, reference_pid
     from robustdesign.evaluation import Evaluator
-    from robustdesign.plotting.report import m4_points
+    from robustdesign.plotting.comparison import m4_points
 
     bench = load_benchmark()
     res = Evaluator(bench, keep_signals=True).evaluate(reference_pid(bench)).models["M2:1"].result

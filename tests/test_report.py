@@ -139,7 +139,7 @@ def test_figures_have_content(data):
     import matplotlib
 
     matplotlib.use("Agg")
-    from robustdesign.plotting.report import m4_points, plot_controller_bode, plot_time_responses
+    from robustdesign.plotting.comparison import m4_points, plot_controller_bode, plot_time_responses
 
     names = [d.name for d in data.designs]
     fig = plot_time_responses(data.designs)

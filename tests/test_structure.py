@@ -5,7 +5,7 @@ collected from the source, those inside functions included (a lazy import
 is still a dependency), and no pair of modules (packages' ``__init__``
 re-exports aside) may depend on each other.  Two such circles were found
 earlier: ``benchmark/definition.py`` <-> ``plant.py`` and
-``evaluation/evaluator.py`` <-> ``evaluation/report_text.py``.
+``evaluation/evaluator.py`` <-> ``evaluation/tables.py``.
 """
 from __future__ import annotations
 
@@ -52,7 +52,7 @@ def test_no_two_modules_import_each_other():
 
 
 def test_the_scan_sees_lazy_imports():
-    # the evaluator imports report_text inside a method: the scan must see it
+    # the evaluator imports tables inside a method: the scan must see it
     modules = _modules()
     ev = "robustdesign.evaluation.evaluator"
-    assert "robustdesign.evaluation.report_text" in _imports(ev, modules[ev], modules)
+    assert "robustdesign.evaluation.tables" in _imports(ev, modules[ev], modules)

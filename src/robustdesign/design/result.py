@@ -228,9 +228,9 @@ class DesignResult:
         return self.table()
 
     def plot(self, fig=None):
-        """The controller's Bode diagram (``plotting.report.plot_controller_bode``);
+        """The controller's Bode diagram (``plotting.comparison.plot_controller_bode``);
         methods with more telling figures override it."""
-        from ..plotting.report import plot_controller_bode
+        from ..plotting.comparison import plot_controller_bode
 
         h = self.controller.dt
         f = np.logspace(-1, np.log10(0.5 / h), 400)

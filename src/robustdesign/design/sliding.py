@@ -61,6 +61,10 @@ from ..benchmark import Benchmark, load_benchmark
 from ..controller import DiscreteController
 from .box import as_requirement
 from .shipped import shipped_specs, shipped_value
+
+#: Relative regularization of the observer's process noise covariance (keeps the DARE
+#: solvable when the noise reaches only some states).
+NOISE_REGULARIZATION = 1e-12
 from .method import BOX_RADIUS, Method, target_members
 from .result import (Check, DesignBound, DesignResult, Verification, reduction_check,
                      stability_checks)
@@ -297,7 +301,7 @@ def _kalman_current(member: FamilyMember, spec: SlidingSpec, sigma: float):
     Ao, Bw = np.array(disc.A), np.array(disc.B[:, 1:3])
     Co = np.array(disc.C[:1])
     W = Bw @ np.diag(spec.process_noise) @ Bw.T
-    W = W + 1e-12 * np.trace(W) * np.eye(W.shape[0])
+    W = W + NOISE_REGULARIZATION * np.trace(W) * np.eye(W.shape[0])
     P = scipy.linalg.solve_discrete_are(Ao.T, Co.T, W, np.array([[sigma ** 2]]))
     M = P @ Co.T / (Co @ P @ Co.T + sigma ** 2)[0, 0]
     return M, np.linalg.eigvals(Ao - M @ Co @ Ao)

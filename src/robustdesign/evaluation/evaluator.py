@@ -184,7 +184,7 @@ class Evaluation:
 
     def table(self) -> str:
         """A readable table: metrics per set, costs, checks and requirements."""
-        from .report_text import evaluation_table
+        from .tables import evaluation_table
 
         return evaluation_table(self)
 

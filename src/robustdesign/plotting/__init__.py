@@ -9,7 +9,7 @@ from .evaluation import plot_evaluation, plot_sequence
 from .hinf import plot_hinf, plot_loopshape
 from .lmi import plot_lmi_design
 from .qft import plot_bounds, plot_qft_nichols, plot_templates
-from .report import plot_controller_bode, plot_cost_terms, plot_time_responses
+from .comparison import plot_controller_bode, plot_cost_terms, plot_time_responses
 from .tune import plot_convergence
 
 __all__ = ["plot_evaluation", "plot_sequence", "plot_family_response", "plot_bode",

@@ -19,7 +19,7 @@ def report_figures(data: ReportData) -> dict[str, tuple[object, str]]:
     """The report's figures: file stem -> (figure, caption), in display order."""
     from ..plotting import plot_sequence
     from ..plotting.analysis import plot_family_response
-    from ..plotting.report import plot_controller_bode, plot_cost_terms, plot_time_responses
+    from ..plotting.comparison import plot_controller_bode, plot_cost_terms, plot_time_responses
     from ..simulate import build_sequence
 
     bench = data.bench

@@ -62,6 +62,15 @@ from .region import STABLE, Region, Vertex, h2_lmis, region_lmi, vertex_lmis
 
 __all__ = ["FixedOrderResult", "fixed_order", "certify"]
 
+#: Relative slack of an H2 bound and of a bisection's end (the solver's accuracy).
+BOUND_RTOL = 1e-9
+#: Phase 1's region margin ``t`` must exceed this (a strictly feasible point).
+STRICT_LMI = 1e-9
+#: Floor of a region margin or a scaling that may vanish (it divides later).
+MARGIN_FLOOR = 1e-12
+#: A controller pole within this of ``z = 1`` (with ``|Im| < BOUND_RTOL``) is its integrator.
+INTEGRATOR_RTOL = 1e-6
+
 
 @dataclass(frozen=True, eq=False)
 class FixedOrderResult(DesignResult):
@@ -147,7 +156,7 @@ class FixedOrderResult(DesignResult):
                 P = scipy.linalg.solve_discrete_lyapunov(A, B @ B.T)
                 h2 = max(h2, float(np.trace(C @ P @ C.T + D @ D.T)))
         checks.append(Check("max_i ||T_i||_2^2 (Lyapunov)", h2, self.mu,
-                            h2 <= self.mu * (1 + 1e-9)))
+                            h2 <= self.mu * (1 + BOUND_RTOL)))
         for name in self.designed_for:
             p = family[name].closed_loop_poles(self.controller)
             r = float(np.max(np.abs(p - self.region.center)) / self.region.radius)
@@ -217,7 +226,7 @@ def _convex_step(vertices, region, Om_fixed, G_fixed, phase: int, solver: str, G
         cons += [t <= 1e-3]
     prob = cp.Problem(cp.Maximize(t) if phase == 1 else cp.Minimize(mu), cons)
     status, sec = solve(prob, solver)
-    if status not in ("optimal", "optimal_inaccurate") or (phase == 1 and not t.value > 1e-9):
+    if status not in ("optimal", "optimal_inaccurate") or (phase == 1 and not t.value > STRICT_LMI):
         return None, None, float("nan"), sec, status
     val = lambda x: x.value if isinstance(x, cp.Expression) else x
     certs = [{k: (sym(val(x)) if k in ("P_D", "P_H", "W") else val(x)) for k, x in c.items()}
@@ -266,7 +275,7 @@ def _phase1(vertices, region, Om, iters, solver, log, history):
             break
         vertices = _modal(vertices, Om)
         G = [{"G_D": np.eye(v.A0.shape[0])} for v in vertices]
-        lo, hi, best = 1.0 - 1e-9, cur * (1 + 1e-5), None
+        lo, hi, best = 1.0 - BOUND_RTOL, cur * (1 + 1e-5), None
         for trial in range(7):
             ratio = lo if trial == 0 else np.sqrt(lo * hi)
             r = Region(region.center, min(region.radius * ratio, 1.0 - abs(region.center)))
@@ -380,7 +389,7 @@ def _whitened_margins(vertices, Om, region) -> list[float]:
         A = v.closed_loop(Om)[0]
         reg = v.pole_region(region)
         At = (A - reg.center * np.eye(A.shape[0])) / reg.radius
-        out.append(max(1.0 - float(np.linalg.norm(At, 2)), 1e-12))
+        out.append(max(1.0 - float(np.linalg.norm(At, 2)), MARGIN_FLOOR))
     return out
 
 
@@ -431,7 +440,7 @@ def _omega_from_controller(ctrl: DiscreteController) -> tuple[np.ndarray, int]:
     one integrator (its pole at 1 split off, ``xi = h sum e``)."""
     A = np.array(ctrl.A)
     T, U, k = scipy.linalg.schur(A, output="real",
-                                 sort=lambda x, y: not (abs(x - 1) < 1e-6 and abs(y) < 1e-9))
+                                 sort=lambda x, y: not (abs(x - 1) < INTEGRATOR_RTOL and abs(y) < BOUND_RTOL))
     if A.shape[0] - k != 1:
         raise ValueError(f"the initial controller needs exactly one integrator (pole at z = 1); "
                          f"{ctrl.name!r} has {A.shape[0] - k}")
@@ -591,7 +600,7 @@ def fixed_order(family: PlantFamily, initial: DiscreteController, region: Region
         raise ValueError(f"a box is screened on |z| < r only; the region has center "
                          f"{region.center:g}")
     Om0, nk = _omega_from_controller(initial)
-    ky = np.maximum(np.abs(Om0[nk, nk:]), 1e-12)
+    ky = np.maximum(np.abs(Om0[nk, nk:]), MARGIN_FLOOR)
     names = list(vertices) if vertices is not None else [
         m.name for m in family.k1_extremes()]
     Om = _balance_controller(_scaled(Om0, ky), vertex_lmis(family[names[0]], nk, ky))

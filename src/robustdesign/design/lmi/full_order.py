@@ -41,6 +41,9 @@ from .._lmi_tools import DEFAULT_SOLVER, SolverError, min_eig, solve, sym
 
 __all__ = ["HinfLMIResult", "hinf_plant", "hinf_lmi"]
 
+#: Margin of every LMI ``F >> STRICT_LMI I``: a strict inequality the solver can meet.
+STRICT_LMI = 1e-9
+
 
 def hinf_plant(member: FamilyMember, tool_weight: float = 3e4, control_weight: float = 1e-2,
                noise_weight: float = 1e-4):
@@ -229,7 +232,7 @@ def hinf_lmi(P: GeneralizedPlant, solver: str = DEFAULT_SOLVER,
     n = A.shape[0]
     R, S = cp.Variable((n, n), symmetric=True), cp.Variable((n, n), symmetric=True)
     g = cp.Variable()
-    eps = 1e-9
+    eps = STRICT_LMI
     cons = [sym(f(R, S, g)) >> eps * np.eye(f(np.eye(n), np.eye(n), 1.0).shape[0])
             for f in lmis.values()]
     prob = cp.Problem(cp.Minimize(g), cons)

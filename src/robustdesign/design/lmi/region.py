@@ -18,6 +18,10 @@ from .._lmi_tools import sym
 
 __all__ = ["Region", "STABLE", "Vertex"]
 
+#: A region ``|center| + radius`` up to this above 1 still lies inside the unit circle
+#: (rounding of a radius computed from a decay rate).
+DISK_RTOL = 1e-12
+
 
 @dataclass(frozen=True)
 class Vertex:
@@ -121,7 +125,7 @@ class Region:
     radius: float
 
     def __post_init__(self):
-        if not (self.radius > 0 and abs(self.center) + self.radius <= 1.0 + 1e-12):
+        if not (self.radius > 0 and abs(self.center) + self.radius <= 1.0 + DISK_RTOL):
             raise ValueError(f"the region |z - {self.center}| < {self.radius} must be a disk "
                              "inside the unit circle (|center| + radius <= 1)")
 

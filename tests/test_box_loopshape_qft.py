@@ -88,8 +88,8 @@ def test_shipped_qft_c2_keeps_its_decay_rate_at_the_box_template_points(bench):
 
     spec = shipped_specs("qft")["C2"]
     ctrl = load_controller(SHIPPED / "qft_C2.json")
-    fam = box_family(UncertaintyBox.from_benchmark(bench, spec.box), spec.box_samples)
-    rate = spec.decay_rate[f"{spec.box} box"]
+    fam = box_family(spec.box.resolve(bench), spec.box_samples)
+    rate = spec.decay_rate[f"{spec.box.name} box"]
     worst = max(np.abs(m.closed_loop_poles(ctrl)).max() for m in fam)
     assert len(fam) == 48 * 5
     assert worst <= np.exp(-rate * bench.h)

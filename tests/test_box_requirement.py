@@ -44,7 +44,7 @@ def python_control_radius(ctrl, member) -> float:
 @pytest.mark.parametrize("kwargs, message", [
     (dict(radius=1.01), "radius must lie in"), (dict(radius=float("nan")), "radius must lie"),
     (dict(ratio=0.0), "ratio must lie"), (dict(samples=-1), "samples must be an integer"),
-    (dict(rounds=0), "rounds must be an integer >= 1"), (dict(samples=2.5), "samples")])
+    (dict(rounds=-1), "rounds must be an integer >= 0"), (dict(runs=-2), "runs must be"), (dict(samples=2.5), "samples")])
 def test_bad_requirements_are_named(kwargs, message):
     with pytest.raises(ValueError, match=message):
         BoxRequirement("M2", **kwargs)
@@ -69,8 +69,13 @@ def test_every_box_spec_carries_a_requirement():
                       boxes=(BoxRequirement("M1", 0.999), BoxRequirement("M2", 0.9999)))
     with pytest.raises(ValueError, match="the region's"):
         LMIDesign("C2", rd.reference_pid(), 0.9995, boxes=(BoxRequirement("M2", 0.9999),))
-    for name in ("hinf", "loopshape"):
+    for name in ("hinf", "loopshape", "qft"):
         assert isinstance(registry.get(name).defaults()["C2"].box, BoxRequirement)
+    tuned = registry.get("tuned").defaults()["C2"]
+    settings, boxes = tuned.box_check()
+    assert boxes == ("M1", "M2") and all(isinstance(b, BoxRequirement) for b in tuned.box)
+    assert (settings.radius_limit, settings.ratio_limit, settings.samples, settings.runs) == \
+        (tuned.box[0].radius, tuned.box[0].ratio, tuned.box[0].samples, tuned.box[0].runs)
     for name in ("sliding", "lmi"):
         assert all(isinstance(b, BoxRequirement) for b in registry.get(name).defaults()["C2"].boxes)
 

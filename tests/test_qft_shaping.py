@@ -209,7 +209,7 @@ def test_shipped_specs_hold_on_a_dense_grid_for_every_member(shipped, script):
     C = ctrl.freqresp(dense)
     spec = script.METHOD.defaults()[target]
     if spec.box is not None:           # the box's templates (with the nominal), by their bound
-        box = script.box_family(UncertaintyBox.from_benchmark(set=spec.box), spec.box_samples)
+        box = script.box_family(spec.box.resolve(), spec.box_samples)
         tb = Templates.from_family(PlantFamily(list(fam.nominal()) + list(box)), dense,
                                    nominal=script.NOMINAL)
     for b in bounds:

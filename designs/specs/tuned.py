@@ -10,11 +10,13 @@ six scenario rounds, then a polish.
 How the numbers were found: ``designs/tuned.py`` (the record).
 Reproduce: ``robustdesign design tuned --out DIR`` (about an hour) or ``make reproduce``.
 """
+from robustdesign.design.box import BoxRequirement
 from robustdesign.design.tune import TunedDesign
-from robustdesign.evaluation.boxcheck import BoxSettings
 
-BOX = BoxSettings(samples=1024, runs=16, certify=False, margins=False, radius_limit=0.9998,
-                  ratio_limit=0.95)
+#: The M1 and M2 boxes, one check's settings: radius 0.9998, ratio 0.95, 1024 linear
+#: points, 16 nonlinear runs.
+BOX = tuple(BoxRequirement(name, radius=0.9998, ratio=0.95, samples=1024, runs=16)
+            for name in ("M1", "M2"))
 
 SPECS = {
     "C1": TunedDesign("C1", budget=3000, sigma=0.15, divergence="order"),

@@ -62,7 +62,10 @@ class BoxRequirement:
         Sobol' points of the box on top of its corners: the acceptance
         scenarios (seed 0) and each round's search (seed 1).
     rounds : int
-        Rounds of the adversarial loop at most.
+        Rounds of the adversarial loop at most (0: no search).
+    runs : int
+        Nonlinear runs of a box check on top of the linear worst points (the
+        tuner's scenarios, :meth:`settings`); 0: the linear search only.
 
     Examples
     --------
@@ -80,6 +83,7 @@ class BoxRequirement:
     ratio: float = 1.0
     samples: int = 256
     rounds: int = 4
+    runs: int = 0
 
     def __post_init__(self):
         if not (isinstance(self.box, str) or hasattr(self.box, "corners")):
@@ -89,7 +93,7 @@ class BoxRequirement:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and lo < v <= 1):
                 raise ValueError(f"box requirement: {name} must lie in (0, 1], got {v!r}")
-        for name, lo in (("samples", 0), ("rounds", 1)):
+        for name, lo in (("samples", 0), ("rounds", 0), ("runs", 0)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
                 raise ValueError(f"box requirement: {name} must be an integer >= {lo}, "
@@ -99,6 +103,21 @@ class BoxRequirement:
     def name(self) -> str:
         """The box's name."""
         return self.box if isinstance(self.box, str) else self.box.name
+
+    def settings(self):
+        """The :class:`~robustdesign.evaluation.boxcheck.BoxSettings` of a box check with
+        this requirement's budget and limits (no certificate, no margins).
+
+        Examples
+        --------
+        >>> s = BoxRequirement("M2", radius=0.9998, ratio=0.95, samples=1024, runs=16).settings()
+        >>> s.radius_limit, s.ratio_limit, s.samples, s.runs
+        (0.9998, 0.95, 1024, 16)
+        """
+        from ..evaluation.boxcheck import BoxSettings
+
+        return BoxSettings(samples=self.samples, runs=self.runs, certify=False, margins=False,
+                           radius_limit=self.radius, ratio_limit=self.ratio)
 
     def resolve(self, bench=None):
         """The box object (a name is looked up in the definition ``bench``)."""

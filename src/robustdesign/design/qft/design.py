@@ -55,6 +55,7 @@ from ...analysis.family import PlantFamily
 from ...analysis.uncertainty import UncertaintyBox
 from ...controller import reference_pid
 from ..method import Method, target_members
+from ..box import BoxRequirement, as_requirement
 from ..reproduce import Reproducibility
 from ..shipped import shipped_specs
 from .bounds import (ControlEffort, InputDisturbance, RobustStability, Sensitivity,
@@ -104,9 +105,14 @@ class QFTDesign:
         added (``LoopController.add_lead``); None starts from :func:`initial_loop`.
     omega_coarse, omega : tuple of float
         The two stages' design frequencies (rad/s).
-    box : str or None
+    box : BoxRequirement, str or None
         C2: an uncertainty box of the definition whose points' templates
-        join the robust stability bound (module docstring); None: none.
+        join the robust stability bound (module docstring); None: none.  As a
+        :class:`~robustdesign.design.box.BoxRequirement`, its ``samples`` are
+        each search's Sobol' points and its ``rounds`` the searches at most;
+        a name is made one with ``box_search``, ``box_rounds`` and radius 1.
+        The radius the box's loops are held to is ``exp(-decay_rate["<box>
+        box"] h)`` when the decay rates name the box, else the requirement's.
     box_mu : float
         The ``|T|`` bound at the box's template points.
     box_samples : int
@@ -118,6 +124,7 @@ class QFTDesign:
         The starting loop without ``start_lead``: :func:`initial_loop` or
         :func:`arm_mode_loop`.
     box_rounds : int
+        Deprecated spelling of the requirement's ``rounds`` (for a name).
         Adversarial rounds over ``box``: search the designed C2's worst
         closed-loop radius over the box (:func:`_box_search`); if it exceeds
         the radius the box's watched loops are held to (decay rate
@@ -125,7 +132,8 @@ class QFTDesign:
         watched loops and shape again from the loop found (dense stage).  At
         most this many searches.
     box_search : int
-        Sobol' points of each search, on top of the box's corners.
+        Deprecated spelling of the requirement's ``samples`` (for a name): Sobol'
+        points of each search, on top of the box's corners.
     """
 
     target: str
@@ -141,7 +149,7 @@ class QFTDesign:
     start_lead: tuple | None = None
     omega_coarse: tuple = field(default=tuple(OMEGA_COARSE))
     omega: tuple = field(default=tuple(OMEGA))
-    box: str | None = None
+    box: BoxRequirement | str | None = None
     box_mu: float = 3.0
     box_samples: int = 16
     check_mu: float = 8.0
@@ -152,6 +160,8 @@ class QFTDesign:
     def __post_init__(self):
         if self.start not in ("pid", "arm"):
             raise ValueError(f"qft: start must be 'pid' or 'arm', got {self.start!r}")
+        object.__setattr__(self, "box", as_requirement(self.box, 1.0, self.box_search,
+                                                       self.box_rounds))
 
     @property
     def sets(self) -> tuple[str, ...]:
@@ -299,11 +309,10 @@ def qft_problem(family: PlantFamily, spec: QFTDesign, bench, omega, phases=None,
                                                                nominal=NOMINAL)
     specs = closed_loop_specs(fam, tnom, bench, spec)
     if spec.box is not None:
-        members = box_family(UncertaintyBox.from_benchmark(bench, spec.box), spec.box_samples,
-                             extra)
+        members = box_family(spec.box.resolve(bench), spec.box_samples, extra)
         tbox = Templates.from_family(PlantFamily(list(fam.nominal()) + list(members)), omega,
                                      nominal=NOMINAL)
-        specs.append((RobustStability(spec.box_mu, name=f"|T| <= mu, box {spec.box}"), tbox))
+        specs.append((RobustStability(spec.box_mu, name=f"|T| <= mu, box {spec.box.name}"), tbox))
     return fam, compute_bounds(specs, t, phases)
 
 
@@ -333,7 +342,7 @@ def design_qft(family: PlantFamily, spec: QFTDesign, *, partner=None, bench=None
         loop = arm_mode_loop(bench.h, family[NOMINAL])
     else:
         loop = initial_loop(bench.h)
-    ubox = None if spec.box is None else UncertaintyBox.from_benchmark(bench, spec.box)
+    ubox = None if spec.box is None else spec.box.resolve(bench)
     stages = [(np.array(spec.omega_coarse), spec.max_evals, ()),
               (np.array(spec.omega), spec.max_evals // 2, ())]
     rounds, t_bounds, t_shape, k = [], 0.0, 0.0, 0
@@ -355,7 +364,7 @@ def design_qft(family: PlantFamily, spec: QFTDesign, *, partner=None, bench=None
             progress(f"qft {spec.target}: {len(omega)} frequencies, {len(extra)} searched box "
                      f"points, worst bound margin {res.shape.worst_margin:.3g} dB")
         k += 1
-        if k == len(stages) and len(rounds) < spec.box_rounds:
+        if k == len(stages) and ubox is not None and len(rounds) < spec.box.rounds:
             worst = _box_search(res.controller, ubox, spec, bench.h)
             rounds.append((res.controller, worst))
             if progress:
@@ -379,10 +388,13 @@ def design_qft(family: PlantFamily, spec: QFTDesign, *, partner=None, bench=None
 
 def _box_target(spec: QFTDesign, h: float) -> float:
     """The radius the box's watched loops are held to: ``exp(-rate h)``, ``rate`` the
-    spec's decay rate of the set ``"<box> box"``."""
+    spec's decay rate of the set ``"<box> box"``, or the requirement's radius when the
+    decay rates do not name the box."""
     rate = spec.decay_rate
-    rate = float(rate.get(f"{spec.box} box", 0.0)) if isinstance(rate, dict) else float(rate)
-    return math.exp(-rate * h)
+    key = f"{spec.box.name} box"
+    if isinstance(rate, dict) and key not in rate:
+        return float(spec.box.radius)
+    return math.exp(-(float(rate[key]) if isinstance(rate, dict) else float(rate)) * h)
 
 
 def _box_search(ctrl, box: UncertaintyBox, spec: QFTDesign, h: float):
@@ -392,7 +404,7 @@ def _box_search(ctrl, box: UncertaintyBox, spec: QFTDesign, h: float):
     :class:`~robustdesign.analysis.robust.WorstCase`."""
     from ...analysis.robust import robust_stability
 
-    return robust_stability(ctrl, box, samples=spec.box_search, seed=0, margins=False,
+    return robust_stability(ctrl, box, samples=spec.box.samples, seed=0, margins=False,
                             certify=False).worst["radius"]
 
 

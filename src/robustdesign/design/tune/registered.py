@@ -37,8 +37,12 @@ class TunedDesign:
 
     ``box`` makes stage 3 robust (:func:`tune_robust`): up to ``rounds``
     tunings, each adding the box points its check finds breaking the margins
-    of ``box`` (a :class:`~robustdesign.evaluation.boxcheck.BoxSettings`) as
-    scenarios, ``add`` per box and round (the first round starts with what the
+    of ``box`` as scenarios: a tuple of
+    :class:`~robustdesign.design.box.BoxRequirement` (the boxes searched, with
+    one radius, ratio and budget: ``samples`` linear points, ``runs``
+    nonlinear ones), or, the older spelling, a
+    :class:`~robustdesign.evaluation.boxcheck.BoxSettings` for every box of
+    the definition; ``add`` per box and round (the first round starts with what the
     check finds at C1, the later ones with ``round_budget`` evaluations each,
     then ``polish = (budget, sigma)`` from the first that holds);
     None tunes on the listed models only.  ``extra_freqs`` (Hz) appends
@@ -65,6 +69,27 @@ class TunedDesign:
     polish: tuple | None = None
     divergence: str = "graded"
     extra_freqs: tuple[float, ...] = ()
+
+    def __post_init__(self):
+        from ...evaluation.boxcheck import BoxSettings
+        from ..box import BoxRequirement
+
+        box = (self.box,) if isinstance(self.box, BoxRequirement) else self.box
+        if isinstance(box, tuple) and box and all(isinstance(b, BoxRequirement) for b in box):
+            if len({(b.radius, b.ratio, b.samples, b.runs) for b in box}) > 1:
+                raise ValueError("tuned: the boxes of a spec share one radius, ratio, samples "
+                                 "and runs (one box check's settings)")
+            object.__setattr__(self, "box", box)
+        elif box is not None and not isinstance(box, BoxSettings):
+            raise TypeError(f"tuned: box must be BoxRequirement(s) or a BoxSettings, got "
+                            f"{type(box).__name__}")
+
+    def box_check(self):
+        """``(settings, boxes)`` of the robust stage: a ``BoxSettings`` and the boxes
+        searched (None: every box of the definition)."""
+        if isinstance(self.box, tuple):
+            return self.box[0].settings(), tuple(b.box for b in self.box)
+        return self.box, None
 
 
 def _every(n: int, progress):
@@ -127,8 +152,10 @@ def design_tuned(family, spec: TunedDesign | FamilyTuning, *, partner=None, benc
                 say(f"robust over the boxes: up to {spec.rounds} rounds, +{spec.add} "
                     "scenarios per box and round")
                 seed = options.pop("seed")
+                settings, boxes = spec.box_check()
                 res = tune_robust(start, options.pop("bench"), rounds=spec.rounds,
-                                  settings=spec.box, add=spec.add, seed=seed, prime=True,
+                                  settings=settings, boxes=boxes, add=spec.add, seed=seed,
+                                  prime=True,
                                   round_budget=spec.round_budget, polish=spec.polish,
                                   progress=say, **options)
     say(str(res))

@@ -13,7 +13,19 @@ searched numbers (:func:`robustdesign.design.mu.synthesis.mu_design_from`):
 How the numbers were found: ``designs/mu_weights.py`` (the record).
 Reproduce: ``robustdesign design mu --out DIR``.
 """
+from control import series
+
+from robustdesign.design.hinf import MixedSensitivitySpec
 from robustdesign.design.mu.synthesis import mu_design_from
+from robustdesign.design.mu.weights import HinfStart
+from robustdesign.design.weights import constant, high_pass
+
+#: The start of C2's D-K iteration: the weights of hinf's C2 of the first mu design, with
+#: a gear-stiffness channel of +-58.26 Nm/rad, on the stiffer nominal member.
+START = HinfStart("nom / k1=79.17", MixedSensitivitySpec(
+    Wp=constant(1.191), Wu=high_pass(0.1327, 63.21, 7.112), integral=2.542 + 1.0, shift=2.542,
+    Wn=3.73e-4, Wt=series(constant(1 / 3.73e-4), high_pass(0.07444, 97.72, 44.82)),
+    stiffness_radius=58.26))
 
 #: The searched numbers of each design (``designs/mu_weights.py C1`` / ``C2``).
 PARAMS = {
@@ -30,4 +42,5 @@ PARAMS = {
            "gain": 2.5, "gamma_excess": 0.013254971316103535},
 }
 
-SPECS = {k: mu_design_from(PARAMS[k], k) for k in ("C1", "C2")}
+SPECS = {"C1": mu_design_from(PARAMS["C1"], "C1"),
+         "C2": mu_design_from(PARAMS["C2"], "C2", initial=START)}

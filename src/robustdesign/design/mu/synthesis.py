@@ -402,14 +402,16 @@ def design_mu(family, spec, *, partner=None, bench=None, progress=None):
 DESIGN_SLOPE = 58.35
 
 
-def mu_design_from(params: dict, target: str, bench=None):
+def mu_design_from(params: dict, target: str, bench=None, initial=None):
     """The registered spec (a ``synthesis.MuDesign``) of searched numbers.
 
     * C1: ``k1`` alone (the gear curve about its centre, ``k1_fraction`` of
       its half-width) and the loop-gain block ``gain``; three D-K iterations
       from unit scales with first-order scales; order 10;
     * C2: the M2 box (:func:`.weights.searched_factors`) and ``gain``; one D-K
-      iteration from :func:`.weights.c2_start`'s loop with constant scales; order 8.
+      iteration from the loop of ``initial`` (a :class:`.weights.HinfStart`;
+      default the shipped C2's, :func:`.weights.c2_start`) with constant
+      scales; order 8.
 
     Examples
     --------
@@ -441,7 +443,8 @@ def mu_design_from(params: dict, target: str, bench=None):
                                      gain=float(params["gain"])), order=10)
     f = searched_factors(bench, params, "M2", DESIGN_SLOPE)
     return MuDesign("C2", MuSpec(w, f, DESIGN_SLOPE, iterations=1, order=0, n_grid=60,
-                                 gain=float(params["gain"])), order=8, initial=c2_start())
+                                 gain=float(params["gain"])), order=8,
+                    initial=c2_start() if initial is None else initial)
 
 
 def _quick() -> MuDesign:

@@ -12,12 +12,10 @@ problem (:func:`.synthesis.mu_design_from`): ``alpha`` multiplies the error weig
 (:func:`scaled`: the balance of the performance block against the
 uncertainty channels), ``k1_fraction`` and ``box_fraction`` shrink (< 1) or
 widen (> 1) the box's ranges about their centres (:func:`searched_factors`),
-``gain`` is the loop-gain block (gains in ``[1/(2 - 1/g), g]``).  They are
-held in ``designs/specs/mu.py`` (its ``PARAMS``), not read from the hinf
-method's defaults, so that a redesign of hinf leaves the mu pair unchanged.
-
-Both sets were found by CMA-ES on the benchmark's cost; the search, its runs
-and what each changed: ``designs/mu_weights.py``.
+``gain`` is the loop-gain block (:class:`.synthesis.MuSpec`: it holds the
+gains ``[1/(2 - 1/g), g]``).  The shipped numbers are data, in
+``designs/specs/mu.py`` (``PARAMS``, ``START``); how they were found:
+``designs/mu_weights.py``.
 """
 from __future__ import annotations
 
@@ -26,7 +24,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..hinf import MixedSensitivitySpec
-from ..weights import WeightError, constant, high_pass
+from ..weights import WeightError
 
 __all__ = ["scaled", "HinfStart", "c2_start", "MU_PARAMETERS", "searched_weights",
            "searched_factors"]
@@ -58,16 +56,6 @@ def scaled(w: MixedSensitivitySpec, alpha: float) -> MixedSensitivitySpec:
     return replace(w, stiffness_radius=0.0, Wp=control.series(a, w.Wp),
                    Wu=control.series(a, w.Wu),
                    Wt=None if w.Wt is None else control.series(a, w.Wt))
-
-
-def _c2_base(wu_crossover: float, wt_crossover: float) -> MixedSensitivitySpec:
-    """The weights of the first mu C2 (hinf's C2 weights then), for :func:`c2_start`."""
-    from control import series
-
-    return MixedSensitivitySpec(Wp=constant(1.191), Wu=high_pass(0.1327, wu_crossover, 7.112),
-                                integral=2.542 + 1.0, shift=2.542, Wn=3.73e-4,
-                                Wt=series(constant(1 / 3.73e-4),
-                                          high_pass(0.07444, wt_crossover, 44.82)))
 
 
 @dataclass(frozen=True)
@@ -105,20 +93,20 @@ class HinfStart:
 
 
 def c2_start() -> HinfStart:
-    """The start of C2's D-K iteration: the hinf method's C2 weights of the first mu
-    design (``Wu`` and ``Wt`` not relaxed) with a gear-stiffness channel of
-    +-58.26 Nm/rad on the stiffer member (as that hinf C2 was designed).
+    """The start of the shipped C2's D-K iteration (``designs/specs/mu.py``, ``START``).
 
     With unit scales the first K-step is too ill-conditioned for SB10AD (the
     channels of the box differ by 1e4), so the iteration starts from the
-    scales of this loop (:func:`.dk.dk_iteration`'s ``initial``).
+    scales of an H-infinity loop (:func:`.dk.dk_iteration`'s ``initial``).
 
     Examples
     --------
     >>> c2_start().member, c2_start().weights.stiffness_radius
     ('nom / k1=79.17', 58.26)
     """
-    return HinfStart("nom / k1=79.17", replace(_c2_base(63.21, 97.72), stiffness_radius=58.26))
+    from ..shipped import shipped_value
+
+    return shipped_value("mu", "START")
 
 
 #: The coordinates of a searched mu spec (:func:`.synthesis.mu_design_from`).

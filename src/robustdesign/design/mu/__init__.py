@@ -27,12 +27,10 @@ __all__ = ["Block", "BlockStructure", "StructureError",
            "ScaleFit", "ScaleFitError", "fit_scale",
            "UncertainPlant", "DKStep", "DKResult", "dk_iteration", "scaled_plant"]
 
-from .synthesis import MuDesign, MuResult, MuSpec, design_mu, mu_synthesis  # noqa: E402
-from .synthesis import registered_method  # noqa: E402
+from .synthesis import METHOD, MuDesign, MuResult, MuSpec, design_mu, mu_synthesis  # noqa: E402
 from .cover import CoverError, MultiplicativeCover, multiplicative_cover  # noqa: E402
 from .family import MuFamilyDesign, MuFamilyResult, design_mu_family  # noqa: E402
 
-METHOD = registered_method()
 __all__ += ["MuSpec", "MuResult", "MuDesign", "design_mu", "mu_synthesis", "METHOD",
             "CoverError", "MultiplicativeCover", "multiplicative_cover", "MuFamilyDesign",
             "MuFamilyResult", "design_mu_family"]

@@ -24,8 +24,12 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..hinf import MixedSensitivitySpec, checked_weights, w_plane, weight_blocks
+from ..method import Method
+from ..reproduce import Reproducibility
 from ..result import DesignResult
+from ..shipped import shipped_specs
 from .dk import DKResult, UncertainPlant, dk_iteration
+from .family import MuFamilyDesign
 from .four_mass import FourMassLFT, as_factor, robust_stability_loop
 from .structure import Block, BlockStructure, StructureError
 
@@ -387,7 +391,7 @@ def design_mu(family, spec, *, partner=None, bench=None, progress=None):
 
     from ...benchmark.definition import load_benchmark
     from ..method import target_members
-    from .family import MuFamilyDesign, design_mu_family
+    from .family import design_mu_family
 
     if isinstance(spec, MuFamilyDesign):
         return design_mu_family(family, spec, progress=progress)
@@ -455,19 +459,12 @@ def _quick() -> MuDesign:
     return MuDesign("C1", replace(c1.spec, iterations=1, n_grid=30))
 
 
-def registered_method():
-    from ..method import Method
-    from ..reproduce import Reproducibility
-    from ..shipped import shipped_specs
-
-    from .family import MuFamilyDesign
-
-    return Method("mu", "mu-synthesis by D-K iteration on the box's LFT (real parameters "
-                  "as complex blocks), its own hinf-style weights", (MuDesign, MuFamilyDesign),
-                  design_mu, lambda: shipped_specs("mu"), _quick,
-                  Reproducibility(freqresp_rtol=1e-3),
-                  benchmark_only="its default specs build the benchmark's four-mass LFT (its "
-                                 "twelve factors), not a family's models; give MuFamilyDesign "
-                                 "specs (design.mu.family: a box of your plant, "
-                                 "UncertaintyBox.from_model) to design over your own plant",
-                  own_specs=(MuFamilyDesign,))
+METHOD = Method("mu", "mu-synthesis by D-K iteration on the box's LFT (real parameters "
+                "as complex blocks), its own hinf-style weights", (MuDesign, MuFamilyDesign),
+                design_mu, lambda: shipped_specs("mu"), _quick,
+                Reproducibility(freqresp_rtol=1e-3),
+                benchmark_only="its default specs build the benchmark's four-mass LFT (its "
+                               "twelve factors), not a family's models; give MuFamilyDesign "
+                               "specs (design.mu.family: a box of your plant, "
+                               "UncertaintyBox.from_model) to design over your own plant",
+                own_specs=(MuFamilyDesign,))

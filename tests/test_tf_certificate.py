@@ -200,3 +200,26 @@ def test_a_fixed_parameter_and_an_integrating_controller():
     assert res.margin_lower >= 0.8 * res.margin_upper
     alone, _ = certified_margin_tf(pi, box, upper=None, rel=0.01)
     assert reference_radius(SERVO, pi, 0, grid_points(box, alone, 31)).max() < 1
+
+
+def test_identified_model_is_the_stated_one_and_certifies_alike():
+    """A python-control model function whose coefficients are multilinear is identified
+    from its corners (checked at random points) and certified as the explicit one."""
+    def servo(k, c):                                   # built by s-arithmetic
+        s = control.tf("s")
+        return (J2 * s ** 2 + c * s + k) / (s * (J1 * J2 * s ** 3 + c * (J1 + J2) * s ** 2
+                                                 + k * (J1 + J2) * s))
+
+    ranges = {"k": (40.0, 60.0), "c": (0.005, 0.02)}
+    tf = MultilinearTF.identify(servo, ranges)
+    for k, c in ((40.0, 0.005), (47.3, 0.0161), (60.0, 0.02)):
+        for mine, ref in zip(tf.coefficients({"k": k, "c": c}), SERVO.coefficients({"k": k, "c": c})):
+            assert np.allclose(mine, ref, rtol=1e-12, atol=1e-18)
+    ctrl = lead(0.89)
+    a = certified_margin_tf(ctrl, UncertaintyBox.from_model(tf, ranges, h=H, delay=1), None)[0]
+    b = certified_margin_tf(ctrl, UncertaintyBox.from_model(SERVO, ranges, h=H, delay=1), None)[0]
+    assert a == pytest.approx(b, rel=1e-6)
+    # a normalized denominator is not multilinear: refused, with the point
+    with pytest.raises(PlantError, match="not multilinear in its coefficients: at k="):
+        MultilinearTF.identify(lambda k, tau: control.tf([k / tau], [1.0, 1.0 / tau, 0.0]),
+                               {"k": (2.0, 3.0), "tau": (0.2, 0.3)})

@@ -47,6 +47,37 @@ from .models import PlantError
 
 __all__ = ["MultilinearTF"]
 
+#: Relative agreement (of the largest coefficient) an identified model must show at its
+#: check points: rounding of a few products, far below any model error.
+IDENTIFY_RTOL = 1e-9
+
+
+def _moebius(values: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> dict:
+    """Monomial coefficients ``{S: c_S}`` (``f = sum_S c_S prod_{i in S} p_i``) of the
+    multilinear ``f`` with ``values`` ``(2^n, m)`` at the corners (bit ``n-1-i``: ``hi_i``).
+
+    In ``t_i = (p_i - lo_i)/(hi_i - lo_i)`` the coefficients are the Moebius
+    inversion ``b_S = sum_{T in S} (-1)^{|S|-|T|} f(T)``; expanding ``prod_{i in S}
+    (p_i - lo_i)/w_i`` gives ``c_R = sum_{S >= R} b_S prod_{S - R} (-lo_i) / prod_S w_i``.
+    """
+    n = len(lo)
+    w = hi - lo
+    if np.any(w <= 0):
+        raise PlantError("every range must have lower < upper to identify a model")
+    idx = lambda S: sum(1 << (n - 1 - i) for i in S)
+    subsets = [tuple(i for i in range(n) if (m >> i) & 1) for m in range(2 ** n)]
+    b = {}
+    for S in subsets:
+        b[S] = sum((-1) ** (len(S) - len(T)) * values[idx(T)]
+                   for T in subsets if set(T) <= set(S))
+    out = {}
+    for R in subsets:
+        c = sum(b[S] * np.prod([-lo[i] for i in S if i not in R]) / np.prod(w[list(S)])
+                for S in subsets if set(R) <= set(S))
+        if np.any(c != 0):
+            out[R] = c
+    return out or {(): np.zeros(values.shape[1])}
+
 
 def _term(key) -> tuple[str, ...]:
     """``"k*c"`` or ``("k", "c")`` -> ``("c", "k")`` (sorted); ``""`` -> ``()``."""
@@ -185,3 +216,71 @@ class MultilinearTF:
     def __repr__(self) -> str:
         n, d = self.degrees
         return f"MultilinearTF(parameters {', '.join(self.parameters)}; degrees {n}/{d})"
+
+    @classmethod
+    def identify(cls, model, ranges: Mapping, points: int = 16, seed: int = 0,
+                 rtol: float = IDENTIFY_RTOL, fixed: Mapping | None = None) -> "MultilinearTF":
+        """The multilinear transfer function equal to ``model`` at the corners of ``ranges``.
+
+        ``model(**values)`` returns a SISO python-control transfer function (or
+        anything ``control.tf`` takes).  Its coefficients at the ``2^n``
+        corners determine the multilinear interpolant exactly (Moebius
+        inversion over the corners); it is then checked against ``model`` at
+        ``points`` random points of the box (seed ``seed``), coefficient by
+        coefficient to ``rtol`` of the largest.  A model that is not
+        multilinear in its coefficients (``k^2``, ``1/k``, a normalized
+        denominator) fails the check.  The result is the model to certify:
+        a certificate is a statement about it.
+
+        Raises
+        ------
+        PlantError
+            When the degrees change over the corners or a check point differs.
+
+        Examples
+        --------
+        >>> import control
+        >>> tf = MultilinearTF.identify(lambda k, c: control.tf([k], [1.0, c, 0.0]),
+        ...                             {"k": (1.0, 2.0), "c": (0.1, 0.3)})
+        >>> [float(x) for x in tf.num[("k",)]], [float(x) for x in tf.den[("c",)]]
+        ([1.0], [0.0, 1.0, 0.0])
+        >>> MultilinearTF.identify(lambda k: control.tf([k * k], [1.0, 0.0]), {"k": (1.0, 2.0)})
+        Traceback (most recent call last):
+        ...
+        robustdesign.analysis.models.PlantError: the model is not multilinear in its coefficients: at k=1.637 its num differs by 0.0863 (relative to its largest coefficient)
+        """
+        names = tuple(ranges)
+        lo = np.array([float(ranges[n][0]) for n in names])
+        hi = np.array([float(ranges[n][-1]) for n in names])
+        fixed = dict(fixed or {})
+
+        def coefs(p):
+            import control
+
+            G = control.tf(model(**fixed, **dict(zip(names, map(float, p)))))
+            return [np.trim_zeros(np.atleast_1d(np.asarray(c, float)), "f")[::-1]
+                    for c in (G.num[0][0], G.den[0][0])]
+
+        n = len(names)
+        bits = (np.arange(2 ** n)[:, None] >> np.arange(n - 1, -1, -1)[None, :]) & 1
+        corner = [coefs(np.where(b, hi, lo)) for b in bits]
+        sizes = {(len(c[0]), len(c[1])) for c in corner}
+        if len(sizes) != 1:
+            raise PlantError("the model's degrees change over the box's corners: not one "
+                             "multilinear transfer function")
+        terms = [_moebius(np.array([c[k] for c in corner]), lo, hi) for k in (0, 1)]
+        out = cls(*({"*".join(names[i] for i in S): c[::-1] for S, c in t.items()}
+                    for t in terms))
+        rng = np.random.default_rng(seed)
+        for p in lo + (hi - lo) * rng.random((points, n)):
+            got = out.coefficients(dict(zip(names, p)))
+            for what, want, have in zip(("num", "den"), coefs(p), got):
+                m = max(len(want), len(have))
+                want, have = np.pad(want, (0, m - len(want))), np.pad(have, (0, m - len(have)))
+                err = np.abs(want - have).max() / max(np.abs(want).max(), 1e-300)
+                if err > rtol:
+                    where = " ".join(f"{k}={v:.4g}" for k, v in zip(names, p))
+                    raise PlantError(f"the model is not multilinear in its coefficients: at "
+                                     f"{where} its {what} differs by {err:.3g} (relative to "
+                                     "its largest coefficient)")
+        return out

@@ -168,6 +168,11 @@ def test_what_cannot_be_certified_is_said():
         certify_tf(lead(50.0), box)
     res = robust_stability(lead(50.0), box, samples=8, margins=False)
     assert not res.stable and res.margin_lower is None
+    # a controller at another sample time
+    other = rd.DiscreteController.from_control(control.c2d(0.89 * (1 + S / 10) / (1 + S / 100),
+                                                           2 * H, "tustin"), "slow")
+    with pytest.raises(CertificateError, match="samples at dt = 0.002 s"):
+        certify_tf(other, box)
 
 
 def test_multilinear_tf_input_errors():

@@ -50,7 +50,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._tolerances import TINY
+from .._tolerances import DT_RTOL, TINY
 from .model_box import ModelBox
 from .multilinear import MultilinearTF
 from .zero_exclusion import (LAPACK_TOL, ROUND_UP, ROUNDING, CertificateError, ControllerFactor,
@@ -349,6 +349,9 @@ def certify_tf(ctrl, box: ModelBox, scale: float = 1.0, budget: int = 20_000,
         ``budget`` (with the frequency and parameters where it failed).
     """
     t0 = time.perf_counter()
+    if abs(ctrl.dt - box.h) > DT_RTOL * box.h:
+        raise CertificateError(f"controller {ctrl.name!r} samples at dt = {ctrl.dt:g} s, box "
+                               f"{box.name!r}'s models at h = {box.h:g} s")
     tf, lo0, hi0 = tf_box(box, scale)
     _preconditions(tf, ctrl, box, lo0, hi0)
     qf = ControllerFactor(ctrl, box.delay)

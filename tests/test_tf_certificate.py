@@ -228,3 +228,23 @@ def test_identified_model_is_the_stated_one_and_certifies_alike():
     with pytest.raises(PlantError, match="not multilinear in its coefficients: at k="):
         MultilinearTF.identify(lambda k, tau: control.tf([k / tau], [1.0, 1.0 / tau, 0.0]),
                                {"k": (2.0, 3.0), "tau": (0.2, 0.3)})
+
+
+def test_a_cancellation_inside_the_box_bounds_the_certificate():
+    """``(s + b) / (s (s^2 + 4.38 s + 3.59))`` under a lag, b from -0.56 to 1.63 about 0.53:
+    at ``b = 0`` the zero cancels the integrator and a closed-loop pole sits at ``z = 1``,
+    so the exact margin is ``0.5334 / (0.5334 + 0.5609)``.  The branch and bound must not
+    halve its way into the range where rounding decides the test (a fuzzing case that
+    once certified 0.492, beyond the exact 0.4874)."""
+    tf = MultilinearTF(num={"": [1.0, 0.0], "b": [1.0]},
+                       den={"": [1.0, 4.37748298, 3.59294199, 0.0], "g": [0.0]})
+    b = (-0.560925208453581, 0.5334455375423357, 1.6278162835382524)
+    box = UncertaintyBox.from_model(tf, {"b": b, "g": (0.85, 1.0, 1.15)}, h=0.01, delay=1)
+    lag = rd.DiscreteController.from_tf([1.6709843209994628, -1.6709843209994628 * 0.6646517642373437],
+                                        [1.0, -0.8392789129208471], 0.01, "lag")
+    exact = b[1] / (b[1] - b[0])
+    lower, cert = certified_margin_tf(lag, box, upper=None)
+    assert 0.8 * exact <= lower < exact and cert.check(lag, box)
+    assert reference_radius(tf, lag, 1, [{"b": 0.0, "g": 1.0}])[0] == pytest.approx(1.0, abs=1e-9)
+    with pytest.raises(CertificateError, match="no exclusion at a point"):
+        certify_tf(lag, box, exact * 1.01)

@@ -67,7 +67,7 @@ ASSUMPTIONS = (
 
 #: Nominal closed-loop spectral radius below which the nominal loop counts as stable.
 NOMINAL_RADIUS = 1 - LAPACK_TOL
-#: Parameter intervals narrower than this fraction of the box are not halved further.
+#: Parameter intervals narrower than this fraction of the box's are not halved further.
 MIN_WIDTH = 1e-6
 #: Frequency intervals narrower than this fraction of ``pi/h`` are not halved further.
 FREQ_WIDTH = 1e-8
@@ -299,23 +299,36 @@ def _preconditions(tf: MultilinearTF, ctrl, box: ModelBox, lo, hi) -> None:
         raise CertificateError(f"controller {ctrl.name!r}: the nominal loop is not stable")
 
 
-def _split(tf, w_lo, w_hi, lo, hi, res, h):
-    """Children of failing items: halved in the parameter moving the corners most when the
-    corners' hull reaches the origin side or aliasing dominates, else in frequency."""
+def _split(w_lo, w_hi, lo, hi, res, w_floor: float, p_floor: np.ndarray):
+    """Children of failing items, and the items that can no longer be halved.
+
+    An item is halved along the parameter that moves its corners most when the
+    corners' hull reaches the origin side or aliasing dominates, else in
+    frequency; a frequency interval narrower than ``2 w_floor`` or a parameter
+    interval narrower than ``2 p_floor`` (or one that does not move the corners)
+    is not halved, so no item reaches the range where rounding decides the test.
+
+    Returns
+    -------
+    (children, stuck)
+        ``children`` as ``(w_lo, w_hi, lo, hi)`` arrays; ``stuck`` a mask of
+        the items given that neither direction may halve.
+    """
     n = lo.shape[1]
     width = hi - lo
     g = res["g"].reshape((len(lo),) + (2,) * n)
     infl = np.stack([np.abs(np.diff(g, axis=1 + i)).reshape(len(lo), -1).mean(axis=1)
                      for i in range(n)], axis=1) if n else np.zeros((len(lo), 0))
-    infl = np.where(width > 0, infl, -1.0)
-    by_param = ((res["hull0"] <= 0) | (res["alias"] > 0.5 * np.maximum(res["hull0"], 0))) \
-        & (infl.max(axis=1, initial=-1.0) > 0)
+    infl = np.where((width > 2 * p_floor) & (infl > 0), infl, -1.0)
+    can_p = infl.max(axis=1, initial=-1.0) > 0
+    can_f = (w_hi - w_lo) > 2 * w_floor
+    want_p = (res["hull0"] <= 0) | (res["alias"] > 0.5 * np.maximum(res["hull0"], 0))
+    p = can_p & (want_p | ~can_f)
+    f = can_f & ~p
     out = []
-    f = ~by_param
     mid = 0.5 * (w_lo[f] + w_hi[f])
     out.append((np.concatenate([w_lo[f], mid]), np.concatenate([mid, w_hi[f]]),
                 np.concatenate([lo[f], lo[f]]), np.concatenate([hi[f], hi[f]])))
-    p = by_param
     if p.any():
         axis = np.argmax(infl[p], axis=1)
         rows = np.arange(p.sum())
@@ -324,7 +337,7 @@ def _split(tf, w_lo, w_hi, lo, hi, res, h):
         lo2[rows, axis], hi1[rows, axis] = mid, mid
         out.append((np.concatenate([w_lo[p], w_lo[p]]), np.concatenate([w_hi[p], w_hi[p]]),
                     np.concatenate([lo[p], lo2]), np.concatenate([hi1, hi[p]])))
-    return tuple(np.concatenate([o[i] for o in out]) for i in range(4))
+    return tuple(np.concatenate([o[i] for o in out]) for i in range(4)), ~(p | f)
 
 
 def certify_tf(ctrl, box: ModelBox, scale: float = 1.0, budget: int = 20_000,
@@ -372,9 +385,8 @@ def certify_tf(ctrl, box: ModelBox, scale: float = 1.0, budget: int = 20_000,
         bad = ~ok
         if bad.any():
             b = tuple(a[bad] for a in batch)
-            # an item that can no longer be halved: no exclusion at (nearly) one point
-            tiny = ((b[1] - b[0]) < FREQ_WIDTH * W) & np.all((b[3] - b[2]) / span < MIN_WIDTH,
-                                                             axis=1)
+            kids, tiny = _split(*b, {k: v[bad] for k, v in res.items()}, FREQ_WIDTH * W,
+                                MIN_WIDTH * span)
             if evaluated > budget or tiny.any():
                 j = int(np.argmax(tiny)) if tiny.any() else 0
                 where = ", ".join(f"{n}={0.5 * (a + c):.4g}" for n, a, c in
@@ -384,7 +396,6 @@ def certify_tf(ctrl, box: ModelBox, scale: float = 1.0, budget: int = 20_000,
                     + ("budget of " + str(budget) + " tests spent" if not tiny.any()
                        else "no exclusion at a point") + f" near w = {0.5 * (b[0][j] + b[1][j]):.4g} "
                     f"rad/s, {where}")
-            kids = _split(tf, *b, {k: v[bad] for k, v in res.items()}, qf.h)
             pend = tuple(np.concatenate([r, k]) for r, k in zip(rest, kids))
         else:
             pend = rest

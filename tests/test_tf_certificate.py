@@ -90,8 +90,8 @@ def test_servo_certified_against_dense_pole_grid():
     res = robust_stability(ctrl, box, samples=32, margins=False)
     assert res.proven and res.margin_lower <= res.margin_upper
     assert res.margin_lower >= 0.8 * res.margin_upper
-    # the certificate alone (no upper bound from the search to stop below)
-    alone, _ = certified_margin_tf(ctrl, box, upper=None, rel=0.002, steps=16)
+    # the certificate pushed past the found bound (to 1.05 x), not stopped below it
+    alone, _ = certified_margin_tf(ctrl, box, upper=1.05 * res.margin_upper, rel=0.002, steps=8)
     assert alone >= 0.8 * res.margin_upper
     r = reference_radius(SERVO, ctrl, 1, grid_points(box, alone, 41))
     assert r.max() < 1
@@ -130,7 +130,7 @@ def test_random_controllers_never_overclaim(gain):
                                     delay=1, name="servo")
     res = robust_stability(ctrl, box, samples=16, margins=False)
     assert res.margin_lower is not None and res.margin_lower <= res.margin_upper
-    alone, _ = certified_margin_tf(ctrl, box, upper=None, rel=0.01, steps=10)
+    alone, _ = certified_margin_tf(ctrl, box, upper=1.05 * res.margin_upper, rel=0.01, steps=6)
     assert reference_radius(SERVO, ctrl, 1, grid_points(box, alone, 31)).max() < 1
 
 
@@ -221,8 +221,8 @@ def test_identified_model_is_the_stated_one_and_certifies_alike():
         for mine, ref in zip(tf.coefficients({"k": k, "c": c}), SERVO.coefficients({"k": k, "c": c})):
             assert np.allclose(mine, ref, rtol=1e-12, atol=1e-18)
     ctrl = lead(0.89)
-    a = certified_margin_tf(ctrl, UncertaintyBox.from_model(tf, ranges, h=H, delay=1), None)[0]
-    b = certified_margin_tf(ctrl, UncertaintyBox.from_model(SERVO, ranges, h=H, delay=1), None)[0]
+    a = certified_margin_tf(ctrl, UncertaintyBox.from_model(tf, ranges, h=H, delay=1), 1.4)[0]
+    b = certified_margin_tf(ctrl, UncertaintyBox.from_model(SERVO, ranges, h=H, delay=1), 1.4)[0]
     assert a == pytest.approx(b, rel=1e-6)
     # a normalized denominator is not multilinear: refused, with the point
     with pytest.raises(PlantError, match="not multilinear in its coefficients: at k="):

@@ -277,26 +277,36 @@ def _nominal_ok(ctrl, box: ModelBox) -> bool:
                < NOMINAL_RADIUS for Ad, Bd, C in box.sampled(np.zeros(box.dim)))
 
 
-def _preconditions(tf: MultilinearTF, ctrl, box: ModelBox, lo, hi) -> None:
-    """The plant-side conditions of item 5 of the module docstring (else CertificateError)."""
+def _loop_conditions(ctrl, box: ModelBox) -> tuple[MultilinearTF, ControllerFactor]:
+    """What item 5 of the module docstring asks of the loop at any scale (else
+    CertificateError): the sample time, a strictly proper model with no hidden
+    unstable mode at the nominal, a stable nominal loop, a controller
+    :class:`ControllerFactor` takes.  Returns the model and that factor."""
+    if abs(ctrl.dt - box.h) > DT_RTOL * box.h:
+        raise CertificateError(f"controller {ctrl.name!r} samples at dt = {ctrl.dt:g} s, box "
+                               f"{box.name!r}'s models at h = {box.h:g} s")
+    tf, _, _ = tf_box(box)
     if tf.relative_degree < 1:
         raise CertificateError(f"box {box.name!r}: the plant must be strictly proper "
                                f"(relative degree {tf.relative_degree})")
-    _, cD = tf.corner_coefficients(lo[None], hi[None])
-    lead = cD[0, :, -1]
-    if not (np.all(lead > 0) or np.all(lead < 0)):
-        raise CertificateError(f"box {box.name!r}: the leading coefficient of the denominator "
-                               "vanishes or changes sign on the box (the plant's order changes)")
-    nom = dict(zip(tf.parameters, 0.5 * (lo + hi)))
-    nom.update({n: box.factors(np.zeros(box.dim))[n] for n in box.names if n in nom})
-    nom.update({n: float(v) for n, v in box.fixed.items() if n in nom})
-    N, D = tf.coefficients(nom)
+    nom = {**box.fixed, **box.factors(np.zeros(box.dim))}
+    N, D = tf.coefficients({n: nom[n] for n in tf.parameters})
     for lam in np.roots(D[::-1]):
         if lam.real >= 0 and abs(np.polyval(N[::-1], lam)) <= HIDDEN_MODE_RTOL * np.abs(N).sum() * max(1, abs(lam)) ** len(N):
             raise CertificateError(f"box {box.name!r}: the nominal plant has a hidden mode at "
                                    f"s = {lam:.4g} (N and D share a root with Re s >= 0)")
     if not _nominal_ok(ctrl, box):
         raise CertificateError(f"controller {ctrl.name!r}: the nominal loop is not stable")
+    return tf, ControllerFactor(ctrl, box.delay)
+
+
+def _order_constant(tf: MultilinearTF, box: ModelBox, lo, hi) -> None:
+    """The denominator's leading coefficient of one sign on the box (else CertificateError)."""
+    _, cD = tf.corner_coefficients(lo[None], hi[None])
+    lead = cD[0, :, -1]
+    if not (np.all(lead > 0) or np.all(lead < 0)):
+        raise CertificateError(f"box {box.name!r}: the leading coefficient of the denominator "
+                               "vanishes or changes sign on the box (the plant's order changes)")
 
 
 def _split(w_lo, w_hi, lo, hi, res, w_floor: float, p_floor: np.ndarray):
@@ -362,12 +372,9 @@ def certify_tf(ctrl, box: ModelBox, scale: float = 1.0, budget: int = 20_000,
         ``budget`` (with the frequency and parameters where it failed).
     """
     t0 = time.perf_counter()
-    if abs(ctrl.dt - box.h) > DT_RTOL * box.h:
-        raise CertificateError(f"controller {ctrl.name!r} samples at dt = {ctrl.dt:g} s, box "
-                               f"{box.name!r}'s models at h = {box.h:g} s")
-    tf, lo0, hi0 = tf_box(box, scale)
-    _preconditions(tf, ctrl, box, lo0, hi0)
-    qf = ControllerFactor(ctrl, box.delay)
+    tf, qf = _loop_conditions(ctrl, box)
+    _, lo0, hi0 = tf_box(box, scale)
+    _order_constant(tf, box, lo0, hi0)
     W = math.pi / qf.h
     edges = np.concatenate([[0.0], np.geomspace(1e-4 * W, W, n0)])
     edges[-1] = W
@@ -415,6 +422,10 @@ def certified_margin_tf(ctrl, box: ModelBox, upper: float | None = None, max_sca
     """
     if upper is not None and not upper > 0:
         return None, "the nominal loop is not stable"
+    try:
+        _loop_conditions(ctrl, box)          # what no smaller scale can mend
+    except CertificateError as exc:
+        return None, str(exc)
     good, cert, bad, reason = 0.0, None, upper, ""
     k = 1.0 if upper is None else min(1.0, 0.99 * upper)
     for _ in range(steps):
@@ -423,8 +434,6 @@ def certified_margin_tf(ctrl, box: ModelBox, upper: float | None = None, max_sca
             good, cert = k, c
         except CertificateError as exc:
             bad, reason = k, str(exc)
-            if "the plant must be" in reason or "black box" in reason or "nominal" in reason:
-                break
         if bad is not None and good > 0 and bad <= good * (1 + rel):
             break
         if bad is None:

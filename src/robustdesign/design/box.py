@@ -124,10 +124,8 @@ class BoxRequirement:
         if not isinstance(self.box, str):
             return self.box
         from ..analysis.uncertainty import UncertaintyBox
-        from ..benchmark import load_benchmark
 
-        return UncertaintyBox.from_benchmark(bench if bench is not None else load_benchmark(),
-                                             self.box)
+        return UncertaintyBox.from_benchmark(bench, self.box)
 
     def scenarios(self, box) -> list[np.ndarray]:
         """The acceptance scenarios: the corners and ``samples`` Sobol' points (seed 0)."""
@@ -204,8 +202,10 @@ class BoxRound:
         (not the batched path of the box search)."""
         from ..analysis.family import worst_radius
 
+        from ..analysis.uncertainty import UncertaintyBox
+
         box = self.source if self.source is not None else \
-            BoxRequirement(self.box).resolve(bench)
+            UncertaintyBox.from_benchmark(bench, self.box)
         r = worst_radius(ctrl, box.members(box.coordinates(self.factors)))
         return Check(f"closed-loop radius at the worst point found in box {self.box}", r,
                      target, r <= target)
@@ -213,7 +213,7 @@ class BoxRound:
 
 def design_for_box(make: Callable, full, members, requirement: BoxRequirement,
                    accept: Callable, *, reduce: bool = True, bench=None, progress=None,
-                   label: str = ""):
+                   label: str = "", remedy: str = "change the design's spec"):
     """The lowest order that passes ``accept`` and holds on the box (module docstring).
 
     Parameters
@@ -235,6 +235,8 @@ def design_for_box(make: Callable, full, members, requirement: BoxRequirement,
     progress : callable, optional
     label : str
         Prefix of the progress lines (e.g. ``"C2"``).
+    remedy : str
+        What the error advises when no order holds.
 
     Returns
     -------
@@ -272,4 +274,4 @@ def design_for_box(make: Callable, full, members, requirement: BoxRequirement,
     raise BoxDesignError(
         f"no order of the design holds on box {box.name} with radius <= {requirement.radius} "
         f"and passes its acceptance after {len(rounds)} round(s) "
-        f"({'; '.join(map(str, rounds)) or 'the full order fails'}): change the design's spec")
+        f"({'; '.join(map(str, rounds)) or 'the full order fails'}): {remedy}")

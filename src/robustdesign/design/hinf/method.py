@@ -118,10 +118,10 @@ def _design_for_box(make, family, spec: HinfDesign, partner, bench, progress) ->
         progress(str(full))
     try:
         res, rounds = design_for_box(make, full, members, req, accept, reduce=spec.reduce,
-                                     bench=bench, progress=progress, label=spec.target)
+                                     bench=bench, progress=progress, label=spec.target,
+                                     remedy="change the weights")
     except BoxDesignError as exc:
-        raise HinfError(f"{exc}".replace("change the design's spec", "change the weights")) \
-            from None
+        raise HinfError(str(exc)) from None
     return replace(res, box_rounds=rounds, box_target=float(req.radius))
 
 

@@ -188,7 +188,7 @@ def _w_grid(cover: MultiplicativeCover, n: int, top: float = 0.99) -> np.ndarray
     return 2 / h * np.tan(omega * h / 2)
 
 
-def _shipped_loop(member, weights, cover, ctrl):
+def _final_loop(member, weights, cover, ctrl):
     """``F_l(P, -C_w)`` of the discrete controller on the plant without ``WI``."""
     import control
 
@@ -445,7 +445,7 @@ def _level(P0, spec, cover, ctrl, dk):
     """The shipped controller's mu analysis (:attr:`MuFamilyResult.level`)."""
     from .analysis import mu_analysis
 
-    N = _shipped_loop(P0, spec.weights, cover, ctrl)
+    N = _final_loop(P0, spec.weights, cover, ctrl)
     if N.nstates and np.linalg.eigvals(np.asarray(N.A)).real.max() >= 0:
         raise DesignError(f"mu {spec.target}: the shipped controller (order {ctrl.order}) "
                           "leaves the nominal weighted loop unstable; keep a higher order")

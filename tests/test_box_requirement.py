@@ -74,8 +74,11 @@ def test_every_box_spec_carries_a_requirement():
     tuned = registry.get("tuned").defaults()["C2"]
     settings, boxes = tuned.box_check()
     assert boxes == ("M1", "M2") and all(isinstance(b, BoxRequirement) for b in tuned.box)
-    assert (settings.radius_limit, settings.ratio_limit, settings.samples, settings.runs) == \
-        (tuned.box[0].radius, tuned.box[0].ratio, tuned.box[0].samples, tuned.box[0].runs)
+    for req in tuned.box:
+        s = settings[req.name]
+        assert (s.radius_limit, s.ratio_limit, s.samples, s.runs, s.stability_scale,
+                s.nonlinear_corners) == (req.radius, req.ratio, req.samples, req.runs,
+                                         req.margin, req.corners)
     for name in ("sliding", "lmi"):
         assert all(isinstance(b, BoxRequirement) for b in registry.get(name).defaults()["C2"].boxes)
 

@@ -27,7 +27,7 @@ from robustdesign.evaluation.worstcase import evaluate_model
 ROOT = Path(__file__).resolve().parent.parent
 C2 = rd.load_controller(ROOT / "designs" / "controllers" / "tuned_C2.json")
 OVERFIT = rd.load_controller(ROOT / "tests" / "data" / "overfit_tuned_C2.json")
-SETTINGS, _ = get("tuned").defaults()["C2"].box_check()
+SETTINGS = get("tuned").defaults()["C2"].box_check()[0]["M2"]
 
 
 def weakly_damped_corners(box: UncertaintyBox) -> list[np.ndarray]:

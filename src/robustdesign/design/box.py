@@ -66,6 +66,16 @@ class BoxRequirement:
     runs : int
         Nonlinear runs of a box check on top of the linear worst points (the
         tuner's scenarios, :meth:`settings`); 0: the linear search only.
+    margin : float
+        The loop stays stable (spectral radius below 1) on the box grown about
+        its nominal by this factor (:meth:`grown_box`): a robust stability
+        margin in robstab's sense of at least ``margin``.  The radius bound and
+        the ratio are judged on the box itself.  Taken by the shared loop
+        (:func:`design_for_box`), loop shaping and the direct tuner; the other
+        methods refuse a margin above 1.
+    corners : bool
+        The nonlinear check also runs every corner of the box (the settling
+        times are often worst there, where the linear search does not look).
 
     Examples
     --------
@@ -84,6 +94,8 @@ class BoxRequirement:
     samples: int = 256
     rounds: int = 4
     runs: int = 0
+    margin: float = 1.0
+    corners: bool = False
 
     def __post_init__(self):
         if not (isinstance(self.box, str) or hasattr(self.box, "corners")):
@@ -98,6 +110,13 @@ class BoxRequirement:
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
                 raise ValueError(f"box requirement: {name} must be an integer >= {lo}, "
                                  f"got {v!r}")
+        m = self.margin
+        if not (isinstance(m, (int, float)) and not isinstance(m, bool) and math.isfinite(m)
+                and m >= 1):
+            raise ValueError(f"box requirement: margin must be a finite number >= 1, got {m!r}")
+        if not isinstance(self.corners, bool):
+            raise TypeError(f"box requirement: corners must be True or False, got "
+                            f"{self.corners!r}")
 
     @property
     def name(self) -> str:
@@ -117,7 +136,9 @@ class BoxRequirement:
         from ..evaluation.boxcheck import BoxSettings
 
         return BoxSettings(samples=self.samples, runs=self.runs, certify=False, margins=False,
-                           radius_limit=self.radius, ratio_limit=self.ratio)
+                           radius_limit=self.radius, ratio_limit=self.ratio,
+                           stability_scale=float(self.margin),
+                           nonlinear_corners=self.corners)
 
     def resolve(self, bench=None):
         """The box object (a name is looked up in the definition ``bench``)."""
@@ -127,16 +148,41 @@ class BoxRequirement:
 
         return UncertaintyBox.from_benchmark(bench, self.box)
 
+    def grown_box(self, bench=None):
+        """The box the loop must stay stable on: :meth:`resolve` grown by :attr:`margin`
+        about its nominal; None when the margin is 1.
+
+        Raises
+        ------
+        UncertaintyError
+            The grown box makes a parameter non-positive.
+
+        Examples
+        --------
+        >>> round(BoxRequirement("M2", margin=1.1).grown_box()["k1"].upper, 12)
+        1.33
+        """
+        return None if self.margin == 1 else self.resolve(bench).scaled(self.margin)
+
+    def refuse_margin(self, method: str) -> None:
+        """Raise ``ValueError`` if :attr:`margin` is above 1 (for a method that does not
+        take it)."""
+        if self.margin != 1:
+            raise ValueError(f"{method}: a box requirement with a stability margin "
+                             f"({self.margin:g}) is taken by loopshape, the shared box loop "
+                             "(hinf) and tuned; this method's box search takes the box itself")
+
     def scenarios(self, box) -> list[np.ndarray]:
         """The acceptance scenarios: the corners and ``samples`` Sobol' points (seed 0)."""
         return [box.corners()] + ([box.sample(self.samples, seed=0)] if self.samples else [])
 
-    def holds_on(self, ctrl, box, scenarios) -> bool:
-        """Radius at most :attr:`radius` at every scenario (every gear slope or model)."""
+    def holds_on(self, ctrl, box, scenarios, strict: bool = False) -> bool:
+        """Radius at most :attr:`radius` (below it: ``strict``) at every scenario (every
+        gear slope or model)."""
         from ..analysis.model_robust import box_radii
 
-        r = np.nan_to_num(box_radii(ctrl, box, np.vstack(scenarios)), nan=np.inf)
-        return float(r.max()) <= self.radius
+        r = float(np.nan_to_num(box_radii(ctrl, box, np.vstack(scenarios)), nan=np.inf).max())
+        return r < self.radius if strict else r <= self.radius
 
     def search(self, ctrl, box):
         """The worst radius the box search finds (a ``WorstCase``; its own sample, seed 1)."""
@@ -250,10 +296,14 @@ def design_for_box(make: Callable, full, members, requirement: BoxRequirement,
     from .reduction import lowest_order
 
     box = requirement.resolve(bench)
+    grown = requirement.grown_box(bench)
     scenarios = requirement.scenarios(box)
+    grown_scenarios = requirement.scenarios(grown) if grown is not None else []
+    stable = replace(requirement, radius=1.0)
 
     def ok(ctrl):
-        return accept(ctrl) and requirement.holds_on(ctrl, box, scenarios)
+        return (accept(ctrl) and requirement.holds_on(ctrl, box, scenarios)
+                and (grown is None or stable.holds_on(ctrl, grown, grown_scenarios, strict=True)))
 
     rounds = []
     for _ in range(requirement.rounds):
@@ -266,12 +316,22 @@ def design_for_box(make: Callable, full, members, requirement: BoxRequirement,
                                    requirement.box, str) else box))
         if progress:
             progress(f"{label}: box round {len(rounds)}: {rounds[-1]}")
-        if found.value <= requirement.radius:
+        beyond = requirement.search(res.controller, grown) if grown is not None else None
+        if beyond is not None:
+            rounds.append(BoxRound(res.controller.order, float(beyond.value),
+                                   float(beyond.k1), dict(beyond.factors), grown.name, grown))
+            if progress:
+                progress(f"{label}: box round {len(rounds)}: {rounds[-1]}")
+            if not beyond.value < 1:
+                grown_scenarios.append(np.atleast_2d(beyond.point))
+        if found.value <= requirement.radius and (beyond is None or beyond.value < 1):
             info = dict(res.info, **{f"box {box.name} round {i + 1}": str(b)
                                      for i, b in enumerate(rounds)})
             return replace(res, info=info), tuple(rounds)
-        scenarios.append(np.atleast_2d(found.point))
+        if found.value > requirement.radius:
+            scenarios.append(np.atleast_2d(found.point))
     raise BoxDesignError(
         f"no order of the design holds on box {box.name} with radius <= {requirement.radius} "
-        f"and passes its acceptance after {len(rounds)} round(s) "
+        + (f"(and stays stable on {grown.name}) " if grown is not None else "")
+        + f"and passes its acceptance after {len(rounds)} round(s) "
         f"({'; '.join(map(str, rounds)) or 'the full order fails'}): {remedy}")

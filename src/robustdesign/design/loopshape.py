@@ -74,7 +74,7 @@ import scipy.linalg
 from ..analysis.convert import balanced_truncation, c2d, d2c
 from ..analysis.family import FamilyMember, worst_radius
 from ..controller import DiscreteController
-from .box import BoxRequirement, as_requirement
+from .box import BoxDesignError, BoxRequirement, as_requirement
 from .shipped import shipped_specs
 from .method import Method, promised_members, target_members
 from .result import (Check, DesignBound, DesignResult, Verification, reduction_check,
@@ -273,7 +273,8 @@ class LoopShapeResult(DesignResult):
     the reduced controller), complex arrays.  A design for a box (``box``,
     its name) keeps ``box_worst`` (the ``WorstCase`` of the radius the search
     found), ``box_members`` (that point's models at every gear slope) and
-    ``box_radius`` (the bound).
+    ``box_radius`` (the bound); with a stability margin, ``grown_box`` (the
+    grown box's name) and ``grown_members`` (its worst point's models).
     """
 
     full: DiscreteController = None
@@ -290,6 +291,8 @@ class LoopShapeResult(DesignResult):
     box_worst: object = None
     box_members: tuple = ()
     box_radius: float | None = None
+    grown_box: str = ""
+    grown_members: tuple = ()
 
     @property
     def bound(self) -> DesignBound:
@@ -326,6 +329,10 @@ class LoopShapeResult(DesignResult):
             checks.append(Check(f"closed-loop spectral radius at the worst point found in box "
                                 f"{self.box} (every gear slope) <= bound",
                                 r, self.box_radius, r <= self.box_radius))
+        if self.grown_members:
+            r = worst_radius(self.controller, self.grown_members)
+            checks.append(Check(f"closed-loop spectral radius at the worst point found in "
+                                f"{self.grown_box} (every gear slope) < 1", r, 1.0, r < 1.0))
         return Verification(self.method, tuple(checks))
 
     def plot(self, fig=None):
@@ -513,13 +520,14 @@ def _reduce_on_box(make, family, spec: LoopShapeDesign, partner, bench, progress
     from .reduction import lowest_order, requirements_met
 
     req = spec.box
-    box = req.resolve(bench)
+    box, grown = req.resolve(bench), req.grown_box(bench)
     evaluator = Evaluator(bench, keep_signals=False)
     chosen = {} if partner is None else {"C1": partner.controller}
 
     def accept(ctrl):
         return (requirements_met(evaluator, spec.target, ctrl, chosen)
-                and box_worst_radius(ctrl, box, req.samples).value <= req.radius)
+                and box_worst_radius(ctrl, box, req.samples).value <= req.radius
+                and (grown is None or box_worst_radius(ctrl, grown, req.samples).value < 1))
 
     full = make(None)
     if progress:
@@ -528,12 +536,27 @@ def _reduce_on_box(make, family, spec: LoopShapeDesign, partner, bench, progress
     worst = box_worst_radius(res.controller, box, req.samples)
     if progress:
         progress(f"{spec.target}: order {res.controller.order} (full {full.controller.order}), "
-                 f"worst radius over box {req.name} {worst.value:.6f} "
+                 f"worst radius over box {box.name} {worst.value:.6f} "
                  f"(bound {req.radius:g}) at k1 = {worst.k1:.4g} Nm/rad")
+    beyond = None if grown is None else box_worst_radius(res.controller, grown, req.samples)
+    if progress and beyond is not None:
+        progress(f"{spec.target}: worst radius over {grown.name} {beyond.value:.6f} (below 1 "
+                 f"for a stability margin of {req.margin:g})")
+    if res is full and not accept(full.controller):
+        raise BoxDesignError(
+            f"loopshape {spec.target}: no order holds on box {box.name} with radius <= "
+            f"{req.radius:g}" + (f", stays stable on {grown.name}" if grown else "")
+            + f" and meets every requirement (the full order's worst radius found is "
+            f"{worst.value:.6f}" + (f", {beyond.value:.6f} on {grown.name}" if grown else "")
+            + "): change the shaping weights or the shift")
     info = dict(res.info, **{f"box {req.name} worst radius": worst.value,
                              f"box {req.name} radius bound": req.radius})
+    if beyond is not None:
+        info[f"box {grown.name} worst radius"] = beyond.value
     return replace(res, info=info, box=req.name, box_worst=worst,
-                   box_members=tuple(box.members(worst.point)), box_radius=float(req.radius))
+                   box_members=tuple(box.members(worst.point)), box_radius=float(req.radius),
+                   grown_box=grown.name if grown is not None else "",
+                   grown_members=() if beyond is None else tuple(grown.members(beyond.point)))
 
 
 METHOD = Method("loopshape", "Glover-McFarlane loop shaping (normalized coprime factors), "

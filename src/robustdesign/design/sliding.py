@@ -506,6 +506,8 @@ class SlidingDesign:
         if len({r.radius for r in reqs}) > 1:
             raise ValueError("sliding: every box of a spec is promised one radius, got "
                              + ", ".join(f"{r.name}: {r.radius:g}" for r in reqs))
+        for r in reqs:
+            r.refuse_margin("sliding")
         object.__setattr__(self, "boxes", reqs)
 
 

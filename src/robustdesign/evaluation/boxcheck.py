@@ -47,6 +47,12 @@ class BoxSettings:
     ``local_starts`` and ``local_iterations``: the nonlinear search's compass
     searches from its worst points (``starts`` and ``iterations`` of
     :func:`~robustdesign.evaluation.worstcase.worst_case_performance`).
+    ``nonlinear_corners`` also runs the nonlinear evaluator at every corner
+    (when there are at most ``max_corners``): settling times are often
+    worst at a corner the linear search does not rank high.
+    ``stability_scale > 1`` also searches the box grown by that factor about
+    its nominal for an unstable point (radius at or above 1): a robust
+    stability margin of at least ``stability_scale``, in robstab's sense.
     """
 
     samples: int = 256
@@ -59,12 +65,17 @@ class BoxSettings:
     ratio_limit: float = 1.0
     local_starts: int = 2
     local_iterations: int = 2
+    nonlinear_corners: bool = False
+    stability_scale: float = 1.0
 
     def __post_init__(self):
         if not 0.0 < self.radius_limit <= 1.0:
             raise ValueError(f"radius_limit must lie in (0, 1], got {self.radius_limit!r}")
         if not 0.0 < self.ratio_limit <= 1.0:
             raise ValueError(f"ratio_limit must lie in (0, 1], got {self.ratio_limit!r}")
+        if not (np.isfinite(self.stability_scale) and self.stability_scale >= 1.0):
+            raise ValueError(f"stability_scale must be a finite number >= 1, got "
+                             f"{self.stability_scale!r}")
         if self.local_starts < 0 or self.local_iterations < 0:
             raise ValueError("local_starts and local_iterations must be >= 0, got "
                              f"{self.local_starts!r} and {self.local_iterations!r}")
@@ -76,7 +87,10 @@ class Offender:
 
     ``point`` in the box's normalized coordinates, ``factors`` all twelve
     factors, ``why`` "radius 1.00021 at k1 = 130 Nm/rad" or "Ts3 / limit =
-    0.97", ``value`` the radius or the requirement ratio.
+    0.97", ``value`` the radius or the requirement ratio.  ``linear_only``:
+    an unstable point of the grown box (``BoxSettings.stability_scale``),
+    outside the box, where only stability is asked for (``point`` in the
+    grown box's coordinates).
     """
 
     box: str
@@ -84,6 +98,7 @@ class Offender:
     factors: dict
     why: str
     value: float
+    linear_only: bool = False
 
 
 @dataclass(frozen=True, eq=False)
@@ -94,7 +109,8 @@ class BoxResult:
     ``nonlinear`` a :class:`~robustdesign.evaluation.worstcase.WorstPerformance`;
     ``error`` says why the analysis could not be made (both None then).
     ``cached`` is True when the result was read back from the report's cache
-    (:mod:`robustdesign.report.cache`) rather than computed.
+    (:mod:`robustdesign.report.cache`) rather than computed.  ``margin`` is
+    the linear search over the grown box when ``settings.stability_scale > 1``.
     """
 
     design: str
@@ -105,6 +121,7 @@ class BoxResult:
     settings: BoxSettings | None = None
     linear_offenders: tuple = ()
     cached: bool = False
+    margin: object = None
 
     @property
     def holds(self) -> bool:
@@ -129,14 +146,23 @@ class BoxResult:
         ``ratio_limit``."""
         s = self.settings or BoxSettings()
         return (self.holds and self.worst_radius < s.radius_limit
-                and self.worst_ratio < s.ratio_limit)
+                and self.worst_ratio < s.ratio_limit and self.margin_radius < 1.0)
+
+    @property
+    def margin_radius(self) -> float:
+        """Largest closed-loop pole modulus found over the grown box (0 when not asked)."""
+        if self.error:
+            return np.inf
+        return 0.0 if self.margin is None else float(self.margin.worst["radius"].value)
 
     def offending(self, limit: int = 4) -> list[Offender]:
         """Up to ``limit`` distinct points breaking the margins, the worst first.
 
         The worst-radius point found by local optimization, then sampled
         points with a radius at or above ``radius_limit`` (distinct, worst
-        first), then the nonlinear verdicts at or above ``ratio_limit``.
+        first), then the nonlinear verdicts at or above ``ratio_limit``, then
+        the grown box's worst point (``linear_only``) if it is unstable
+        (radius at or above 1).
         """
         if self.error:
             return []
@@ -159,6 +185,12 @@ class BoxResult:
         for o in out:
             if all(np.max(np.abs(o.point - d.point)) > SAME_POINT_TOL for d in distinct):
                 distinct.append(o)
+        grown = self.margin.worst["radius"] if self.margin is not None else None
+        if grown is not None and grown.value >= 1.0:
+            o = Offender(self.box, np.asarray(grown.point, float), grown.factors,
+                         f"radius {grown.value:.6f} at k1 = {grown.k1:.4g} Nm/rad on the box "
+                         f"grown x{s.stability_scale:g}", grown.value, linear_only=True)
+            distinct = distinct[:max(limit - 1, 0)] + [o]
         return distinct[:limit]
 
     def summary(self) -> str:
@@ -166,9 +198,12 @@ class BoxResult:
         if self.error:
             return f"{self.design} over {self.box}: not analysed ({self.error})"
         verdict = "holds" if self.holds else "FAILS"
+        grown = "" if self.margin is None else (
+            f", worst radius {self.margin_radius:.6f} on the box grown "
+            f"x{self.settings.stability_scale:g}")
         return (f"{self.design} over {self.box}: {verdict}; worst radius "
                 f"{self.worst_radius:.6f}, worst requirement ratio {self.worst_ratio:.3f} "
-                f"({self.nonlinear.runs} nonlinear runs)")
+                f"({self.nonlinear.runs} nonlinear runs){grown}")
 
     __str__ = summary
 
@@ -222,14 +257,24 @@ def check_box(ctrl, box, set: str | None = None, settings: BoxSettings = BoxSett
     >>> res.box, res.holds, res.worst_radius < 1
     ('M1', False, True)
     """
+    from ..analysis.robust import robust_stability
+
+    corners = (list(box.corners()) if settings.nonlinear_corners
+               and 2 ** box.dim <= settings.max_corners else [])
     lin, nl = search_box(ctrl, box, set, samples=settings.samples, runs=settings.runs,
                          seed=settings.seed, max_corners=settings.max_corners,
                          margins=settings.margins, certify=settings.certify,
                          certificate=certificate, local_starts=settings.local_starts,
-                         local_iterations=settings.local_iterations)
+                         local_iterations=settings.local_iterations, points=corners)
     extra = _sampled_offenders(lin, box, settings, offenders) if offenders else ()
+    grown = None
+    if settings.stability_scale > 1.0:
+        grown = robust_stability(ctrl, box.scaled(settings.stability_scale),
+                                 samples=settings.samples, seed=settings.seed,
+                                 max_corners=settings.max_corners, margins=False,
+                                 certify=False)
     return BoxResult(name or ctrl.name, box.name, lin, nl, settings=settings,
-                     linear_offenders=extra)
+                     linear_offenders=extra, margin=grown)
 
 
 def _stored_or_computed(lin, certificate, checked, steps: int, recompute: bool):

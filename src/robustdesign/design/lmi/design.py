@@ -90,6 +90,8 @@ class LMIDesign:
         if off:
             raise ValueError(f"LMIDesign: box {off[0].name}'s radius {off[0].radius:g} is not "
                              f"the region's {self.radius:g} (the LMI proves one region)")
+        for r in reqs:
+            r.refuse_margin("lmi")
         object.__setattr__(self, "boxes", reqs)
 
 

@@ -162,6 +162,8 @@ class QFTDesign:
             raise ValueError(f"qft: start must be 'pid' or 'arm', got {self.start!r}")
         object.__setattr__(self, "box", as_requirement(self.box, 1.0, self.box_search,
                                                        self.box_rounds))
+        if self.box is not None:
+            self.box.refuse_margin("qft")
 
     @property
     def sets(self) -> tuple[str, ...]:

@@ -78,7 +78,9 @@ class Scenario:
     listed models (paper, eq. 18-20), a scenario's run must be stable at every
     gear slope (linearized loop with a spectral radius below the objective's
     ``radius_limit``; finite run, no limit cycle), settle within its set's
-    band and time and keep TNOISE below the limit.
+    band and time and keep TNOISE below the limit.  A ``linear`` scenario (a
+    point of a box grown for a stability margin, outside the box itself) is
+    screened on its linearized loops only: no run, no settling rule.
 
     Attributes
     ----------
@@ -88,6 +90,8 @@ class Scenario:
         Whose band and settling rule apply.
     factors : tuple of (str, float)
         All twelve factors on the nominal (``model_sets.csv`` names).
+    linear : bool
+        Only the spectral radius of its linearized loops is constrained.
 
     Examples
     --------
@@ -99,9 +103,11 @@ class Scenario:
     name: str
     set: str
     factors: tuple
+    linear: bool = False
 
     @classmethod
-    def from_factors(cls, name: str, set: str, factors: dict) -> "Scenario":
+    def from_factors(cls, name: str, set: str, factors: dict,
+                     linear: bool = False) -> "Scenario":
         """A scenario from the factors that differ from 1 (the others are 1)."""
         from ...benchmark.definition import FACTOR_FIELDS
 
@@ -112,7 +118,7 @@ class Scenario:
         if set not in ("M1", "M2"):
             raise ValueError(f"a scenario is judged by the rule of 'M1' or 'M2', got {set!r}")
         full = {k: float(factors.get(k, 1.0)) for k in FACTOR_FIELDS}
-        return cls(name, set, tuple(full.items()))
+        return cls(name, set, tuple(full.items()), bool(linear))
 
     def plant(self, bench: Benchmark | None = None):
         """The nonlinear model (:meth:`robustdesign.plant.Plant.from_factors`)."""
@@ -154,7 +160,8 @@ class TuningObjective:
     radius_limit : float
         A scenario whose linearized loop has a spectral radius in
         ``[radius_limit, 1)`` at some gear slope counts as a violation of
-        ``(r - radius_limit) / (1 - radius_limit)``; 1.0: none.
+        ``(r - radius_limit) / (1 - radius_limit)``; 1.0: none.  A ``linear``
+        scenario is held to a radius below 1 alone.
     scenario_margin : float
         Relative margin on the settling and TNOISE limits of the scenarios
         (``margin`` is that of the listed models).
@@ -200,8 +207,8 @@ class TuningObjective:
             Run("nom", None, gain=g, delay=d) for g, d in stability_tests(self.bench).values()]
         # the linear screen also covers C2 on Mnom, which the Evaluator checks without a run
         self.screen = self.runs + ([Run("nom", None)] if target == "C2" else [])
-        self.rule = {sc.name: sc.set for sc in scenarios}
-        self.runs += [Run(sc.name, None) for sc in scenarios]
+        self.rule = {sc.name: sc.set for sc in scenarios if not sc.linear}
+        self.runs += [Run(sc.name, None) for sc in scenarios if not sc.linear]
 
     # -- worker-side state -----------------------------------------------------
     def _state(self):
@@ -228,8 +235,11 @@ class TuningObjective:
         return max(self._radii(c, self.screen), default=0.0)
 
     def scenario_radii(self, c: DiscreteController) -> list[float]:
-        """Largest closed-loop pole modulus of each scenario over its gear slopes."""
-        return self._radii(c, [Run(sc.name, None) for sc in self.scenarios])
+        """Largest closed-loop pole modulus of each scenario over its gear slopes (the
+        ``linear`` ones last)."""
+        order = [sc for sc in self.scenarios if not sc.linear] + [
+            sc for sc in self.scenarios if sc.linear]
+        return self._radii(c, [Run(sc.name, None) for sc in order])
 
     def _radii(self, c: DiscreteController, runs) -> list[float]:
         _, lin = self._state()
@@ -266,8 +276,8 @@ class TuningObjective:
                 if not r < 1.0:
                     scores[j] = Score(F_LINEAR * (1.0 + min(r - 1.0, 1e3)), None, {}, math.inf,
                                       r, "linear", 0)
-                else:
-                    todo.append((j, c, r, self._radius_violation(rs)))
+                else:       # the linear (margin) scenarios are held to stability alone
+                    todo.append((j, c, r, self._radius_violation(rs[:len(self.rule)])))
             if todo:
                 sim, _ = self._state()
                 runs = [Run(run.model, c, run.gain, run.delay) for _, c, _, _ in todo

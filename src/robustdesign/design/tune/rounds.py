@@ -64,6 +64,8 @@ class Round:
         """One line: round, scenarios, cost, the worst radius and ratio per box."""
         cost = "-" if self.cost is None else f"{self.cost:8.3f}"
         boxes = "  ".join(f"{c.box}: r {c.worst_radius:.6f} q {c.worst_ratio:.3f}"
+                          + ("" if c.margin is None else
+                             f" x{c.settings.stability_scale:g} r {c.margin_radius:.6f}")
                           for c in self.checks)
         return (f"{self.index:5d}{'p' if self.polish else ' '}{self.scenarios:9d}   {cost}  "
                 f"{'met' if self.met else 'NOT met':7s}  {boxes}  "
@@ -76,13 +78,15 @@ class RobustTuneResult(TuneResult):
 
     ``rounds`` records every round (scenarios, cost, box checks), ``chosen`` the
     index of the round returned (the last one that held), ``scenarios`` the
-    scenarios it was tuned with, ``settings`` the box check's budget and margins.
+    scenarios it was tuned with, ``settings`` the box check's budget and margins
+    (of the first box; ``box_settings``: per box name).
     """
 
     rounds: tuple = ()
     scenarios: tuple = ()
     settings: Any = None
     chosen: int = -1
+    box_settings: Any = None
 
     @property
     def box_checks(self) -> tuple:
@@ -127,13 +131,27 @@ def restart(structure: Structure, x) -> Structure:
     >>> restart(s, s.x0 + 0.1).describe(restart(s, s.x0 + 0.1).x0)["PID.Kp"] > 100
     True
     """
-    parts = tuple(type(p)(*v) for p, v in zip(structure.parts, structure.values(x)))
+    parts = tuple(p.moved(v) for p, v in zip(structure.parts, structure.values(x)))
     return Structure(parts, structure.h, structure.name)
 
 
 def _scenarios_of(offenders, start: int) -> tuple:
-    return tuple(Scenario.from_factors(f"{o.box} box {start + i + 1}", o.box, o.factors)
-                 for i, o in enumerate(offenders))
+    return tuple(Scenario.from_factors(
+        f"{o.box} box {start + i + 1}" + (" (margin)" if o.linear_only else ""), o.box,
+        o.factors, linear=o.linear_only) for i, o in enumerate(offenders))
+
+
+def _settings_of(settings, names) -> dict:
+    """One :class:`BoxSettings` per box name (``settings``: one for all, or a mapping);
+    the radius and ratio limits must agree (the objective has one of each)."""
+    out = dict(settings) if isinstance(settings, dict) else {n: settings for n in names}
+    missing = [n for n in names if n not in out]
+    if missing:
+        raise ValueError(f"robust tuning: no box check settings for box {missing[0]!r}")
+    if len({(s.radius_limit, s.ratio_limit) for s in out.values()}) > 1:
+        raise ValueError("robust tuning: the boxes' settings share one radius limit and one "
+                         "ratio limit")
+    return {n: out[n] for n in names}
 
 
 def tune_robust(structure: Structure, bench: Benchmark | None = None, *, rounds: int = 4,
@@ -160,9 +178,11 @@ def tune_robust(structure: Structure, bench: Benchmark | None = None, *, rounds:
     bench : Benchmark, optional
     rounds : int
         Maximum number of tunings.
-    settings : BoxSettings, optional
+    settings : BoxSettings or dict, optional
         Budget and margins of the box check (default: 1024 samples, 16 runs,
-        seed 0, no certificate, radius limit 0.9998, ratio limit 0.95).
+        seed 0, no certificate, radius limit 0.9998, ratio limit 0.95), or
+        one per box name (e.g. a stability margin on M2 only); they share
+        one radius limit and one ratio limit.
     add : int
         Points added per box and round.
     boxes : sequence of str or UncertaintyBox, optional
@@ -224,10 +244,12 @@ def tune_robust(structure: Structure, bench: Benchmark | None = None, *, rounds:
     boxes = tuple(boxes) if boxes is not None else tuple(bench.uncertainty)
     box_of = {b.name: b for b in (UncertaintyBox.from_benchmark(bench, b)
                                   if isinstance(b, str) else b for b in boxes)}
+    per_box = _settings_of(settings, tuple(box_of))
+    settings = next(iter(per_box.values()))
     scen, history, start = tuple(scenarios), [], structure
     say = progress or (lambda text: None)
     if prime:
-        checks = _box_checks(structure.controller(structure.x0), box_of, settings, add)
+        checks = _box_checks(structure.controller(structure.x0), box_of, per_box, add)
         found = [o for c in checks for o in c.offending(add)]
         scen += _scenarios_of(found, len(scen))
         say(f"prime: the start's box check adds {len(found)} scenarios")
@@ -241,7 +263,7 @@ def tune_robust(structure: Structure, bench: Benchmark | None = None, *, rounds:
         res = tune(start, "C2", bench, seed=seed + k, scenarios=scen,
                    radius_limit=settings.radius_limit,
                    scenario_margin=1.0 - settings.ratio_limit, **options)
-        checks = _box_checks(res.controller, box_of, settings, add)
+        checks = _box_checks(res.controller, box_of, per_box, add)
         found = [o for c in checks if not c.within for o in c.offending(add)]
         added = _scenarios_of(found, len(scen))
         history.append(Round(k, len(scen), added, res.score.cost, res.met, checks,
@@ -260,15 +282,16 @@ def tune_robust(structure: Structure, bench: Benchmark | None = None, *, rounds:
         return RobustTuneResult(**{f.name: getattr(res, f.name) for f in
                                    dataclasses.fields(TuneResult)},
                                 rounds=tuple(history), scenarios=scen, settings=settings,
-                                chosen=k)
+                                chosen=k, box_settings=per_box)
     raise _not_held(history, rounds, add)
 
 
-def _box_checks(ctrl, box_of: dict, settings, add: int) -> tuple:
-    """``check_box`` of ``ctrl`` on every box (by its set's rule), keeping ``add`` offenders."""
+def _box_checks(ctrl, box_of: dict, settings: dict, add: int) -> tuple:
+    """``check_box`` of ``ctrl`` on every box (by its set's rule and with its settings),
+    keeping ``add`` offenders."""
     from ...evaluation.boxcheck import check_box
 
-    return tuple(check_box(ctrl, box, name, settings, offenders=add)
+    return tuple(check_box(ctrl, box, name, settings[name], offenders=add)
                  for name, box in box_of.items())
 
 

@@ -35,6 +35,17 @@ def specs_dir() -> Path:
     return Path(__file__).resolve().parents[3] / "designs" / "specs"
 
 
+def controllers_dir() -> Path:
+    """The folder of the shipped controllers (``designs/controllers`` beside the specs).
+
+    Examples
+    --------
+    >>> controllers_dir().name
+    'controllers'
+    """
+    return specs_dir().parent / "controllers"
+
+
 def spec_file(method: str) -> Path:
     """The spec file of ``method`` (it need not exist)."""
     return specs_dir() / f"{method}.py"

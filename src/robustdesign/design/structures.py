@@ -32,6 +32,7 @@ identity: a structure can start exactly at a given controller.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Sequence
@@ -77,6 +78,16 @@ class Part:
     def tf(self, values: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
         """Discrete ``(num, den)`` in descending powers of z for physical ``values``."""
         raise NotImplementedError
+
+    def moved(self, values) -> "Part":
+        """This part starting at the physical ``values`` (its other settings kept).
+
+        Examples
+        --------
+        >>> Gain(2.0, sign=-1.0).moved([3.0])
+        Gain(k=3.0, lower_k=0.001, upper_k=1000.0, sign=-1.0)
+        """
+        return dataclasses.replace(self, **dict(zip(self.names, map(float, values))))
 
     def controller(self, values: np.ndarray, h: float) -> DiscreteController:
         """This part alone as a controller."""
@@ -213,11 +224,12 @@ class Biquad(Part):
 
 @dataclass(frozen=True)
 class Gain(Part):
-    """A static gain ``k`` (no state)."""
+    """A static gain ``sign * k`` (no state; ``sign`` is fixed, ``k`` tuned)."""
 
     k: float
     lower_k: float = 1e-3
     upper_k: float = 1e3
+    sign: float = 1.0
     names = ("k",)
 
     @property
@@ -233,7 +245,7 @@ class Gain(Part):
         return (self.upper_k,)
 
     def tf(self, values, h):
-        return np.array([values[0]]), np.array([1.0])
+        return np.array([self.sign * values[0]]), np.array([1.0])
 
 
 @dataclass(frozen=True)

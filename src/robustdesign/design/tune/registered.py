@@ -39,14 +39,23 @@ class TunedDesign:
     tunings, each adding the box points its check finds breaking the margins
     of ``box`` as scenarios: a tuple of
     :class:`~robustdesign.design.box.BoxRequirement` (the boxes searched, with
-    one radius, ratio and budget: ``samples`` linear points, ``runs``
-    nonlinear ones), or, the older spelling, a
+    one radius and ratio, each with its budget: ``samples`` linear points,
+    ``runs`` nonlinear ones, the ``corners`` run and the stability ``margin``),
+    or, the older spelling, a
     :class:`~robustdesign.evaluation.boxcheck.BoxSettings` for every box of
     the definition; ``add`` per box and round (the first round starts with what the
     check finds at C1, the later ones with ``round_budget`` evaluations each,
     then ``polish = (budget, sigma)`` from the first that holds);
     None tunes on the listed models only.  ``extra_freqs`` (Hz) appends
     biquads to C2 that start as the identity, more freedom for the box.
+
+    ``start`` tunes from another design instead of the reference PID: a
+    shipped method's name (``"mu"``: ``designs/controllers/mu_<target>.json``)
+    or a controller file, made a structure of pole/zero sections of its own
+    order (:func:`~robustdesign.design.pole_zero.pole_zero_structure`), with
+    ``extra_freqs`` biquads appended; C1 is then one stage on V_nom, C2 one
+    (robust) stage on beta_1 V_1 + beta_2 V_2 with the C1 partner it is
+    given (any method's result).
     """
 
     target: str
@@ -69,6 +78,7 @@ class TunedDesign:
     polish: tuple | None = None
     divergence: str = "graded"
     extra_freqs: tuple[float, ...] = ()
+    start: str | None = None
 
     def __post_init__(self):
         from ...evaluation.boxcheck import BoxSettings
@@ -76,19 +86,19 @@ class TunedDesign:
 
         box = (self.box,) if isinstance(self.box, BoxRequirement) else self.box
         if isinstance(box, tuple) and box and all(isinstance(b, BoxRequirement) for b in box):
-            if len({(b.radius, b.ratio, b.samples, b.runs) for b in box}) > 1:
-                raise ValueError("tuned: the boxes of a spec share one radius, ratio, samples "
-                                 "and runs (one box check's settings)")
+            if len({(b.radius, b.ratio) for b in box}) > 1:
+                raise ValueError("tuned: the boxes of a spec share one radius and one ratio "
+                                 "(the objective's limits)")
             object.__setattr__(self, "box", box)
         elif box is not None and not isinstance(box, BoxSettings):
             raise TypeError(f"tuned: box must be BoxRequirement(s) or a BoxSettings, got "
                             f"{type(box).__name__}")
 
     def box_check(self):
-        """``(settings, boxes)`` of the robust stage: a ``BoxSettings`` and the boxes
-        searched (None: every box of the definition)."""
+        """``(settings, boxes)`` of the robust stage: the ``BoxSettings`` (one per box
+        name, or one for all) and the boxes searched (None: every box of the definition)."""
         if isinstance(self.box, tuple):
-            return self.box[0].settings(), tuple(b.box for b in self.box)
+            return {b.name: b.settings() for b in self.box}, tuple(b.box for b in self.box)
         return self.box, None
 
 
@@ -103,6 +113,54 @@ def _every(n: int, progress):
                      + (f"{g.best_cost:8.3f}" if g.best_cost is not None else "       -")
                      + f"  sigma {g.sigma:.3g}")
     return callback
+
+
+def start_controller(start: str, target: str):
+    """The controller ``TunedDesign.start`` names: a shipped design's ``<target>`` file or
+    a controller file.
+
+    Raises
+    ------
+    ValueError
+        Neither a shipped design nor a readable controller file.
+    """
+    from pathlib import Path
+
+    from ...controller import load_controller
+    from ..shipped import controllers_dir
+
+    shipped = controllers_dir() / f"{start}_{target}.json"
+    path = shipped if shipped.is_file() else Path(start)
+    if not path.is_file():
+        raise ValueError(f"tuned: start {start!r} is neither a shipped design (no {shipped}) "
+                         "nor a controller file")
+    return load_controller(path)
+
+
+def _from_start(spec: TunedDesign, bench, partner, common, progress, say):
+    """One tuning of ``spec.target`` from the pole/zero structure of ``spec.start``."""
+    from ..pole_zero import pole_zero_structure
+
+    ctrl = start_controller(spec.start, spec.target)
+    structure = pole_zero_structure(ctrl, f"tuned from {ctrl.name}").with_parts(
+        *(Biquad(f, spec.start_zeta, f, spec.start_zeta) for f in spec.extra_freqs))
+    say(f"{spec.target} from {ctrl.name} (order {ctrl.order}) as {structure.n_params} "
+        f"pole/zero coordinates, {spec.budget} evaluations")
+    options = dict(budget=spec.budget, sigma0=spec.sigma,
+                   callback=_every(spec.report_every, progress), **common)
+    if spec.target == "C1":
+        return tune(structure, "C1", **options)
+    if partner is None:
+        raise ValueError("tuned C2 is judged with a C1: pass it as partner")
+    options["partner"] = partner.controller
+    if spec.box is None:
+        return tune(structure, "C2", **options)
+    settings, boxes = spec.box_check()
+    seed = options.pop("seed")
+    return tune_robust(structure, options.pop("bench"), rounds=spec.rounds, settings=settings,
+                       boxes=boxes, add=spec.add, seed=seed, prime=True,
+                       round_budget=spec.round_budget, polish=spec.polish, progress=say,
+                       **options)
 
 
 def design_tuned(family, spec: TunedDesign | FamilyTuning, *, partner=None, bench=None,
@@ -122,7 +180,9 @@ def design_tuned(family, spec: TunedDesign | FamilyTuning, *, partner=None, benc
     with get_backend(spec.backend, spec.workers) as pool:
         common = dict(bench=bench, backend=pool, seed=spec.seed, popsize=spec.popsize,
                       integrator=spec.integrator, divergence=spec.divergence)
-        if spec.target == "C1":
+        if spec.start is not None:
+            res = _from_start(spec, bench, partner, common, progress, say)
+        elif spec.target == "C1":
             ref = bench.reference_controller
             say(f"stage 1: PID gains from the reference PID, {spec.pid_budget} evaluations")
             pid = tune(pid_structure(ref.Kp, ref.Ki, ref.Kd, ref.Tf, h=bench.h), "C1",

@@ -104,3 +104,19 @@ def test_the_objective_scores_the_start_as_the_evaluator_scores_the_design(bench
     ev = rd.Evaluator(bench, keep_signals=False).evaluate(ctrl, ctrl)
     assert score.feasible
     assert score.cost == pytest.approx(ev.sets["nom"].V, rel=1e-6)
+
+
+def test_tuned_starts_from_a_shipped_design_and_never_loses_it(bench):
+    from robustdesign.design.tune import TunedDesign, design_tuned
+
+    family = rd.PlantFamily.from_benchmark(bench)
+    start = rd.load_controller(ROOT / "designs" / "controllers" / "lmi_C1.json")
+    spec = TunedDesign("C1", budget=14, sigma=0.01, start="lmi", popsize=6, backend="serial",
+                       workers=1, integrator="rk4")
+    res = design_tuned(family, spec, bench=bench)
+    assert res.controller.order == start.order
+    ev = rd.Evaluator(bench, keep_signals=False)
+    assert ev.evaluate(res.controller, res.controller).sets["nom"].V <= \
+        ev.evaluate(start, start).sets["nom"].V * (1 + 1e-9)
+    with pytest.raises(ValueError, match="neither a shipped design"):
+        design_tuned(family, TunedDesign("C1", budget=4, sigma=0.1, start="nope"), bench=bench)

@@ -13,12 +13,25 @@ requirement on the evaluator and keeps the worst-case Ms within 10 % of the
 full-order controller's.  The shaping numbers are the registered method's
 default specs (``designs/specs/loopshape.py``: a Nelder-Mead
 search of V over (kp, wi, wd, wl/wd, sigma) on the evaluator; C2 on the
-stiff, light corner model M1:2, the design member from which every model of
-the family stays stable).  C2 is designed for the M2 box: its
+stiff, light corner model M2:2 at its stiffest slope, see the record below).  C2 is designed for the M2 box: its
 weights come from the search continued with a penalty on the box's worst
 radius, and its order is the lowest that also keeps the closed-loop spectral
 radius over the whole M2 box (corners, Sobol' samples, local search) at most
 ``box_radius`` (M1's box lies inside M2's).
+
+Record of C2's stability margin (2026-12-21): designed on M1:2 the C2 was
+destabilized by M2 grown only x1.04 (its full order x1.037): the stiffest,
+lightest, least damped corner grown by 1.1 (Ja 0.67, k 1.33, d and f 0.45) is
+unstable at 50 rad/s, k1 = 133 Nm/rad.  A grid over kp (250-650), wd (30-75),
+wl/wd (4-10), wi and sigma (1.8-4.5) on M1:2 found no point stable on M2 x1.1
+(radius <= 0.99998, 16-32 Sobol' points) that also passes the gain x2.5 and 4-sample
+delay tests: more gain buys the margin and loses those tests.  The same
+weights designed on M2:2 at its stiffest slope (k1 = 130 Nm/rad), the M2 box's
+stiff, light corner model, keep M2 x1.1 stable (worst radius 0.999796 found)
+and pass every test at order 6; V rises from 133.4 to 140.1.  The spec now
+asks for that margin (``BoxRequirement(..., margin=1.1)``).  Scratch runs:
+``kp, wd, wl/wd, sigma -> worst radius on M2 x1.1`` with
+``robustdesign.design.loopshape.box_worst_radius``.
 
 Writes ``designs/controllers/loopshape_{C1,C2}.json`` and prints each
 design's spec, table, verification, worst-case margins and the evaluation.

@@ -18,7 +18,8 @@ machine does not inflate CPU time as it does wall time); the machine's load
 average is printed with every figure.  Every backend is warmed up first (worker
 start, numba cache, per-worker simulator); the times are of the ordered map
 alone, best of ``--repeats``.  The scores of every backend are checked to be
-identical, bit for bit.
+identical, bit for bit.  Last, two short tunings end to end, pool start included
+(``--tune-c1``, ``--tune-c2`` evaluations): their wall time and evaluations per second.
 
 Run: ``nice -n 10 .venv/bin/python benchmarks/bench_tune.py [--repeats N]``.
 """
@@ -118,9 +119,36 @@ def measure(target: str, integrator: str, n: int, repeats: int, dask: bool) -> d
     return {"rate": rate, "scores": scores}
 
 
+def tuning_time(budget_c1: int, budget_c2: int) -> None:
+    """Short tunings end to end (CMA-ES, batches, 2 workers): from mu's C1 on V_nom, and from
+    the shipped tuned C2 on the listed models, both as pole/zero structures."""
+    from pathlib import Path
+
+    from robustdesign import load_controller
+    from robustdesign.design.pole_zero import pole_zero_structure
+    from robustdesign.design.tune import tune
+
+    controllers = Path(__file__).resolve().parents[1] / "designs" / "controllers"
+    c1 = load_controller(controllers / "mu_C1.json")
+    for target, start, budget, partner in (("C1", c1, budget_c1, None),
+                                           ("C2", load_controller(controllers / "tuned_C2.json"),
+                                            budget_c2, load_controller(controllers /
+                                                                       "tuned_C1.json"))):
+        s = pole_zero_structure(start)
+        t = time.perf_counter()
+        res = tune(s, target, budget=budget, sigma0=0.01, seed=1, backend="local", workers=2,
+                   partner=partner, callback=None)
+        dt = time.perf_counter() - t
+        print(f"tuning {target} from {start.name} ({s.n_params} pole/zero coordinates): "
+              f"{res.evaluations} evaluations in {dt:.1f} s = {res.evaluations / dt:.1f} "
+              f"evals/s with 2 workers, start included (load {_load()})", flush=True)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=2)
+    ap.add_argument("--tune-c1", type=int, default=240, help="budget of the short C1 tuning")
+    ap.add_argument("--tune-c2", type=int, default=48, help="budget of the short C2 tuning")
     args = ap.parse_args(argv)
     print(f"cores {os.cpu_count()}, load average {_load()} at start "
           "(the cores are shared: wall-clock figures are lower bounds)")
@@ -132,6 +160,7 @@ def main(argv=None) -> int:
                     zip(after["scores"]["serial, batches"], before["scores"]["serial, batches"]))
         print(f"{target} exact vs RK4 (serial, batches): {a / b:.2f}x the evaluations per "
               f"second; every cost within 0.1 % of RK4's: {close}\n", flush=True)
+    tuning_time(args.tune_c1, args.tune_c2)
     print(f"load average {_load()} at the end")
     return 0
 

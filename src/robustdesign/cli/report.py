@@ -1,6 +1,7 @@
 """``robustdesign report``: evaluate every design of a folder and write the report."""
 from __future__ import annotations
 
+import argparse
 import os
 import sys
 from pathlib import Path
@@ -26,6 +27,10 @@ def add_parser(sub) -> None:
     rep.add_argument("--box-samples", type=whole_number, default=BOX_SAMPLES, metavar="N",
                      help="Sobol' points of the search over the uncertainty boxes per design "
                           f"and box (default: {BOX_SAMPLES}; 0 leaves the section out)")
+    rep.add_argument("--box-corners", action=argparse.BooleanOptionalAction, default=True,
+                     help="also run the nonlinear evaluator at every corner of each box, so "
+                          "that the worst requirement ratio includes them (default: on; "
+                          "about a minute of one core per design and box)")
     rep.add_argument("--no-cache", action="store_true",
                      help="recompute every box analysis (default: read back the unchanged "
                           "ones from $ROBUSTDESIGN_REPORT_CACHE or ~/.cache/robustdesign/report)")
@@ -72,7 +77,8 @@ def run(args) -> int:
     bench = load_benchmark(args.definition)
     from ..report.robustness import BoxSettings
 
-    robust = None if args.box_samples == 0 else BoxSettings(samples=args.box_samples)
+    robust = None if args.box_samples == 0 else BoxSettings(
+        samples=args.box_samples, nonlinear_corners=args.box_corners)
     cache = None if args.no_cache else BoxCache(notice=notice)
     try:
         index = build_report(args.out, designs, bench, progress, robust, cache,

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["verdict_text", "verdict_section", "RATIO_DEFINITION"]
+__all__ = ["verdict_text", "verdict_section", "summary_rows", "RATIO_DEFINITION"]
 
 #: The definition the report gives wherever it shows a requirement ratio.
 RATIO_DEFINITION = ("The requirement ratio of a C2 over a box is the largest, over the "
@@ -100,8 +100,58 @@ def _trade_off(good, box) -> list[str]:
     return out
 
 
-def verdict_section(data, box=()):
-    """The verdict as a report section (id ``"verdict"``, shown after the introduction)."""
-    from .html import Section
+def _fmt(x, digits: str = ".3f", none: str = "\u2013") -> str:
+    return none if x is None or not math.isfinite(x) else format(x, digits)
 
-    return Section("verdict", "Verdict", verdict_text(data, box))
+
+def summary_rows(data, box=()) -> list[list[str]]:
+    """One row per pair: name, V, V_nom / V1 / V2, the worst requirement ratio over M1 and
+    over M2, and the margin on M2 (proven lower bound / destabilizing scale found).
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace as NS
+    >>> ev = NS(V=130.0, sets={s: NS(V=v) for s, v in (("nom", 50.0), ("M1", 70.0),
+    ...                                                   ("M2", 100.0))})
+    >>> r = NS(design="a", box="M2", error=None, worst_ratio=0.8,
+    ...        linear=NS(margin_lower=1.2, margin_upper=1.5, searched_scale=2.0))
+    >>> summary_rows(NS(designs=[NS(name="a", evaluation=ev)]), [r])
+    [['a', '130.0', '50.0 / 70.0 / 100.0', '\u2013', '0.800', '1.2 / 1.5']]
+    """
+    rows = []
+    for d in data.designs:
+        ev = d.evaluation
+        split = " / ".join(_fmt(ev.sets[s].V if s in ev.sets else None, ".1f")
+                           for s in ("nom", "M1", "M2"))
+        res = {r.box: r for r in box if r.design == d.name}
+
+        def ratio(s):
+            r = res.get(s)
+            if r is None:
+                return "\u2013"
+            return "not analysed" if r.error is not None else _fmt(r.worst_ratio)
+
+        m2 = res.get("M2")
+        if m2 is None or m2.error is not None:
+            margin = "\u2013"
+        else:
+            lin = m2.linear
+            up = (_fmt(lin.margin_upper, ".3g") if lin.margin_upper is not None
+                  else f"none up to x{lin.searched_scale:.3g}")
+            margin = f"{_fmt(lin.margin_lower, '.3g', 'none')} / {up}"
+        rows.append([d.name, _fmt(ev.V, ".1f", "unstable"), split, ratio("M1"), ratio("M2"),
+                     margin])
+    return rows
+
+
+def verdict_section(data, box=()):
+    """The verdict as a report section (id ``"verdict"``, shown after the introduction),
+    with the pairs at a glance: V, its terms, the worst requirement ratio per box and the
+    margin on M2."""
+    from .html import Cell, Section, Table
+
+    head = ["design", "V", "V_nom / V1 / V2", "worst ratio, M1", "worst ratio, M2",
+            "margin on M2: lower / upper"]
+    rows = [[Cell(c) for c in row] for row in summary_rows(data, box)]
+    tables = [Table("summary", "The pairs at a glance", head, rows)] if box else []
+    return Section("verdict", "Verdict", verdict_text(data, box), tables)

@@ -110,3 +110,19 @@ def test_the_trade_off_figure_draws_each_design_at_its_v_and_margins(report):
         assert list(ln.get_ydata()) == [d.evaluation.V] * 2
         assert list(ln.get_xdata()) == [left, right]
     assert any(list(ln.get_xdata()) == [1.0, 1.0] for ln in ax.lines)    # the box itself
+
+
+def test_the_pairs_at_a_glance_are_the_box_results_own_numbers(report, tmp_path):
+    data, box = report
+    rows = {r[0].text: r for r in verdict_section(data, box).tables[0].rows}
+    for d in data.designs:
+        ev = d.evaluation
+        row = [c.text for c in rows[d.name]]
+        assert row[1] == f"{ev.V:.1f}"
+        assert row[2] == " / ".join(f"{ev.sets[s].V:.1f}" for s in ("nom", "M1", "M2"))
+        for col, s in ((3, "M1"), (4, "M2")):
+            r = next(r for r in box if r.design == d.name and r.box == s)
+            assert row[col] == (f"{r.worst_ratio:.3f}" if r.worst_ratio < float("inf")
+                                else "\u2013")
+    page = write_report(data, {}, tmp_path, [verdict_section(data, box)], box=box).read_text()
+    assert page.index("The pairs at a glance") < page.index("<h2>Costs</h2>")

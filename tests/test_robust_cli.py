@@ -180,7 +180,7 @@ def test_robust_corners_simulates_every_corner_of_the_box(capsys, bench):
 
 # -- verdicts that mean what they say ------------------------------------------------
 
-def _hot_c2(tmp_path, k=1.5):
+def _hot_c2(tmp_path, k=1.7):
     """The tuned C2 with its gain x k: holds on a small box, fails the x2.5 and delay tests."""
     from robustdesign import DiscreteController, load_controller
 

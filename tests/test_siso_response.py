@@ -54,12 +54,14 @@ def test_shipped_controllers_agree_with_the_batched_solve(path):
     g = SisoResponse(c.A, c.B, c.C, c.D)
     ref = ss_response(c.A, c.B, c.C, c.D, Z)[:, 0, 0]
     # both are exact to rounding; near the integrator (z = 1 at 1 mrad/s) the condition
-    # of zI - A is ~1e6 and each lands ~1e-9 from a 30-digit mpmath solve (tuned C2); at a
+    # of zI - A is large and each lands up to ~1e-8 from an exact solve (the tuned C2 of
+    # 2026-12-21 at 1.2 mrad/s: 7.9e-9 and 4.8e-9 from a solve refined in long double,
+    # 1.3e-8 apart; the one before: ~1e-9 from a 30-digit mpmath solve); at a
     # zero on the circle (qft's at z = -1, |G| ~ 1e-12, from terms of size ~100) the value
     # is rounding noise, so the error is taken relative to |G| + 1e-4 (every shipped C2's
     # gain is above 20 elsewhere on the circle)
     err = np.abs(g(Z) - ref) / (np.abs(ref) + 1e-4)
-    assert err.max() < 1e-8
+    assert err.max() < 3e-8
     # point by point: a point's value does not depend on the others evaluated with it
     assert np.array_equal(g(Z[:7]), g(Z)[:7]) and np.array_equal(g(Z[-1:]), g(Z)[-1:])
 

@@ -213,8 +213,10 @@ def test_the_readme_table_of_proven_margins_is_the_shipped_certificates(bench):
     certificate where one is shipped, else the scale the M2 certificate implies for M1."""
     from pathlib import Path
 
-    rows = [r for r in Path("README.md").read_text().splitlines()
-            if r.startswith("| ") and "M2 margin proven" not in r and r.count("|") == 7]
+    lines = Path("README.md").read_text().splitlines()
+    head = next(i for i, r in enumerate(lines) if r.startswith("| C2 | M2 margin proven"))
+    end = next(i for i in range(head, len(lines)) if not lines[i].startswith("|"))
+    rows = [r for r in lines[head + 2:end]]
     m1 = UncertaintyBox.from_benchmark(bench, "M1")
     seen = 0
     for row in rows:

@@ -102,8 +102,10 @@ class RootSection(Part):
 
     >>> s = RootSection("pair", 2, "real", 2, (9.0, 0.02, 3.0, 1.5))
     >>> num, den = s.tf(np.array(s.values), 5e-4)
-    >>> [round(abs(r), 6) for r in np.roots(num)], sorted(np.round(np.roots(den).real, 6))
-    ([0.9, 0.9], [0.2, 0.5])
+    >>> [round(float(abs(r)), 6) for r in np.roots(num)]
+    [0.9, 0.9]
+    >>> sorted(round(float(r.real), 6) for r in np.roots(den))
+    [0.2, 0.5]
     """
 
     zero_kind: str

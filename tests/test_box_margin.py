@@ -37,7 +37,7 @@ def test_the_margin_box_finds_the_instability_beyond_m2(bench):
     box = UncertaintyBox.from_benchmark(bench, "M2")
     plain = check_box(OLD_LOOPSHAPE, box, settings=BoxSettings(**QUICK))
     grown = check_box(OLD_LOOPSHAPE, box, settings=BoxSettings(**QUICK, stability_scale=1.1))
-    assert plain.margin is None and plain.within or plain.worst_radius >= 1.0
+    assert plain.margin is None and plain.worst_radius < 1.0      # stable on M2 itself
     assert not grown.within and grown.margin_radius > 1.0
     off = [o for o in grown.offending(4) if o.linear_only]
     assert len(off) == 1 and "grown x1.1" in off[0].why
@@ -71,6 +71,13 @@ def test_a_linear_scenario_is_screened_not_run(bench):
     ref = max(r for _, r in linearized_radii(sc.plant(bench), c, bench.h,
                                              delay=bench.control.delay_samples))
     assert obj.scenario_radii(c) == pytest.approx([ref], rel=1e-12)
+    # held to stability alone: a radius above radius_limit is no violation for it
+    margin_only = TuningObjective(pid_structure(), "C2", bench, scenarios=(sc,),
+                                  radius_limit=0.9)
+    ruled = TuningObjective(pid_structure(), "C2", bench, radius_limit=0.9, scenarios=(
+        Scenario.from_factors("inside", "M2", factors),))
+    assert margin_only._radius_violation([0.99]) == 0.0
+    assert ruled._radius_violation([0.99]) == pytest.approx(0.9)
 
 
 def test_margin_requirements_are_checked_and_refused_where_not_taken():

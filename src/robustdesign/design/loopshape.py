@@ -524,25 +524,32 @@ def _reduce_on_box(make, family, spec: LoopShapeDesign, partner, bench, progress
     evaluator = Evaluator(bench, keep_signals=False)
     chosen = {} if partner is None else {"C1": partner.controller}
 
+    def searches(ctrl):
+        """The worst radius found over the box and over the grown box (or None)."""
+        return (box_worst_radius(ctrl, box, req.samples),
+                None if grown is None else box_worst_radius(ctrl, grown, req.samples))
+
+    def holds(worst, beyond) -> bool:
+        return worst.value <= req.radius and (beyond is None or beyond.value < 1)
+
     def accept(ctrl):
-        return (requirements_met(evaluator, spec.target, ctrl, chosen)
-                and box_worst_radius(ctrl, box, req.samples).value <= req.radius
-                and (grown is None or box_worst_radius(ctrl, grown, req.samples).value < 1))
+        return requirements_met(evaluator, spec.target, ctrl, chosen) and holds(*searches(ctrl))
 
     full = make(None)
     if progress:
         progress(str(full))
     res = lowest_order(make, full, target_members(family, spec.target), accept)
-    worst = box_worst_radius(res.controller, box, req.samples)
+    worst, beyond = searches(res.controller)
     if progress:
         progress(f"{spec.target}: order {res.controller.order} (full {full.controller.order}), "
                  f"worst radius over box {box.name} {worst.value:.6f} "
                  f"(bound {req.radius:g}) at k1 = {worst.k1:.4g} Nm/rad")
-    beyond = None if grown is None else box_worst_radius(res.controller, grown, req.samples)
     if progress and beyond is not None:
         progress(f"{spec.target}: worst radius over {grown.name} {beyond.value:.6f} (below 1 "
                  f"for a stability margin of {req.margin:g})")
-    if res is full and not accept(full.controller):
+    # lowest_order returns the full order untested when no reduced one passes
+    if res is full and not (holds(worst, beyond)
+                            and requirements_met(evaluator, spec.target, full.controller, chosen)):
         raise BoxDesignError(
             f"loopshape {spec.target}: no order holds on box {box.name} with radius <= "
             f"{req.radius:g}" + (f", stays stable on {grown.name}" if grown else "")

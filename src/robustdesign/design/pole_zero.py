@@ -125,8 +125,8 @@ class RootSection(Part):
         if self.n_zeros > self.n_poles or self.n_poles == 0:
             raise ValueError("RootSection: needs at least one pole and no more zeros than "
                              "poles (a proper section)")
-        if len(self.coords) != self.n_zero_coords + self.n_pole_coords:
-            raise ValueError(f"RootSection: {self.n_zero_coords + self.n_pole_coords} "
+        if len(self.coords) != self.n_zeros + self.n_pole_coords:
+            raise ValueError(f"RootSection: {self.n_zeros + self.n_pole_coords} "
                              f"coordinates expected, got {len(self.coords)}")
         flags = 1 if self.zero_kind == "pair" else self.n_zeros
         if self.outside and len(self.outside) != flags:
@@ -135,13 +135,8 @@ class RootSection(Part):
         super().__post_init__()
 
     @property
-    def n_zero_coords(self) -> int:
-        """Coordinates of the zeros (a pair has two, a real zero one)."""
-        return self.n_zeros
-
-    @property
     def n_pole_coords(self) -> int:
-        """Coordinates of the poles (none for integrators)."""
+        """Coordinates of the poles (none for integrators; a zero has one each)."""
         return 0 if self.pole_kind == "one" else self.n_poles
 
     @property
@@ -171,7 +166,7 @@ class RootSection(Part):
     def roots(self, values) -> tuple[np.ndarray, np.ndarray]:
         """The zeros and the poles at coordinates ``values``."""
         v = np.asarray(values, dtype=float)
-        nz = self.n_zero_coords
+        nz = self.n_zeros
         zeros = _flipped(self.zero_kind, _roots(self.zero_kind, v[:nz]), self.outside)
         if self.pole_kind == "one":
             return zeros, np.ones(self.n_poles, dtype=complex)

@@ -235,11 +235,8 @@ class TuningObjective:
         return max(self._radii(c, self.screen), default=0.0)
 
     def scenario_radii(self, c: DiscreteController) -> list[float]:
-        """Largest closed-loop pole modulus of each scenario over its gear slopes (the
-        ``linear`` ones last)."""
-        order = [sc for sc in self.scenarios if not sc.linear] + [
-            sc for sc in self.scenarios if sc.linear]
-        return self._radii(c, [Run(sc.name, None) for sc in order])
+        """Largest closed-loop pole modulus of each scenario over its gear slopes."""
+        return self._radii(c, [Run(sc.name, None) for sc in self.scenarios])
 
     def _radii(self, c: DiscreteController, runs) -> list[float]:
         _, lin = self._state()
@@ -276,8 +273,8 @@ class TuningObjective:
                 if not r < 1.0:
                     scores[j] = Score(F_LINEAR * (1.0 + min(r - 1.0, 1e3)), None, {}, math.inf,
                                       r, "linear", 0)
-                else:       # the linear (margin) scenarios are held to stability alone
-                    todo.append((j, c, r, self._radius_violation(rs[:len(self.rule)])))
+                else:
+                    todo.append((j, c, r, self._radius_violation(rs)))
             if todo:
                 sim, _ = self._state()
                 runs = [Run(run.model, c, run.gain, run.delay) for _, c, _, _ in todo
@@ -289,10 +286,12 @@ class TuningObjective:
         return scores  # type: ignore[return-value]
 
     def _radius_violation(self, radii) -> float:
-        """Relative violation of ``radius_limit`` summed over the scenarios."""
+        """Relative violation of ``radius_limit`` summed over the scenarios (``radii`` in
+        their order); the ``linear`` (margin) ones are held to stability alone."""
         if self.radius_limit >= 1.0:
             return 0.0
-        return sum(max(0.0, r - self.radius_limit) / (1.0 - self.radius_limit) for r in radii)
+        return sum(max(0.0, r - self.radius_limit) / (1.0 - self.radius_limit)
+                   for r, sc in zip(radii, self.scenarios) if not sc.linear)
 
     def _summary(self, res) -> tuple[float | None, bool, dict | None]:
         """What the score needs of one run: the share of the sequence it lasted if it

@@ -152,15 +152,21 @@ def _from_start(spec: TunedDesign, bench, partner, common, progress, say):
         return tune(structure, "C1", **options)
     if partner is None:
         raise ValueError("tuned C2 is judged with a C1: pass it as partner")
-    options["partner"] = partner.controller
+    return _tune_c2(spec, structure, dict(options, partner=partner.controller), say)
+
+
+def _tune_c2(spec: TunedDesign, structure, options: dict, say):
+    """C2 from ``structure``: on the listed models, or robust over ``spec.box``."""
     if spec.box is None:
         return tune(structure, "C2", **options)
+    say(f"robust over the boxes: up to {spec.rounds} rounds, +{spec.add} scenarios per box "
+        "and round")
     settings, boxes = spec.box_check()
-    seed = options.pop("seed")
-    return tune_robust(structure, options.pop("bench"), rounds=spec.rounds, settings=settings,
-                       boxes=boxes, add=spec.add, seed=seed, prime=True,
-                       round_budget=spec.round_budget, polish=spec.polish, progress=say,
-                       **options)
+    options = dict(options)
+    seed, bench = options.pop("seed"), options.pop("bench")
+    return tune_robust(structure, bench, rounds=spec.rounds, settings=settings, boxes=boxes,
+                       add=spec.add, seed=seed, prime=True, round_budget=spec.round_budget,
+                       polish=spec.polish, progress=say, **options)
 
 
 def design_tuned(family, spec: TunedDesign | FamilyTuning, *, partner=None, bench=None,
@@ -206,18 +212,7 @@ def design_tuned(family, spec: TunedDesign | FamilyTuning, *, partner=None, benc
                                       for f in spec.extra_freqs), bench.h, "PID + biquads")
             options = dict(budget=spec.budget, sigma0=spec.sigma, partner=partner.controller,
                            callback=_every(spec.report_every // 2 or 1, progress), **common)
-            if spec.box is None:
-                res = tune(start, "C2", **options)
-            else:
-                say(f"robust over the boxes: up to {spec.rounds} rounds, +{spec.add} "
-                    "scenarios per box and round")
-                seed = options.pop("seed")
-                settings, boxes = spec.box_check()
-                res = tune_robust(start, options.pop("bench"), rounds=spec.rounds,
-                                  settings=settings, boxes=boxes, add=spec.add, seed=seed,
-                                  prime=True,
-                                  round_budget=spec.round_budget, polish=spec.polish,
-                                  progress=say, **options)
+            res = _tune_c2(spec, start, options, say)
     say(str(res))
     members = tuple(m.name for m in target_members(family, spec.target))
     return replace(res, method="tuned",

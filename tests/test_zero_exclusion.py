@@ -162,9 +162,23 @@ def test_a_stored_certificate_round_trips_and_rejects_tampering(tmp_path, pid, l
     bad = BoxCertificate.from_dict(data).check(pid, box)
     assert not bad and "does not exclude zero" in bad.reason
     data = json.loads(path.read_text())
+    seg = data["segments"][0]
     for k in ("w_lo", "w_hi", "splits", "angle"):
-        del data["segments"][0][k][3]               # a hole in the cover
+        del seg[k][3]                               # a hole in the cover
+    seg["passive"] = [i - (i > 3) for i in seg["passive"] if i != 3]
     assert "segment 0" in BoxCertificate.from_dict(data).check(pid, box).reason
+    # an item marked passive where the controller's Re K is not negative
+    data = json.loads(path.read_text())
+    seg = data["segments"][1]
+    qf = zx.ControllerFactor(pid, 1)
+    own = np.flatnonzero(zx.passive_margins(qf, seg["w_lo"], seg["w_hi"]) <= 0)
+    assert own.size and set(seg["passive"]).isdisjoint(own.tolist())
+    seg["passive"] = sorted(seg["passive"] + [int(own[0])])
+    bad = BoxCertificate.from_dict(data).check(pid, box)
+    assert not bad and "is not passive" in bad.reason
+    seg["passive"].append(len(seg["w_lo"]))
+    with pytest.raises(ValueError, match="passive item index outside"):
+        BoxCertificate.from_dict(data)
     other = DiscreteController(pid.A, pid.B, pid.C * 1.001, pid.D, pid.dt, pid.name)
     assert "stale" in back.check(other, box).reason
     with pytest.raises(ValueError, match="malformed"):
@@ -248,3 +262,110 @@ def test_a_shipped_m1_certificate_checks_and_its_box_is_stable_by_poles(bench):
     pts = np.concatenate([proven.sample(64, 2), proven.corners()[::97]])
     radii = [np.abs(m.closed_loop_poles(ctrl)).max() for p in pts for m in proven.members(p)]
     assert max(radii) < 1
+
+
+# -- passivity: the collocated chain, aliases included -----------------------------------
+
+def _random_chain(bench, rng, spread=3.0):
+    """A chain with every parameter scaled by a log-uniform factor in [1/spread, spread]
+    (fa's three frictions each on its own), and its gear slope."""
+    base = [getattr(bench.plant, k) for k in ("Jm", "Ja1", "Ja2", "Ja3", "fm", "fa1", "fa2",
+                                               "fa3")]
+    slope = rng.choice(bench.gear.slopes)
+    base += [slope, bench.plant.k2, bench.plant.k3, bench.plant.d1, bench.plant.d2,
+             bench.plant.d3]
+    return np.array(base) * np.exp(rng.uniform(-1, 1, 14) * np.log(spread))
+
+
+def _chain_state_space(p):
+    """Torque on the motor -> motor angle of the chain ``p`` (order of ``PHYS``)."""
+    M, C, K = np.diag(p[:4]), np.diag(p[4:8]) + _chain(*p[11:14]), _chain(*p[8:11])
+    Mi = np.linalg.inv(M)
+    A = np.block([[np.zeros((4, 4)), np.eye(4)], [-Mi @ K, -Mi @ C]])
+    B = np.concatenate([np.zeros(4), Mi[:, 0]])[:, None]
+    Cm = np.zeros((1, 8))
+    Cm[0, 0] = 1.0
+    return A, B, Cm
+
+
+def test_the_zoh_sampled_chain_is_passive_at_every_frequency(bench):
+    """Re(P_zoh(e^jwh) / (1 - e^-jwh)) <= 0 (step 5 of the module) for chains far outside
+    the boxes: scipy's ZOH of the state space, evaluated by a linear solve, no sum."""
+    from scipy.signal import cont2discrete
+
+    rng = np.random.default_rng(11)
+    h = bench.h
+    w = np.geomspace(0.5, math.pi / h, 600)
+    z = np.exp(1j * w * h)
+    worst = -np.inf
+    for _ in range(25):
+        A, B, C = _chain_state_space(_random_chain(bench, rng))
+        Ad, Bd, Cd, _, _ = cont2discrete((A, B, C, np.zeros((1, 1))), h, "zoh")
+        P = np.array([(Cd @ np.linalg.solve(zz * np.eye(8) - Ad, Bd))[0, 0] for zz in z])
+        S = P / (1 - 1 / z)
+        worst = max(worst, float(np.max(S.real / np.abs(S))))
+    assert worst <= 1e-6
+    assert worst > -1e-2           # the bound is tight: some frequency has Re S close to 0
+
+
+def _direct_k(ctrl, w, d):
+    z = np.exp(1j * w * ctrl.dt)
+    return ctrl.freqresp(w) * (1 - 1 / z) * z ** -d
+
+
+@pytest.mark.parametrize("name", ["pid", "hinf", "tuned", "qft"])
+def test_passive_intervals_have_re_k_negative_on_dense_grids(name, pid):
+    """Where ``passive_margins`` is positive, Re K < 0 at 400 points of the interval; and the
+    test is not vacuous: it passes on most short intervals inside a band where Re K < 0."""
+    ctrl = pid if name == "pid" else _c2(name)
+    qf = zx.ControllerFactor(ctrl, 1)
+    rng = np.random.default_rng(5)
+    wmax = math.pi / ctrl.dt
+    lo = np.exp(rng.uniform(np.log(0.1), np.log(wmax), 300))
+    hi = np.minimum(lo * np.exp(rng.uniform(0.001, 0.3, 300)), wmax)
+    margin = zx.passive_margins(qf, lo, hi)
+    passed, deep, deep_passed = 0, 0, 0
+    for a, b, m in zip(lo, hi, margin):
+        K = _direct_k(ctrl, np.linspace(a, b, 400), 1)
+        if m > 0:
+            passed += 1
+            assert K.real.max() < 0, (a, b)
+        if (K.real / np.abs(K)).max() < -0.05 and b / a < 1.02:
+            deep += 1
+            deep_passed += m > 0
+    assert passed > 30 and deep_passed >= 0.9 * deep > 0
+
+
+@pytest.mark.parametrize("name", ["pid", "hinf", "lmi", "mu"])
+def test_poles_cross_the_unit_circle_only_where_re_k_is_not_negative(bench, name, pid):
+    """The theorem of step 5 by closed-loop eigenvalues: on random chains far outside the
+    boxes, the loop gain is scaled up (and down) until a pole reaches the unit circle; the
+    frequency of that pole is never one where Re K < 0."""
+    ctrl = pid if name == "pid" else _c2(name)
+    rng = np.random.default_rng({"pid": 1, "hinf": 2, "lmi": 3, "mu": 4}[name])
+    crossings = 0
+    for _ in range(6):
+        p = _random_chain(bench, rng, spread=2.0)
+        A, B, C = _chain_state_space(p)
+        from robustdesign.plant import LinearPlant
+
+        lin = LinearPlant("random", p[8], A, np.hstack([B, B, np.zeros_like(B)]), C,
+                          np.zeros((1, 8)))
+        m = FamilyMember.from_plant("random", lin, 0, bench.h, 1)
+        radius = lambda g: np.abs(m.closed_loop_poles(ctrl, gain=g)).max()
+        if radius(1.0) >= 1:
+            continue
+        for far in (8.0, 1 / 8.0):
+            if radius(far) < 1:
+                continue
+            a, b = 1.0, far                       # stable at a, unstable at b
+            for _ in range(50):
+                mid = math.sqrt(a * b)
+                a, b = (mid, b) if radius(mid) < 1 else (a, mid)
+            poles = m.closed_loop_poles(ctrl, gain=b)
+            top = poles[np.argmax(np.abs(poles))]
+            w = abs(np.angle(top)) / bench.h
+            K = _direct_k(ctrl, np.array([w]), 1)[0]
+            assert K.real >= -1e-3 * abs(K), (name, far, w, K)
+            crossings += 1
+    assert crossings >= 3

@@ -30,11 +30,15 @@ __all__ = ["BoxCertificate", "CertificateCheck", "find_certificate", "certified_
 #: ``certified_margin`` tries scales at most this (relative) below the box's largest scale.
 MAX_SCALE_INSET = 1e-9
 
-FORMAT = "robustdesign box certificate 1"
+FORMAT = "robustdesign box certificate 2"
+#: Formats read: 1 has no passivity items.
+FORMATS = ("robustdesign box certificate 1", FORMAT)
 
 ASSUMPTIONS = (
     "the linearized sampled loop of the evaluator at each gear slope (ZOH, delay, controller)",
     "fa1, fa2, fa3 vary independently over fa's range (a larger box than fa's)",
+    "items marked passive: the collocated chain's mobility is positive real for positive "
+    "parameters, so no pole crosses where Re K < 0 (zero_exclusion, step 5)",
     f"LAPACK eigenvalues and the controller's frequency response exact to {zx.LAPACK_TOL:g}",
     f"controller poles within {zx.INTEGRATOR_TOL:g} of z = 1 are integrators",
     f"corner values exact to {zx.ROUNDING:g} of their absolute-value evaluation",
@@ -161,13 +165,19 @@ class BoxCertificate:
             if gap:
                 return no(f"segment {seg}: {gap}")
             cb = zx.chain_box(bench, box, self.scale, slope)
-            lo, hi = cb.sub(cov.frac_lo, cov.frac_hi)
-            res = zx.item_margins(qf, cov.w_lo, cov.w_hi, lo, hi, np.exp(1j * cov.angle))
-            bad = np.flatnonzero(~(res["margin"] > 0))
+            margin = np.empty(len(cov))
+            pas, hul = np.flatnonzero(cov.passive), np.flatnonzero(~cov.passive)
+            margin[pas] = zx.passive_margins(qf, cov.w_lo[pas], cov.w_hi[pas])
+            if hul.size:
+                lo, hi = cb.sub(cov.frac_lo[hul], cov.frac_hi[hul])
+                margin[hul] = zx.item_margins(qf, cov.w_lo[hul], cov.w_hi[hul], lo, hi,
+                                              np.exp(1j * cov.angle[hul]))["margin"]
+            bad = np.flatnonzero(~(margin > 0))
             if bad.size:
                 i = int(bad[0])
+                test = "is not passive (Re K >= 0)" if cov.passive[i] else "does not exclude zero"
                 return no(f"segment {seg}: item {i} ({cov.w_lo[i]:.6g}..{cov.w_hi[i]:.6g} rad/s) "
-                          f"does not exclude zero (margin {res['margin'][i]:.3g})")
+                          f"{test} (margin {margin[i]:.3g})")
         return CertificateCheck(True, f"stable over {self.box} x{self.scale:.4g} at all "
                                       f"{len(self.covers)} gear segments ({self.items} items)",
                                 self.items, time.perf_counter() - t0)
@@ -228,14 +238,15 @@ class BoxCertificate:
                 "critical_omega": self.critical_omega, "seconds": round(self.seconds, 3),
                 "assumptions": list(self.assumptions),
                 "segments": [{"w_lo": c.w_lo.tolist(), "w_hi": c.w_hi.tolist(),
-                              "angle": c.angle.tolist(), "splits": _splits(c)}
+                              "angle": c.angle.tolist(), "splits": _splits(c),
+                              "passive": np.flatnonzero(c.passive).tolist()}
                              for c in self.covers]}
 
     @classmethod
     def from_dict(cls, data: dict, where: str = "certificate") -> "BoxCertificate":
         """Inverse of :meth:`to_dict`; a malformed one raises ``ValueError`` naming ``where``."""
         try:
-            if data.get("format") != FORMAT:
+            if data.get("format") not in FORMATS:
                 raise ValueError(f"not a {FORMAT!r} file")
             covers = tuple(_cover(s) for s in data["segments"])
             for c in covers:
@@ -284,9 +295,14 @@ def _cover(seg: dict):
     for i, cuts in enumerate(seg["splits"]):
         for a, l, u in cuts:
             lo[i, int(a)], hi[i, int(a)] = float(l), float(u)
+    passive = np.zeros(n, dtype=bool)
+    marked = np.asarray(seg.get("passive", []), dtype=np.int64)
+    if marked.size and (marked.min() < 0 or marked.max() >= n):
+        raise ValueError("a passive item index outside the segment")
+    passive[marked] = True
     return zx.SegmentCover(np.asarray(seg["w_lo"], dtype=float),
                            np.asarray(seg["w_hi"], dtype=float), lo, hi,
-                           np.asarray(seg["angle"], dtype=float))
+                           np.asarray(seg["angle"], dtype=float), passive)
 
 
 def load_certificate(path) -> BoxCertificate:

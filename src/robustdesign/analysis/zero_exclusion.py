@@ -44,7 +44,23 @@ The test
    ``min_corners Re(u G_0) - delta |Re(u G_0')| > (every bound above)``
    proves ``G != 0`` over the interval and the box.  Where it fails, the
    interval or the box is halved (branch and bound).
-5. **Stability.**  The nominal closed loop is stable (eigenvalues) and no
+5. **Passivity (a whole frequency interval, the whole box at once).**  The
+   torque drives the motor and the motor angle is measured: the loop is
+   collocated.  For positive parameters the mobility ``s P(s)`` is positive
+   real: with ``x = Z(jw)^{-1} e_1``, ``jw P(jw) = jw x^H (K - w^2 M) x +
+   w^2 x^H C x`` (``M``, ``C``, ``K`` real symmetric, ``C`` positive
+   semidefinite), so ``Re(jw P(jw)) >= 0`` (Preumont, *Vibration Control
+   of Active Structures*, 3rd ed., 2011, sec. 4.7: collocated control).
+   Hence every term ``P(j w_k) / (j w_k) = jw_k P(j w_k) / (j w_k)^2`` of
+   the sum in 1, aliases included, has a non-positive real part, and so has
+   ``S(w) = sum_k P(j w_k) / (j w_k h)``.  The loop's crossing condition is
+   ``1 + K(w) S(w) = 0`` with ``K = C(e^{jwh}) (1 - e^{-jwh}) e^{-jwhd} =
+   (jw)^m Q``; it needs ``S = -1/K``, whose real part is ``-Re K / |K|^2``.
+   So wherever ``Re K < 0`` (the controller's phase lead exceeds the
+   sample-and-delay lag) no pole crosses, for every positive parameter
+   value: an interval where a bound on ``Re K`` built from ``Q``'s
+   variation (step 3) is negative needs no sub-box and no alias bound.
+6. **Stability.**  The nominal closed loop is stable (eigenvalues) and no
    parameter of the connected box puts a pole on the unit circle, so none is
    unstable (zero exclusion; Barmish sec. 7.2).  ``D(jw) != 0`` for
    ``w != 0`` (positive dampings), and the controller has no pole on the
@@ -67,7 +83,8 @@ from .._tolerances import TINY
 from ._box_loops import physical
 
 __all__ = ["PHYS", "CertificateError", "ControllerFactor", "ChainBox", "SegmentCover",
-           "item_margins", "chain_box", "polynomials", "poly_sup", "corner_arrays", "cover_segment"]
+           "item_margins", "passive_margins", "chain_box", "polynomials", "poly_sup",
+           "corner_arrays", "cover_segment"]
 
 #: The fourteen physical parameters of the chain, in the order of every array here.
 PHYS = ("Jm", "Ja1", "Ja2", "Ja3", "fm", "fa1", "fa2", "fa3",
@@ -387,6 +404,45 @@ def _alias_bound(lo: np.ndarray, hi: np.ndarray, w_max: np.ndarray, h: float) ->
     return s / (J[:, 0] * (1 - eps))
 
 
+# -- passivity: a frequency interval over every positive parameter ----------------------------
+
+def passive_margins(qf: ControllerFactor, w_lo, w_hi) -> np.ndarray:
+    """``-max Re K(w)`` over each interval, relative to a bound on ``|K|`` (step 5).
+
+    Positive: no closed-loop pole crosses the unit circle at a frequency of the
+    interval, for any positive parameters of the chain.  With ``w = w_c + t``,
+    ``|t| <= delta`` and ``Q = Q_c + t Q'_c + r``, ``|r| <= r_Q``
+    (:meth:`ControllerFactor.variation`): ``K = Q`` when ``m = 0``, and when
+    ``m = 1``, ``K = j w_c Q_c + t j (Q_c + w_c Q'_c) + t^2 j Q'_c + j w r``.
+
+    Parameters
+    ----------
+    qf : ControllerFactor
+    w_lo, w_hi : array_like (K,)
+        Frequency intervals (rad/s), within ``[0, pi/h]``.
+
+    Returns
+    -------
+    ndarray (K,)
+    """
+    w_lo, w_hi = np.atleast_1d(np.asarray(w_lo, float)), np.atleast_1d(np.asarray(w_hi, float))
+    wc, delta = 0.5 * (w_lo + w_hi), 0.5 * (w_hi - w_lo)
+    q, qd, rq = qf.variation(wc, delta)
+    if qf.m == 0:
+        top = q.real + delta * np.abs(qd.real) + rq
+        size = np.abs(q) + delta * np.abs(qd) + rq
+    else:
+        k0, k1, k2 = 1j * wc * q, 1j * (q + wc * qd), 1j * qd
+        top = k0.real + delta * np.abs(k1.real) + delta ** 2 * np.maximum(k2.real, 0) + w_hi * rq
+        size = np.abs(k0) + delta * np.abs(k1) + delta ** 2 * np.abs(k2) + w_hi * rq
+    # a handful of roundings, each within 2^-53 of ``size``
+    top = top + ROUNDING * size
+    out = np.full(top.shape, -np.inf)
+    ok = np.isfinite(top)
+    out[ok] = -top[ok] / np.maximum(size[ok], TINY)
+    return out
+
+
 # -- one item: a frequency interval and a sub-box ---------------------------------------------
 
 def _impedances(s: np.ndarray, lo: np.ndarray, hi: np.ndarray):
@@ -562,7 +618,9 @@ class SegmentCover:
 
     Each item ``i`` is the frequency interval ``[w_lo[i], w_hi[i]]`` times the
     sub-box at fractions ``[frac_lo[i], frac_hi[i]]`` of the box's intervals,
-    with the direction ``angle[i]`` of its exclusion test.
+    with the direction ``angle[i]`` of its exclusion test, or, where
+    ``passive[i]``, proven by passivity (:func:`passive_margins`; its angle
+    is unused).
     """
 
     w_lo: np.ndarray
@@ -570,6 +628,12 @@ class SegmentCover:
     frac_lo: np.ndarray
     frac_hi: np.ndarray
     angle: np.ndarray
+    passive: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.passive is None:
+            self.passive = np.zeros(len(self.w_lo), dtype=bool)
+        self.passive = np.asarray(self.passive, dtype=bool)
 
     def __len__(self) -> int:
         return len(self.w_lo)
@@ -577,7 +641,7 @@ class SegmentCover:
     def __eq__(self, other) -> bool:
         return isinstance(other, SegmentCover) and all(
             np.array_equal(getattr(self, k), getattr(other, k))
-            for k in ("w_lo", "w_hi", "frac_lo", "frac_hi", "angle"))
+            for k in ("w_lo", "w_hi", "frac_lo", "frac_hi", "angle", "passive"))
 
 
 def _hull_candidates(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -665,13 +729,15 @@ def cover_segment(qf: ControllerFactor, cb: ChainBox, w_max: float, n0: int = 51
                   budget: int = 6000) -> tuple[SegmentCover | None, dict]:
     """Branch and bound: items covering ``[0, w_max] x cb`` that all pass, or ``None``.
 
-    Starts from ``n0`` log-spaced frequency intervals and the whole box.  A
-    failing item gets the best direction of its test (the hull's closest
+    Starts from ``n0`` log-spaced frequency intervals and the whole box.  An
+    interval that passes the passivity test (:func:`passive_margins`) is
+    proven over the whole box at once.  A failing item gets the best direction of its test (the hull's closest
     point to the origin); if it still fails, its box is halved along the
     parameter (of the :data:`AXES_TRIED` whose corners differ most) whose
     halves' hulls stay farthest from the origin, while the hull at the
     interval's center is within :data:`CLEARANCE` of its size from the
-    origin; otherwise its frequency interval is halved.
+    origin and neither frequency half passes the passivity test; otherwise
+    its frequency interval is halved.
 
     Returns
     -------
@@ -682,7 +748,7 @@ def cover_segment(qf: ControllerFactor, cb: ChainBox, w_max: float, n0: int = 51
     """
     edges = np.concatenate([[0.0], np.geomspace(0.05, w_max, n0)])
     queue = [((a, b), np.zeros(14), np.ones(14), None) for a, b in zip(edges[:-1], edges[1:])]
-    done = {k: [] for k in ("w_lo", "w_hi", "frac_lo", "frac_hi", "angle")}
+    done = {k: [] for k in ("w_lo", "w_hi", "frac_lo", "frac_hi", "angle", "passive")}
     tried, worst = 0, (math.inf, math.nan)
 
     def evaluate(items, dirs):
@@ -690,15 +756,25 @@ def cover_segment(qf: ControllerFactor, cb: ChainBox, w_max: float, n0: int = 51
         lo, hi = cb.sub(np.array([it[1] for it in items]), np.array([it[2] for it in items]))
         return w, lo, hi, item_margins(qf, w[:, 0], w[:, 1], lo, hi, dirs)
 
-    def accept(item, u, margin, scale):
+    def accept(item, u, margin, scale, passive=False):
         nonlocal worst
         (a, b), flo, fhi = item[:3]
-        if margin / scale < worst[0]:
+        if not passive and margin / scale < worst[0]:
             worst = (margin / scale, 0.5 * (a + b))
-        for k, v in zip(done, (a, b, flo, fhi, float(np.angle(u)))):
+        for k, v in zip(done, (a, b, flo, fhi, 0.0 if passive else float(np.angle(u)), passive)):
             done[k].append(v)
 
+    def passive(items):
+        w = np.array([it[0] for it in items]).reshape(-1, 2)
+        return passive_margins(qf, w[:, 0], w[:, 1]) > 0
+
     while queue:
+        proven = passive(queue)
+        for item in (it for it, ok in zip(queue, proven) if ok):
+            accept(item, None, 0.0, 1.0, passive=True)
+        queue = [it for it, ok in zip(queue, proven) if not ok]
+        if not queue:
+            break
         if tried + len(queue) > budget:
             return None, {"items": tried, "reason": f"budget of {budget} items spent",
                           "critical_omega": worst[1]}
@@ -735,17 +811,18 @@ def cover_segment(qf: ControllerFactor, cb: ChainBox, w_max: float, n0: int = 51
         tried += 2 * len(children)
         d = np.maximum(cres["hull0"], own["hull0"])
         k = 2 * AXES_TRIED
+        halves_pass = passive([c[0] for it in open_ for c in _halves(it[0][0], None, None, -1)])
         for j, (item, u, d0, fpen) in enumerate(open_):
             worst_half = np.minimum(d[k * j:k * (j + 1):2], d[k * j + 1:k * (j + 1):2])
             best = int(np.argmax(worst_half))
             # the box is halved while its hull at the interval's center comes closer to
             # the origin than CLEARANCE of its size; then the interval is
-            if np.isfinite(fpen) and d0 < CLEARANCE:
+            if np.isfinite(fpen) and d0 < CLEARANCE and not halves_pass[2 * j:2 * j + 2].any():
                 pick = k * j + 2 * best
                 queue += [(*c[:3], u) for c in children[pick:pick + 2]]
             else:
                 queue += [(*c, u) for c in _halves(item[0], item[1], item[2], -1)]
     order = np.lexsort((np.array(done["w_lo"]),))
     cover = SegmentCover(*(np.asarray(done[k])[order] for k in
-                           ("w_lo", "w_hi", "frac_lo", "frac_hi", "angle")))
+                           ("w_lo", "w_hi", "frac_lo", "frac_hi", "angle", "passive")))
     return cover, {"items": tried, "critical_omega": worst[1], "relative_margin": worst[0]}

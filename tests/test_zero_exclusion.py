@@ -369,3 +369,25 @@ def test_poles_cross_the_unit_circle_only_where_re_k_is_not_negative(bench, name
             assert K.real >= -1e-3 * abs(K), (name, far, w, K)
             crossings += 1
     assert crossings >= 3
+
+
+def test_a_format_1_certificate_without_passive_items_still_checks(tmp_path, bench, pid,
+                                                                  monkeypatch):
+    """Found with the passivity test switched off, stored in the old format (no
+    ``passive`` key): it reads and checks."""
+    box = UncertaintyBox.from_ranges({"d1": (0.5, 1.0)}, bench, "d1")
+    with_passive, _ = find_certificate(pid, box, 1.0)
+    monkeypatch.setattr(zx, "passive_margins", lambda qf, a, b: np.full(np.size(a), -np.inf))
+    cert, info = find_certificate(pid, box, 1.0)
+    monkeypatch.undo()
+    assert cert is not None, info
+    assert not any(c.passive.any() for c in cert.covers)
+    assert any(c.passive.any() for c in with_passive.covers)
+    data = cert.to_dict()
+    data["format"] = "robustdesign box certificate 1"
+    for seg in data["segments"]:
+        del seg["passive"]
+    path = tmp_path / "old.json"
+    path.write_text(json.dumps(data))
+    old = load_certificate(path)
+    assert old.check(pid, box).ok and old.items == cert.items

@@ -5,7 +5,9 @@ plant definition (digest) is stable for every parameter of this box scaled
 by ``scale`` about its nominal, at every gear segment.  It carries the
 evidence: per segment, a cover of ``[0, pi/h]`` x box by items (a
 frequency interval times a sub-box) with the direction of each item's
-exclusion test (:mod:`robustdesign.analysis.zero_exclusion`).  Finding the
+exclusion test, or a mark that the item is proven by passivity (its
+frequency interval has ``Re K < 0``; :mod:`robustdesign.analysis.zero_exclusion`,
+steps 4 and 5).  Finding the
 cover is a branch and bound; checking it recomputes every item's test,
 checks that the items cover everything and that the nominal loop is stable.
 """

@@ -410,7 +410,8 @@ def passive_margins(qf: ControllerFactor, w_lo, w_hi) -> np.ndarray:
     """``-max Re K(w)`` over each interval, relative to a bound on ``|K|`` (step 5).
 
     Positive: no closed-loop pole crosses the unit circle at a frequency of the
-    interval, for any positive parameters of the chain.  With ``w = w_c + t``,
+    interval, for any positive parameters of the chain.  An interval that
+    starts at ``w = 0`` is never passed.  With ``w = w_c + t``,
     ``|t| <= delta`` and ``Q = Q_c + t Q'_c + r``, ``|r| <= r_Q``
     (:meth:`ControllerFactor.variation`): ``K = Q`` when ``m = 0``, and when
     ``m = 1``, ``K = j w_c Q_c + t j (Q_c + w_c Q'_c) + t^2 j Q'_c + j w r``.
@@ -438,7 +439,7 @@ def passive_margins(qf: ControllerFactor, w_lo, w_hi) -> np.ndarray:
     # a handful of roundings, each within 2^-53 of ``size``
     top = top + ROUNDING * size
     out = np.full(top.shape, -np.inf)
-    ok = np.isfinite(top)
+    ok = np.isfinite(top) & (w_lo > 0)            # w = 0 is the integrators' (step 1)
     out[ok] = -top[ok] / np.maximum(size[ok], TINY)
     return out
 

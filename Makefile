@@ -54,6 +54,7 @@ bench: $(STAMP) kernel
 	$(BIN)/python benchmarks/bench_tune.py
 	$(BIN)/python benchmarks/bench_robust.py --every-c2
 	$(BIN)/python benchmarks/bench_certificate.py
+	$(BIN)/python benchmarks/bench_certificate.py --shipped
 	$(BIN)/python benchmarks/bench_cli.py
 	$(BIN)/python benchmarks/bench_report.py
 

@@ -11,6 +11,11 @@ average.  Asserts nothing.
 Run: ``.venv/bin/python benchmarks/bench_certificate.py [--design loopshape] [--set M2]
 [--steps 3] [--budget 12000] [--save FILE]`` (``--save``: store the certificate found, as
 the shipped ones in ``designs/certificates`` were).
+
+``--shipped``: instead, one line per stored certificate in ``designs/certificates``: its
+scale, items (passivity items among them) and the time to check it; with ``--find``
+also the time to find it again at its scale (``--budget`` items per segment; the larger
+M2 ones need up to 150,000).
 """
 from __future__ import annotations
 
@@ -32,7 +37,12 @@ def main() -> None:
     ap.add_argument("--save", type=Path, default=None,
                     help="also store the certificate found there (e.g. designs/certificates/"
                          "<design>_C2_<set>.json.gz)")
+    ap.add_argument("--shipped", action="store_true",
+                    help="time the check (and with --find, the finding) of every stored one")
+    ap.add_argument("--find", action="store_true")
     args = ap.parse_args()
+    if args.shipped:
+        return shipped(args.find, args.budget)
 
     from robustdesign import load_benchmark, load_controller
     from robustdesign.analysis.box_certificate import certified_margin, load_certificate
@@ -70,6 +80,36 @@ def main() -> None:
     if args.save is not None:
         cert.save(args.save)
         print(f"  saved to {args.save}")
+    print(f"  load average after {os.getloadavg()[0]:.2f}")
+
+
+def shipped(find: bool, budget: int) -> None:
+    """Check (and find again) every certificate in ``designs/certificates``."""
+    from robustdesign import load_controller
+    from robustdesign.analysis.box_certificate import find_certificate, load_certificate
+    from robustdesign.analysis.uncertainty import UncertaintyBox
+
+    print(f"stored certificates; load average {os.getloadavg()[0]:.2f}")
+    print(f"  {'certificate':<22} {'scale':>6} {'items':>7} {'passive':>7} {'check':>8}"
+          + (f" {'find':>8}" if find else ""))
+    for path in sorted((ROOT / "designs" / "certificates").glob("*_C2_*.json.gz")):
+        name, rest = path.name.split("_C2_")
+        box = UncertaintyBox.from_benchmark(set=rest.split(".")[0])
+        ctrl = load_controller(ROOT / "designs" / "controllers" / f"{name}_C2.json")
+        cert = load_certificate(path)
+        t0 = time.perf_counter()
+        ok = cert.check(ctrl, box)
+        line = (f"  {path.name.split('.')[0]:<22} {cert.scale:>6.4g} {cert.items:>7} "
+                f"{sum(int(c.passive.sum()) for c in cert.covers):>7} "
+                f"{time.perf_counter() - t0:>6.2f} s")
+        if not ok:
+            line += f"  {ok}"
+        if find:
+            t0 = time.perf_counter()
+            again, info = find_certificate(ctrl, box, cert.scale, budget=budget)
+            line += (f" {time.perf_counter() - t0:>6.1f} s" if again is not None
+                     else f"  not found again: {info['reason']}")
+        print(line, flush=True)
     print(f"  load average after {os.getloadavg()[0]:.2f}")
 
 

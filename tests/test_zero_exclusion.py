@@ -391,3 +391,31 @@ def test_a_format_1_certificate_without_passive_items_still_checks(tmp_path, ben
     path.write_text(json.dumps(data))
     old = load_certificate(path)
     assert old.check(pid, box).ok and old.items == cert.items
+
+
+def test_the_certified_margin_stays_below_a_destabilizing_scale_in_the_notch_band(bench):
+    """hinf's C2 lags (Re K > 0) at 96-114 rad/s, its notch.  A heavy, stiff, nearly
+    undamped last mass puts the last mode there: over the box Ja3 1..1.5, k3 1..1.6, d3
+    1..0.05 (nominal at one corner) the far corner is unstable.  Its destabilizing scale,
+    bisected on the corner by closed-loop eigenvalues, bounds the true margin from above;
+    the certified margin must lie below it (soundness) and within 10 % of it.  (x0.6 to
+    x0.95 of it are proven in 2 to 7 s each.)"""
+    from robustdesign.analysis.box_certificate import certified_margin
+
+    ctrl = _c2("hinf")
+    box = UncertaintyBox.from_ranges({"Ja3": (1.0, 1.5), "k3": (1.0, 1.6), "d3": (0.05, 1.0)},
+                                     bench, "notch")
+    far = np.array([1.0, 1.0, -1.0])              # coordinates of Ja3 1.5, k3 1.6, d3 0.05
+    radius = lambda t: max(np.abs(m.closed_loop_poles(ctrl)).max()
+                           for m in box.members(t * far))
+    assert radius(1.0) > 1 > radius(0.0)
+    a, b = 0.0, 1.0
+    for _ in range(40):
+        a, b = ((a + b) / 2, b) if radius((a + b) / 2) < 1 else (a, (a + b) / 2)
+    m = box.members(b * far)
+    crossing = [abs(np.angle(p)) / bench.h for mm in m for p in mm.closed_loop_poles(ctrl)
+                if abs(p) >= 1]
+    assert crossing and all(90 < w < 120 for w in crossing)          # in the notch band
+    lower, cert, info = certified_margin(ctrl, box, b, steps=3, budget=20000)
+    assert lower is not None and cert.check(ctrl, box), info
+    assert 0.9 * b <= lower <= b

@@ -732,8 +732,9 @@ def cover_segment(qf: ControllerFactor, cb: ChainBox, w_max: float, n0: int = 51
 
     Starts from ``n0`` log-spaced frequency intervals and the whole box.  An
     interval that passes the passivity test (:func:`passive_margins`) is
-    proven over the whole box at once.  A failing item gets the best direction of its test (the hull's closest
-    point to the origin); if it still fails, its box is halved along the
+    proven over the whole box at once.  A failing item gets the best
+    direction of its test (the hull's closest point to the origin); if it
+    still fails, its box is halved along the
     parameter (of the :data:`AXES_TRIED` whose corners differ most) whose
     halves' hulls stay farthest from the origin, while the hull at the
     interval's center is within :data:`CLEARANCE` of its size from the

@@ -266,31 +266,23 @@ def test_a_shipped_m1_certificate_checks_and_its_box_is_stable_by_poles(bench):
 
 # -- passivity: the collocated chain, aliases included -----------------------------------
 
-def _random_chain(bench, rng, spread=3.0):
-    """A chain with every parameter scaled by a log-uniform factor in [1/spread, spread]
-    (fa's three frictions each on its own), and its gear slope."""
-    base = [getattr(bench.plant, k) for k in ("Jm", "Ja1", "Ja2", "Ja3", "fm", "fa1", "fa2",
-                                               "fa3")]
-    slope = rng.choice(bench.gear.slopes)
-    base += [slope, bench.plant.k2, bench.plant.k3, bench.plant.d1, bench.plant.d2,
-             bench.plant.d3]
-    return np.array(base) * np.exp(rng.uniform(-1, 1, 14) * np.log(spread))
+def _random_linear(bench, rng, spread=3.0):
+    """The evaluator's linear model (``Plant.linear``) of a chain with every parameter of
+    :data:`zx.PHYS` scaled by a log-uniform factor in [1/spread, spread] (fa's three
+    frictions each on its own; ``k1`` is a gear slope so scaled)."""
+    from dataclasses import replace
 
-
-def _chain_state_space(p):
-    """Torque on the motor -> motor angle of the chain ``p`` (order of ``PHYS``)."""
-    M, C, K = np.diag(p[:4]), np.diag(p[4:8]) + _chain(*p[11:14]), _chain(*p[8:11])
-    Mi = np.linalg.inv(M)
-    A = np.block([[np.zeros((4, 4)), np.eye(4)], [-Mi @ K, -Mi @ C]])
-    B = np.concatenate([np.zeros(4), Mi[:, 0]])[:, None]
-    Cm = np.zeros((1, 8))
-    Cm[0, 0] = 1.0
-    return A, B, Cm
+    names = [k for k in zx.PHYS if k != "k1"]
+    f = np.exp(rng.uniform(-1, 1, 14) * np.log(spread))
+    params = replace(bench.plant, **{k: getattr(bench.plant, k) * f[zx.PHYS.index(k)]
+                                     for k in names})
+    slope = rng.choice(bench.gear.slopes) * f[zx.PHYS.index("k1")]
+    return Plant("random", params, bench.gear).linear(slope)
 
 
 def test_the_zoh_sampled_chain_is_passive_at_every_frequency(bench):
     """Re(P_zoh(e^jwh) / (1 - e^-jwh)) <= 0 (step 5 of the module) for chains far outside
-    the boxes: scipy's ZOH of the state space, evaluated by a linear solve, no sum."""
+    the boxes: scipy's ZOH of ``Plant.linear``, evaluated by a linear solve, no sum."""
     from scipy.signal import cont2discrete
 
     rng = np.random.default_rng(11)
@@ -299,8 +291,9 @@ def test_the_zoh_sampled_chain_is_passive_at_every_frequency(bench):
     z = np.exp(1j * w * h)
     worst = -np.inf
     for _ in range(25):
-        A, B, C = _chain_state_space(_random_chain(bench, rng))
-        Ad, Bd, Cd, _, _ = cont2discrete((A, B, C, np.zeros((1, 1))), h, "zoh")
+        lin = _random_linear(bench, rng)
+        Ad, Bd, Cd, _, _ = cont2discrete((lin.A, lin.B[:, :1], lin.C, np.zeros((1, 1))), h,
+                                         "zoh")
         P = np.array([(Cd @ np.linalg.solve(zz * np.eye(8) - Ad, Bd))[0, 0] for zz in z])
         S = P / (1 - 1 / z)
         worst = max(worst, float(np.max(S.real / np.abs(S))))
@@ -345,13 +338,8 @@ def test_poles_cross_the_unit_circle_only_where_re_k_is_not_negative(bench, name
     rng = np.random.default_rng({"pid": 1, "hinf": 2, "lmi": 3, "mu": 4}[name])
     crossings = 0
     for _ in range(6):
-        p = _random_chain(bench, rng, spread=2.0)
-        A, B, C = _chain_state_space(p)
-        from robustdesign.plant import LinearPlant
-
-        lin = LinearPlant("random", p[8], A, np.hstack([B, B, np.zeros_like(B)]), C,
-                          np.zeros((1, 8)))
-        m = FamilyMember.from_plant("random", lin, 0, bench.h, 1)
+        m = FamilyMember.from_plant("random", _random_linear(bench, rng, spread=2.0), 0,
+                                    bench.h, 1)
         radius = lambda g: np.abs(m.closed_loop_poles(ctrl, gain=g)).max()
         if radius(1.0) >= 1:
             continue

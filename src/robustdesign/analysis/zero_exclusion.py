@@ -770,13 +770,17 @@ def cover_segment(qf: ControllerFactor, cb: ChainBox, w_max: float, n0: int = 51
         w = np.array([it[0] for it in items]).reshape(-1, 2)
         return passive_margins(qf, w[:, 0], w[:, 1]) > 0
 
+    def enqueue(items, proven, u):
+        """Accept the fresh frequency intervals proven passive, queue the others."""
+        for item, ok in zip(items, proven):
+            if ok:
+                accept(item, None, 0.0, 1.0, passive=True)
+            else:
+                queue.append((*item[:3], u))
+
+    fresh, queue = queue, []
+    enqueue(fresh, passive(fresh), None)
     while queue:
-        proven = passive(queue)
-        for item in (it for it, ok in zip(queue, proven) if ok):
-            accept(item, None, 0.0, 1.0, passive=True)
-        queue = [it for it, ok in zip(queue, proven) if not ok]
-        if not queue:
-            break
         if tried + len(queue) > budget:
             return None, {"items": tried, "reason": f"budget of {budget} items spent",
                           "critical_omega": worst[1]}
@@ -813,7 +817,8 @@ def cover_segment(qf: ControllerFactor, cb: ChainBox, w_max: float, n0: int = 51
         tried += 2 * len(children)
         d = np.maximum(cres["hull0"], own["hull0"])
         k = 2 * AXES_TRIED
-        halves_pass = passive([c[0] for it in open_ for c in _halves(it[0][0], None, None, -1)])
+        halves = [_halves(*item[:3], -1) for item, *_ in open_]
+        halves_pass = passive([c for pair in halves for c in pair])
         for j, (item, u, d0, fpen) in enumerate(open_):
             worst_half = np.minimum(d[k * j:k * (j + 1):2], d[k * j + 1:k * (j + 1):2])
             best = int(np.argmax(worst_half))
@@ -823,7 +828,7 @@ def cover_segment(qf: ControllerFactor, cb: ChainBox, w_max: float, n0: int = 51
                 pick = k * j + 2 * best
                 queue += [(*c[:3], u) for c in children[pick:pick + 2]]
             else:
-                queue += [(*c, u) for c in _halves(item[0], item[1], item[2], -1)]
+                enqueue(halves[j], halves_pass[2 * j:2 * j + 2], u)
     order = np.lexsort((np.array(done["w_lo"]),))
     cover = SegmentCover(*(np.asarray(done[k])[order] for k in
                            ("w_lo", "w_hi", "frac_lo", "frac_hi", "angle", "passive")))

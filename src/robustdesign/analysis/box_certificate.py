@@ -249,7 +249,7 @@ class BoxCertificate:
         """Inverse of :meth:`to_dict`; a malformed one raises ``ValueError`` naming ``where``."""
         try:
             if data.get("format") not in FORMATS:
-                raise ValueError(f"not a {FORMAT!r} file")
+                raise ValueError(f"format {data.get('format')!r} is none of {FORMATS}")
             covers = tuple(_cover(s) for s in data["segments"])
             for c in covers:
                 n = len(c.w_lo)

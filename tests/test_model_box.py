@@ -6,6 +6,7 @@ and damping, and against the hand value of an integrator under proportional cont
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import control
@@ -134,6 +135,19 @@ def test_integrator_box_margin_by_hand():
     ok = rd.DiscreteController.from_tf([0.5], [1.0], 0.01, "P/2")     # k h Kp <= 0.75
     res = robust_stability(ok, box, samples=16)
     assert res.stable and res.margin_upper == pytest.approx((200 - 80) / 70, abs=1e-6)
+
+
+def test_two_parameter_integrator_margin_by_hand():
+    """``a b / s`` as above, unstable from ``a b h = 1``: with a in [5, 12] about 8 and b in
+    [5, 14] about 8, the nearest unstable point in the max-norm is on the ray to the
+    (+, +) corner, ``(8 + 4 s)(8 + 6 s) = 100``: ``s = (-80 + sqrt(9856)) / 48``."""
+    box = UncertaintyBox.from_model(lambda a, b: control.tf([a * b], [1, 0]),
+                                    {"a": (5.0, 8.0, 12.0), "b": (5.0, 8.0, 14.0)},
+                                    h=0.01, delay=1)
+    P = rd.DiscreteController.from_tf([1.0], [1.0], 0.01, "P")
+    res = robust_stability(P, box, samples=16, margins=False)
+    assert not res.stable
+    assert res.margin_upper == pytest.approx((-80 + math.sqrt(9856)) / 48, abs=1e-7)
 
 
 def test_the_box_works_as_the_benchmark_boxes(box):

@@ -138,6 +138,49 @@ def test_tuned_c2_is_found_unstable_inside_the_m2_box(bench):
     assert "UNSTABLE" in res.table() and res.to_dict()["stable"] is False
 
 
+#: A corner of M2 (normalized) whose ray from the nominal destabilizes the shipped hinf C2
+#: at about x1.387: the nearest of the 4096 corner rays, found by bisecting all of them.
+#: Searching the rays of only three unstable points, the upper bound stopped at x1.744.
+HINF_CORNER = [1, 1, -1, -1, 1, 1, -1, -1, -1, -1, -1, -1]
+
+
+def _reference_ray_scale(bench, box, direction, ctrl, hi, iters=30):
+    """Smallest s in (0, hi] with an unstable reference loop at s * direction (bisection)."""
+    lo = 0.0
+    assert _reference_radius(bench, box, hi * np.asarray(direction), ctrl) >= 1
+    for _ in range(iters):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if _reference_radius(bench, box, mid * np.asarray(direction),
+                                                ctrl) >= 1 else (mid, hi)
+    return hi
+
+
+def test_upper_bound_is_nearer_than_every_ray_checked_by_the_reference(bench):
+    """hinf's C2 over M2: the destabilizing point is real (the reference poles) and no
+    farther than the corner ray above (the reference's bisection); the stored
+    certificate's proven scale stays below it."""
+    from robustdesign.analysis.box_certificate import load_certificate
+
+    ctrl = load_controller(SHIPPED / "hinf_C2.json")
+    box = UncertaintyBox.from_benchmark(bench, "M2")
+    res = robust_stability(ctrl, box, margins=False, certify=False)
+    corner = _reference_ray_scale(bench, box, HINF_CORNER, ctrl, 2.0)
+    assert 1.3 < corner < 1.45
+    assert res.margin_upper is not None and res.margin_upper <= corner
+    pt = res.critical_point
+    assert float(np.abs(pt).max()) == pytest.approx(res.margin_upper, rel=1e-12)
+    assert _reference_radius(bench, box, pt, ctrl) >= 1 - 1e-9
+    assert res.critical_radius == pytest.approx(_reference_radius(bench, box, pt, ctrl),
+                                                abs=1e-9)
+    assert res.to_dict()["margin"]["critical_parameters"] == {
+        k: round(v, 6) for k, v in box.factors(pt).items()}
+    cert = load_certificate(SHIPPED.parent / "certificates" / "hinf_C2_M2.json.gz")
+    scale, check = cert.margin_for(ctrl, box, bench)
+    assert check and scale <= res.margin_upper
+    print(f"hinf C2 over M2: proven {scale:.4g}, found {res.margin_upper:.6g} "
+          f"(corner ray {corner:.6g})")
+
+
 def test_search_is_reproducible_for_a_seed(bench, pid):
     box = UncertaintyBox.from_ranges({"Jm": 0.1, "k1": 0.3, "d1": 0.5}, bench)
     kw = dict(samples=32, starts=2, maxiter=10, certify=False)

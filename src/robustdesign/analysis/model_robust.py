@@ -18,8 +18,10 @@ The search of :mod:`robustdesign.analysis.robust` for a
 
 Robust stability margin ``k`` (robstab's sense, the box scaled about its
 nominal): the upper bound is the smallest scale of a destabilizing point
-found (bisection along the ray from the nominal; without one in the box, the
-same points scaled by ``k_search``).  The lower bound is certified when the
+found (bisection along the rays from the nominal to the most unstable points
+found, then a search just inside the smaller box, repeated while it finds a
+nearer one; without an unstable point in the box, the same points scaled by
+``k_search``).  The lower bound is certified when the
 model function is a :class:`~robustdesign.analysis.multilinear.MultilinearTF`
 (zero exclusion over the whole frequency range,
 :mod:`robustdesign.analysis.tf_certificate`); a model function that is a
@@ -38,6 +40,12 @@ from ..controller import DiscreteController
 from ._response import ss_response
 from ..sampled import closed_loop_matrix, delay_line
 from .model_box import ModelBox
+
+#: Unstable points whose rays are bisected for the upper bound, the most unstable first;
+#: the steps of that coarse bisection; how many of the nearest are then refined.
+RAY_CANDIDATES, RAY_COARSE, RAY_FINE = 32, 16, 4
+#: Rounds of the upper bound's search after the first bisection, at most.
+UPPER_ROUNDS = 6
 from .robust import QUANTITIES, RadiusMap, RobustStability, WorstCase, grid_margins
 from .uncertainty import UncertaintyError
 
@@ -212,35 +220,42 @@ def _local_max(ctrl, box, x0, seg, maxiter, bound=1.0):
     return res.x, -float(res.fun)
 
 
-def _ray_scale(ctrl, box, point, iters=30) -> float:
-    """Smallest ``s`` in (0, 1] with radius ``>= 1`` at ``s * point`` (bisection)."""
-    lo, hi = 0.0, 1.0
+def _ray_scales(ctrl, box, points, iters=30) -> np.ndarray:
+    """Smallest ``s`` in (0, 1] with radius ``>= 1`` at ``s * point``, each point (bisection,
+    all the points at once)."""
+    points = np.atleast_2d(np.asarray(points, dtype=float))
+    lo, hi = np.zeros(len(points)), np.ones(len(points))
     for _ in range(iters):
         mid = 0.5 * (lo + hi)
-        r = model_radii(ctrl, box, (mid * np.asarray(point))[None, :])[0]
-        if np.nanmax(r) >= 1:
-            hi = mid
-        else:
-            lo = mid
+        bad = np.nan_to_num(model_radii(ctrl, box, mid[:, None] * points), nan=0.0
+                            ).max(axis=1) >= 1
+        hi, lo = np.where(bad, mid, hi), np.where(bad, lo, mid)
     return hi
 
 
-def _scale_of(ctrl, box, points) -> float:
-    """Smallest box scale of a destabilizing point on the rays of ``points``."""
-    return min(_ray_scale(ctrl, box, p) * float(np.abs(p).max()) for p in points)
+def _scale_of(ctrl, box, points) -> tuple[float, int]:
+    """Smallest box scale of a destabilizing point on the rays of ``points`` (the most
+    unstable :data:`RAY_CANDIDATES` of them) and the model evaluations it took."""
+    points = np.atleast_2d(np.asarray(points, dtype=float))
+    r = np.nan_to_num(model_radii(ctrl, box, points), nan=0.0).max(axis=1)
+    pick = points[np.argsort(-r, kind="stable")[:RAY_CANDIDATES]]
+    coarse = _ray_scales(ctrl, box, pick, RAY_COARSE) * np.abs(pick).max(axis=1)
+    near = pick[np.argsort(coarse, kind="stable")[:RAY_FINE]]
+    fine = _ray_scales(ctrl, box, near) * np.abs(near).max(axis=1)
+    return float(fine.min()), len(points) + len(pick) * RAY_COARSE + len(near) * 30
 
 
-def _upper_margin(ctrl, box, pts, unstable, starts, maxiter, rounds=3):
+def _upper_margin(ctrl, box, pts, unstable, starts, maxiter, rounds=UPPER_ROUNDS):
     """Destabilizing bound on the margin and the points evaluated for it.
 
-    Ray bisection from the ``starts`` unstable points nearest the nominal;
-    then, repeatedly, the searched points scaled to just inside the bound
-    and a local maximization there: any unstable one found lowers it.
+    Ray bisection from the most unstable points found; then, repeatedly, the
+    searched points scaled to just inside the bound and a local maximization
+    there: each round that finds an unstable point nearer the nominal lowers
+    it, and the rounds stop at the first that does not.
     """
     if not unstable:
         return None, 0
-    upper = _scale_of(ctrl, box, sorted(unstable, key=lambda p: float(np.abs(p).max()))[:starts])
-    n = 0
+    upper, n = _scale_of(ctrl, box, unstable)
     for _ in range(rounds):
         inner = pts * upper * (1 - SCALE_INSET)
         rr = np.nan_to_num(model_radii(ctrl, box, inner), nan=0.0).max(axis=1)
@@ -248,11 +263,14 @@ def _upper_margin(ctrl, box, pts, unstable, starts, maxiter, rounds=3):
         i = int(np.argmax(rr))
         seg = int(np.argmax(model_radii(ctrl, box, inner[i:i + 1])[0]))
         x, v = _local_max(ctrl, box, inner[i], seg, maxiter, upper * (1 - SCALE_INSET))
-        bad = [inner[j] for j in np.argsort(-rr, kind="stable")[:starts] if rr[j] >= 1]
-        bad += [x] if v >= 1 else []
+        bad = [inner[j] for j in np.flatnonzero(rr >= 1)] + ([x] if v >= 1 else [])
         if not bad:
             break
-        upper = min(upper, _scale_of(ctrl, box, bad))
+        k, m = _scale_of(ctrl, box, bad)
+        n += m
+        if k >= upper:
+            break
+        upper = k
     return upper, n
 
 

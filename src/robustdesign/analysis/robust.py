@@ -27,8 +27,9 @@ Destabilizing (upper) bounds: a global search
 Robust stability margin (robstab's sense): the largest ``k`` such that the
 box scaled by ``k`` about its nominal (normalized coordinates in
 ``[-k, k]``) holds only stable loops.  Upper bound: the smallest ``k`` of a
-destabilizing point found (bisection along the ray from the nominal to it,
-then a new search inside the smaller box, repeated).  Lower bound: the
+destabilizing point found: bisection along the rays from the nominal to the
+most unstable points found, then a new search inside the smaller box,
+repeated while it finds a smaller one.  Lower bound: the
 largest ``k`` certified by :mod:`robustdesign.analysis.box_certificate`
 (zero exclusion, a proof under the assumptions stated there), found by
 bisection.  The critical
@@ -63,6 +64,15 @@ CONFIRM_TOL = 1e-9
 MIN_ANGLE = 1e-6
 #: Threads of a box analysis by default: the screen's chunks, the searches side by side.
 THREADS = min(2, os.cpu_count() or 1)
+
+#: Unstable points whose rays from the nominal are bisected in each round of the upper
+#: bound's search (the most unstable first).
+RAY_CANDIDATES = 256
+#: Bisection steps of those rays (a relative precision of 2^-16), and how many of the
+#: nearest are then bisected to full precision.
+RAY_COARSE, RAY_FINE = 16, 4
+#: Rounds of the upper bound's search after the first bisection, at most.
+UPPER_ROUNDS = 6
 
 #: Searched quantities -> (description, unit, True if larger is worse).
 QUANTITIES = {"radius": ("closed-loop spectral radius", "", True),
@@ -347,6 +357,11 @@ class RobustStability:
     critical_omega : float or None
         Frequency (rad/s) of the critical pole at the destabilizing point of
         ``margin_upper`` (or at the worst-radius point when none).
+    critical_point, critical_factors, critical_segment, critical_radius
+        That destabilizing point (normalized coordinates; its twelve factors,
+        rounded to 1e-6), its gear segment and its spectral radius recomputed by
+        :meth:`FamilyMember.closed_loop_poles` (at least 1; None when no
+        destabilizing point was found).
     searched_scale : float
         The largest box scale searched for the upper bound.
     evaluations : int
@@ -378,6 +393,10 @@ class RobustStability:
     loop: BoxLoop = field(default=None, repr=False)
     samples: tuple = field(default=None, repr=False)
     certificate_check: object = field(default=None, repr=False, compare=False)
+    critical_point: np.ndarray | None = field(default=None, repr=False, compare=False)
+    critical_segment: int | None = None
+    critical_radius: float | None = None
+    critical_factors: dict | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready summary (``"stable"``, ``"worst"``, ``"margin"``, ...)."""
@@ -388,6 +407,9 @@ class RobustStability:
                           "omega": _num(w.omega)},
                 "margin": {"lower": _num(self.margin_lower), "upper": _num(self.margin_upper),
                            "critical_omega": _num(self.critical_omega),
+                           "critical_segment": self.critical_segment,
+                           "critical_radius": _num(self.critical_radius),
+                           "critical_parameters": self.critical_factors,
                            "searched_scale": self.searched_scale,
                            "lower_computed": self.certificate is not None,
                            "proven": self.proven,
@@ -603,6 +625,27 @@ def _search_margins(loop: BoxLoop, pts, starts: int, maxiter: int, g: dict | Non
     return out
 
 
+def _confirm_upper(loop: BoxLoop, point) -> tuple[float, int, float]:
+    """Critical frequency, segment and radius of a destabilizing point, by its member's poles.
+
+    Raises
+    ------
+    RuntimeError
+        When the member's poles (an independent path) put the point inside
+        the unit circle: the search's radius and the eigenvalues disagree.
+    """
+    rr, _ = loop.radii(point)
+    seg = int(np.argmax(rr[0]))
+    poles = loop.box.members(point, loop.delay)[seg].closed_loop_poles(loop.ctrl)
+    r = float(np.abs(poles).max())
+    if r < 1 - CONFIRM_TOL:
+        raise RuntimeError(f"internal error: the destabilizing point found has spectral "
+                           f"radius {rr[0, seg]:.12g} by the batched screen but {r:.12g} "
+                           f"by its poles")
+    pole = poles[int(np.argmax(np.abs(poles)))]
+    return float(abs(np.angle(pole)) / loop.h), seg, r
+
+
 def _ray_scales(loop: BoxLoop, points, iters: int = 40) -> np.ndarray:
     """Smallest ``s`` in (0, 1] with ``radius(s t) >= 1`` for each unstable ``t`` (bisection).
 
@@ -618,23 +661,34 @@ def _ray_scales(loop: BoxLoop, points, iters: int = 40) -> np.ndarray:
     return hi
 
 
-def _upper_margin(loop: BoxLoop, unit_pts, found, starts, maxiter, k_search, rounds=2):
+def _upper_margin(loop: BoxLoop, unit_pts, found, starts, maxiter, k_search,
+                  rounds=UPPER_ROUNDS):
     """Destabilizing bound on the margin: ray bisection, then search the smaller box.
 
     ``found``: unstable points already known inside the unit box.  Without
-    any, the box scaled by ``k_search`` is searched first.  Returns the
-    smallest scale of a destabilizing point found and the point (or None).
+    any, the box scaled by ``k_search`` is searched first.  Each round
+    bisects the rays of up to :data:`RAY_CANDIDATES` unstable points, the
+    most unstable first, and searches the box just inside the smallest
+    scale found; the rounds stop when one brings no new destabilizing
+    point.  Returns that scale and its point (or None).
     """
     box_k, best_pt = None, None
 
-    def shrink(cands):
+    def shrink(cands) -> bool:
         nonlocal box_k, best_pt
-        cands = sorted(cands, key=lambda p: np.abs(p).max())[:3]
-        for p, sc in zip(cands, _ray_scales(loop, cands)):
-            pt = sc * np.asarray(p)
-            kk = float(np.abs(pt).max())
-            if box_k is None or kk < box_k:
-                box_k, best_pt = kk, pt
+        cands = np.atleast_2d(np.asarray(cands, dtype=float))
+        r = loop.radii(cands)[0].max(axis=1)
+        pick = cands[np.argsort(-r, kind="stable")[:RAY_CANDIDATES]]
+        # coarse bisection of every ray, then the few nearest the nominal to full precision
+        kk = _ray_scales(loop, pick, RAY_COARSE) * np.abs(pick).max(axis=1)
+        pick = pick[np.argsort(kk, kind="stable")[:RAY_FINE]]
+        pts = _ray_scales(loop, pick)[:, None] * pick
+        kk = np.abs(pts).max(axis=1)
+        j = int(np.argmin(kk))
+        if box_k is not None and kk[j] >= box_k:
+            return False
+        box_k, best_pt = float(kk[j]), pts[j]
+        return True
 
     def unstable_in(k, n_starts):
         pts = unit_pts * k
@@ -650,10 +704,9 @@ def _upper_margin(loop: BoxLoop, unit_pts, found, starts, maxiter, k_search, rou
         return None, None
     shrink(cands)
     for _ in range(rounds):
-        cands = unstable_in(box_k * (1 - SCALE_INSET), max(1, starts // 2))
-        if not cands:
+        cands = unstable_in(box_k * (1 - SCALE_INSET), starts)
+        if not cands or not shrink(cands):
             break
-        shrink(cands)
     return box_k, best_pt
 
 
@@ -736,21 +789,24 @@ def robust_stability(ctrl: DiscreteController, box: UncertaintyBox, samples: int
         unstable.append(top[1])
     k_search = min(4.0, box.max_scale * (1 - 1e-3))
     tick("upper bound", 0.0)
-    # the worst points of the unit box, scaled, are the likeliest to destabilize a scaled box
+    # the worst points of the unit box, scaled, are the likeliest to destabilize a scaled
+    # box; the corners too, as the mode that destabilizes may not be the unit box's worst
+    n_corners = 2 ** box.dim if 2 ** box.dim <= max_corners else 0
     order = np.argsort(-r.max(axis=1), kind="stable")[:max(64, min(len(pts), 512))]
+    order = np.concatenate([order, np.setdiff1d(np.arange(1, 1 + n_corners), order)])
     upper, crit_pt = _upper_margin(loop, pts[order], unstable, starts, maxiter, k_search)
-    critical = None
-    if crit_pt is not None:
-        rr, cc = loop.radii(crit_pt)
-        critical = float(abs(np.angle(cc[0, int(np.argmax(rr[0]))])) / loop.h)
-    else:
-        critical = worst["radius"].omega
+    crit = _confirm_upper(loop, crit_pt) if crit_pt is not None else None
+    critical = crit[0] if crit is not None else worst["radius"].omega
     if side is not None:
         worst.update(side.result())
     influence = _influence(pts, r[:, worst["radius"].segment], box.names)
     res = RobustStability(ctrl.name, box.name, bool(worst["radius"].value < 1 and not unstable),
                           worst, None, upper, critical, k_search, loop.evaluations,
-                          time.perf_counter() - t0, None, influence, loop, (pts, r))
+                          time.perf_counter() - t0, None, influence, loop, (pts, r),
+                          critical_point=crit_pt, critical_segment=crit and crit[1],
+                          critical_radius=crit and crit[2],
+                          critical_factors=crit_pt is not None and {
+                              k: round(v, 6) for k, v in box.factors(crit_pt).items()} or None)
     if certify:
         tick("certification", 0.0)
         res = certify_result(res, certify_steps, certify_budget)

@@ -53,7 +53,7 @@ the uncertain channels.  The proof is the zero-exclusion certificate of the
 exact sampled loop (``designs/certificates/mu_C2_M2.json.gz``, checked by
 ``designs/mu_box.py`` and ``robustdesign robust``): the M2 box is proven
 stable up to x1.27 (``mu_C2_M1.json.gz`` proves M1 on its own); the worst-case
-search finds an instability at x1.340 (largest radius on the box itself
+search finds an instability at x1.313 (largest radius on the box itself
 0.999605 over M2, 0.999231 over M1, at seed 0 and at seed 1 with 2048
 samples).  The robust
 performance level (complex, the weighted loop) is 473: with these weights

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from robustdesign.cli import main
@@ -32,8 +33,15 @@ def test_robust_json_keys_and_exit_1_on_an_unstable_box(capsys):
     assert doc["worst"]["radius"] > 1 and isinstance(doc["worst"]["k1"], float)
     assert set(doc["worst"]["parameters"]) == {"Jm", "Ja1", "Ja2", "Ja3", "k1", "k2", "k3",
                                                "d1", "d2", "d3", "fm", "fa"}
-    assert set(doc["margin"]) == {"lower", "upper", "proven", "certificate_check"}
+    assert set(doc["margin"]) == {"lower", "upper", "proven", "certificate_check",
+                                  "critical_omega", "critical_segment", "critical_radius",
+                                  "critical_parameters"}
     assert doc["margin"]["upper"] < 1 and doc["margin"]["proven"] is False
+    # the destabilizing point: inside the box scaled by the upper bound, unstable by its poles
+    crit = doc["margin"]["critical_parameters"]
+    assert set(crit) == set(doc["worst"]["parameters"]) and doc["margin"]["critical_radius"] >= 1 - 1e-9
+    box = UncertaintyBox.from_benchmark(set="M2")
+    assert np.abs(box.coordinates(crit)).max() == pytest.approx(doc["margin"]["upper"], abs=1e-4)
     assert doc["margin"]["lower"] is None or doc["margin"]["lower"] <= doc["margin"]["upper"]
     req = doc["requirements"]
     assert req["met"] is False and req["failures"][0].startswith("unstable: linearized loop")

@@ -458,6 +458,10 @@ class RobustStability:
         lines.append(f"stability margin k (box scaled about nominal): lower {lo}, upper {up}"
                      + (f", critical frequency {self.critical_omega:.1f} rad/s"
                         if self.critical_omega else ""))
+        if self.critical_factors is not None:
+            lines.append(f"destabilizing point (x{self.margin_upper:.4g}): gear segment "
+                         f"{self.critical_segment}, spectral radius {self.critical_radius:.12f} "
+                         f"by its poles, {off_nominal(self.critical_factors, tol=FACTOR_TOL)}")
         return "\n".join(lines)
 
     def __str__(self) -> str:

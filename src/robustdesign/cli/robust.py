@@ -373,6 +373,8 @@ def run(args) -> int:
                      "parameters": {k: round(v, 6) for k, v in w.factors.items()}},
            "margin": {"lower": _num(lin.margin_lower), "upper": _num(lin.margin_upper),
                       "proven": lin.proven,
+                      **{k: v for k, v in lin.to_dict()["margin"].items()
+                         if k.startswith("critical_")},
                       "certificate_check": None if check is None else
                       {"ok": check.ok, "reason": check.reason, "file": args.certificate}},
            "requirements": {"met": not failures, "failures": failures, "checked": rules,

@@ -289,8 +289,8 @@ def robust_stability_models(ctrl: DiscreteController, box: ModelBox, samples: in
                             seed: int = 0, method: str = "sobol", starts: int = 3,
                             maxiter: int = 30, max_corners: int = 4096, margins: bool = True,
                             k_search: float = 4.0, n_omega: int = 400, certify: bool = True,
-                            certify_budget: int = 20_000, certify_steps: int = 10, **ignored
-                            ) -> ModelRobustStability:
+                            certify_budget: int = 20_000, certify_steps: int = 10,
+                            upper: bool = True, **ignored) -> ModelRobustStability:
     """Worst-case stability and margins of ``ctrl`` over a :class:`ModelBox` (module doc).
 
     Parameters as :func:`robustdesign.analysis.robust.robust_stability`;
@@ -346,7 +346,9 @@ def robust_stability_models(ctrl: DiscreteController, box: ModelBox, samples: in
     if worst["radius"].value >= 1:
         unstable.append(best[1])
     stable = bool(worst["radius"].value < 1 and not unstable)
-    if not unstable:           # the worst points, scaled: the likeliest to destabilize
+    if not upper:              # the unit box only
+        unstable, k_search, certify = [], 1.0, False
+    elif not unstable:         # the worst points, scaled: the likeliest to destabilize
         far = pts[np.argsort(-flat.max(axis=1), kind="stable")[:64]] * k_search
         rf = model_radii(ctrl, box, far)
         evaluations += len(far)

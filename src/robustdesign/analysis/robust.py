@@ -718,7 +718,7 @@ def robust_stability(ctrl: DiscreteController, box: UncertaintyBox, samples: int
                      seed: int = 0, method: str = "sobol", starts: int = 3,
                      maxiter: int = 30, max_corners: int = 4096, margins: bool = True,
                      certify: bool = True, certify_budget: int = 4000,
-                     certify_steps: int = 1,
+                     certify_steps: int = 1, upper: bool = True,
                      delay: int | None = None,
                      progress: Callable[[str, float], None] | None = None) -> RobustStability:
     """Worst-case stability and margins of ``ctrl`` over ``box`` (module docstring).
@@ -747,6 +747,10 @@ def robust_stability(ctrl: DiscreteController, box: UncertaintyBox, samples: int
         the certificate (:func:`certify_result`).
     certify_steps : int
         Attempts of the certificate's scale search (each a bisection step).
+    upper : bool
+        Search the destabilizing scale (``margin_upper``); without it only
+        the unit box is searched (``searched_scale`` 1) and nothing is
+        certified.
     delay : int, optional
         Measurement delay in samples (default: the benchmark's).
     progress : callable, optional
@@ -791,14 +795,15 @@ def robust_stability(ctrl: DiscreteController, box: UncertaintyBox, samples: int
     unstable = [pts[i] for i in np.flatnonzero(r.max(axis=1) >= 1)]
     if worst["radius"].value >= 1:
         unstable.append(top[1])
-    k_search = min(4.0, box.max_scale * (1 - 1e-3))
+    search_upper, k_search = upper, (min(4.0, box.max_scale * (1 - 1e-3)) if upper else 1.0)
     tick("upper bound", 0.0)
     # the worst points of the unit box, scaled, are the likeliest to destabilize a scaled
     # box; the corners too, as the mode that destabilizes may not be the unit box's worst
     n_corners = 2 ** box.dim if 2 ** box.dim <= max_corners else 0
     order = np.argsort(-r.max(axis=1), kind="stable")[:max(64, min(len(pts), 512))]
     order = np.concatenate([order, np.setdiff1d(np.arange(1, 1 + n_corners), order)])
-    upper, crit_pt = _upper_margin(loop, pts[order], unstable, starts, maxiter, k_search)
+    upper, crit_pt = (_upper_margin(loop, pts[order], unstable, starts, maxiter, k_search)
+                      if search_upper else (None, None))
     crit = _confirm_upper(loop, crit_pt) if crit_pt is not None else None
     critical = crit[0] if crit is not None else worst["radius"].omega
     if side is not None:
@@ -811,7 +816,7 @@ def robust_stability(ctrl: DiscreteController, box: UncertaintyBox, samples: int
                           critical_radius=crit and crit[2],
                           critical_factors=crit_pt is not None and {
                               k: round(v, 6) for k, v in box.factors(crit_pt).items()} or None)
-    if certify:
+    if certify and k_search > 1:
         tick("certification", 0.0)
         res = certify_result(res, certify_steps, certify_budget)
     return res

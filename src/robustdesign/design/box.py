@@ -189,7 +189,7 @@ class BoxRequirement:
         from ..analysis.model_robust import robust_stability
 
         return robust_stability(ctrl, box, samples=self.samples, seed=1, margins=False,
-                                certify=False).worst["radius"]
+                                certify=False, upper=False).worst["radius"]
 
 
 def as_requirement(box, radius: float = BOX_RADIUS, samples: int = 256, rounds: int = 4,

@@ -511,7 +511,7 @@ def box_worst_radius(ctrl: DiscreteController, box, samples: int = 64):
     from ..analysis.robust import robust_stability
 
     return robust_stability(ctrl, box, samples=samples, seed=0, margins=False,
-                            certify=False).worst["radius"]
+                            certify=False, upper=False).worst["radius"]
 
 
 def _reduce_on_box(make, family, spec: LoopShapeDesign, partner, bench, progress):

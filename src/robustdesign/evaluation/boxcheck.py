@@ -272,7 +272,7 @@ def check_box(ctrl, box, set: str | None = None, settings: BoxSettings = BoxSett
         grown = robust_stability(ctrl, box.scaled(settings.stability_scale),
                                  samples=settings.samples, seed=settings.seed,
                                  max_corners=settings.max_corners, margins=False,
-                                 certify=False)
+                                 certify=False, upper=False)
     return BoxResult(name or ctrl.name, box.name, lin, nl, settings=settings,
                      linear_offenders=extra, margin=grown)
 

@@ -407,7 +407,7 @@ def _box_search(ctrl, box: UncertaintyBox, spec: QFTDesign, h: float):
     from ...analysis.robust import robust_stability
 
     return robust_stability(ctrl, box, samples=spec.box.samples, seed=0, margins=False,
-                            certify=False).worst["radius"]
+                            certify=False, upper=False).worst["radius"]
 
 
 def _quick() -> QFTDesign:

@@ -158,7 +158,7 @@ def _reference_ray_scale(bench, box, direction, ctrl, hi, iters=30):
 def test_upper_bound_is_nearer_than_every_ray_checked_by_the_reference(bench):
     """hinf's C2 over M2: the destabilizing point is real (the reference poles) and no
     farther than the corner ray above (the reference's bisection); the stored
-    certificate's proven scale stays below it."""
+    certificate's proven scale stays below it, within 20 %."""
     from robustdesign.analysis.box_certificate import load_certificate
 
     ctrl = load_controller(SHIPPED / "hinf_C2.json")
@@ -176,7 +176,7 @@ def test_upper_bound_is_nearer_than_every_ray_checked_by_the_reference(bench):
         k: round(v, 6) for k, v in box.factors(pt).items()}
     cert = load_certificate(SHIPPED.parent / "certificates" / "hinf_C2_M2.json.gz")
     scale, check = cert.margin_for(ctrl, box, bench)
-    assert check and scale <= res.margin_upper
+    assert check and 0.8 * res.margin_upper <= scale <= res.margin_upper
     print(f"hinf C2 over M2: proven {scale:.4g}, found {res.margin_upper:.6g} "
           f"(corner ray {corner:.6g})")
 

@@ -224,17 +224,23 @@ def test_a_certificate_proves_a_smaller_box_up_to_the_scale_that_fits(bench, pid
 
 def test_the_readme_table_of_proven_margins_is_the_shipped_certificates(bench):
     """Each row's proven M2 margin is its certificate's scale; M1's is the scale of the M1
-    certificate where one is shipped, else the scale the M2 certificate implies for M1."""
+    certificate where one is shipped, else the scale the M2 certificate implies for M1;
+    the found ones are the report's (``reports/results.json``)."""
     from pathlib import Path
 
     lines = Path("README.md").read_text().splitlines()
     head = next(i for i, r in enumerate(lines) if r.startswith("| C2 | M2 margin proven"))
     end = next(i for i in range(head, len(lines)) if not lines[i].startswith("|"))
-    rows = [r for r in lines[head + 2:end]]
+    def cells(r):
+        return [c.strip() for c in r.strip("|").split("|")]
+
+    col = {c: i for i, c in enumerate(cells(lines[head]))}
+    report = json.loads(Path("reports/results.json").read_text())["box"]
     m1 = UncertaintyBox.from_benchmark(bench, "M1")
     seen = 0
-    for row in rows:
-        name, m2, _, _, m1_cell, _ = [c.strip() for c in row.strip("|").split("|")]
+    for row in lines[head + 2:end]:
+        c = cells(row)
+        name, m2, m1_cell = c[0], c[col["M2 margin proven"]], c[col["M1 margin proven"]]
         path = Path(f"designs/certificates/{name}_C2_M2.json.gz")
         if name not in SHIPPED or not path.is_file():
             continue
@@ -243,6 +249,12 @@ def test_the_readme_table_of_proven_margins_is_the_shipped_certificates(bench):
         own = Path(f"designs/certificates/{name}_C2_M1.json.gz")
         m1_scale = load_certificate(own).scale if own.is_file() else cert.implied_scale(m1)
         assert float(m1_cell) == pytest.approx(m1_scale, abs=6e-3), name
+        # the destabilizing scales are those the report measured
+        for set_, key in (("M2", "M2 margin found"), ("M1", "M1 margin found")):
+            found = report[name][set_]["margin_upper"]
+            cell = c[col[key]]
+            assert (cell.startswith("none") if found is None
+                    else float(cell) == pytest.approx(found, abs=6e-4)), (name, set_)
         seen += 1
     assert seen >= 6
 

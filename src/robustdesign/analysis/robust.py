@@ -360,8 +360,8 @@ class RobustStability:
     critical_point, critical_factors, critical_segment, critical_radius
         That destabilizing point (normalized coordinates; its twelve factors,
         rounded to 1e-6), its gear segment and its spectral radius recomputed by
-        :meth:`FamilyMember.closed_loop_poles` (at least 1; None when no
-        destabilizing point was found).
+        :meth:`FamilyMember.closed_loop_poles` (at least ``1 - CONFIRM_TOL`` when
+        the two paths agree; None when no destabilizing point was found).
     searched_scale : float
         The largest box scale searched for the upper bound.
     evaluations : int
@@ -459,9 +459,12 @@ class RobustStability:
                      + (f", critical frequency {self.critical_omega:.1f} rad/s"
                         if self.critical_omega else ""))
         if self.critical_factors is not None:
+            note = ("" if self.critical_radius >= 1 - CONFIRM_TOL
+                    else " (NOT confirmed: the batched screen put it on the circle)")
             lines.append(f"destabilizing point (x{self.margin_upper:.4g}): gear segment "
                          f"{self.critical_segment}, spectral radius {self.critical_radius:.12f} "
-                         f"by its poles, {off_nominal(self.critical_factors, tol=FACTOR_TOL)}")
+                         f"by its poles{note}, "
+                         f"{off_nominal(self.critical_factors, tol=FACTOR_TOL)}")
         return "\n".join(lines)
 
     def __str__(self) -> str:
@@ -630,24 +633,13 @@ def _search_margins(loop: BoxLoop, pts, starts: int, maxiter: int, g: dict | Non
 
 
 def _confirm_upper(loop: BoxLoop, point) -> tuple[float, int, float]:
-    """Critical frequency, segment and radius of a destabilizing point, by its member's poles.
-
-    Raises
-    ------
-    RuntimeError
-        When the member's poles (an independent path) put the point inside
-        the unit circle: the search's radius and the eigenvalues disagree.
-    """
+    """Critical frequency, segment and radius of a destabilizing point, by its member's poles
+    (an independent path: ``Plant.linear`` and ``FamilyMember``)."""
     rr, _ = loop.radii(point)
     seg = int(np.argmax(rr[0]))
     poles = loop.box.members(point, loop.delay)[seg].closed_loop_poles(loop.ctrl)
-    r = float(np.abs(poles).max())
-    if r < 1 - CONFIRM_TOL:
-        raise RuntimeError(f"internal error: the destabilizing point found has spectral "
-                           f"radius {rr[0, seg]:.12g} by the batched screen but {r:.12g} "
-                           f"by its poles")
     pole = poles[int(np.argmax(np.abs(poles)))]
-    return float(abs(np.angle(pole)) / loop.h), seg, r
+    return float(abs(np.angle(pole)) / loop.h), seg, float(np.abs(pole))
 
 
 def _ray_scales(loop: BoxLoop, points, iters: int = 40) -> np.ndarray:

@@ -276,6 +276,24 @@ def test_a_shipped_m1_certificate_checks_and_its_box_is_stable_by_poles(bench):
     assert max(radii) < 1
 
 
+@pytest.mark.parametrize("name", SHIPPED)
+@pytest.mark.parametrize("set_", ["M1", "M2"])
+def test_the_search_finds_no_instability_inside_a_shipped_proven_box(bench, name, set_):
+    """The worst-case search (corners, 1024 Sobol' points, local maximization) over the box
+    each shipped certificate proves finds its largest pole modulus below 1, confirmed by
+    the member's eigenvalues (a second means beside the certificate's own check)."""
+    from pathlib import Path
+
+    from robustdesign.analysis.robust import robust_stability
+
+    cert = load_certificate(Path(f"designs/certificates/{name}_C2_{set_}.json.gz"))
+    ctrl = _c2(name)
+    proven = UncertaintyBox.from_benchmark(bench, set_).scaled(cert.scale)
+    w = robust_stability(ctrl, proven, margins=False, certify=False, upper=False
+                         ).worst["radius"]
+    assert w.confirmed and w.value < 1, (name, set_, w.value)
+
+
 # -- passivity: the collocated chain, aliases included -----------------------------------
 
 def _random_linear(bench, rng, spread=3.0):

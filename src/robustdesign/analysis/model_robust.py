@@ -40,17 +40,18 @@ from ..controller import DiscreteController
 from ._response import ss_response
 from ..sampled import closed_loop_matrix, delay_line
 from .model_box import ModelBox
-
-#: Unstable points whose rays are bisected for the upper bound, the most unstable first;
-#: the steps of that coarse bisection; how many of the nearest are then refined.
-RAY_CANDIDATES, RAY_COARSE, RAY_FINE = 32, 16, 4
-#: Rounds of the upper bound's search after the first bisection, at most.
-UPPER_ROUNDS = 6
-from .robust import QUANTITIES, RadiusMap, RobustStability, WorstCase, grid_margins
+from .robust import (QUANTITIES, RadiusMap, RobustStability, WorstCase, grid_margins,
+                     nearest_ray)
 from .uncertainty import UncertaintyError
 
 __all__ = ["ModelRobustStability", "robust_stability_models", "robust_stability", "model_radii",
            "box_radii"]
+
+#: Unstable points whose rays are bisected for the upper bound, the most unstable first
+#: (fewer than the benchmark's: each radius here calls the user's model function).
+RAY_CANDIDATES = 32
+#: Rounds of the upper bound's search after the first bisection, at most.
+UPPER_ROUNDS = 6
 
 #: A worst radius is confirmed when python-control's closed loop agrees with the fast
 #: path to this (absolute; both are moduli of eigenvalues near 1).
@@ -220,58 +221,48 @@ def _local_max(ctrl, box, x0, seg, maxiter, bound=1.0):
     return res.x, -float(res.fun)
 
 
-def _ray_scales(ctrl, box, points, iters=30) -> np.ndarray:
-    """Smallest ``s`` in (0, 1] with radius ``>= 1`` at ``s * point``, each point (bisection,
-    all the points at once)."""
-    points = np.atleast_2d(np.asarray(points, dtype=float))
-    lo, hi = np.zeros(len(points)), np.ones(len(points))
-    for _ in range(iters):
-        mid = 0.5 * (lo + hi)
-        bad = np.nan_to_num(model_radii(ctrl, box, mid[:, None] * points), nan=0.0
-                            ).max(axis=1) >= 1
-        hi, lo = np.where(bad, mid, hi), np.where(bad, lo, mid)
-    return hi
+class _Radius:
+    """The largest radius of each point over its models (NaN as 0), counting the points."""
 
+    def __init__(self, ctrl, box):
+        self.ctrl, self.box, self.n = ctrl, box, 0
 
-def _scale_of(ctrl, box, points) -> tuple[float, int]:
-    """Smallest box scale of a destabilizing point on the rays of ``points`` (the most
-    unstable :data:`RAY_CANDIDATES` of them) and the model evaluations it took."""
-    points = np.atleast_2d(np.asarray(points, dtype=float))
-    r = np.nan_to_num(model_radii(ctrl, box, points), nan=0.0).max(axis=1)
-    pick = points[np.argsort(-r, kind="stable")[:RAY_CANDIDATES]]
-    coarse = _ray_scales(ctrl, box, pick, RAY_COARSE) * np.abs(pick).max(axis=1)
-    near = pick[np.argsort(coarse, kind="stable")[:RAY_FINE]]
-    fine = _ray_scales(ctrl, box, near) * np.abs(near).max(axis=1)
-    return float(fine.min()), len(points) + len(pick) * RAY_COARSE + len(near) * 30
+    def __call__(self, points) -> np.ndarray:
+        points = np.atleast_2d(points)
+        self.n += len(points)
+        return np.nan_to_num(model_radii(self.ctrl, self.box, points), nan=0.0).max(axis=1)
 
 
 def _upper_margin(ctrl, box, pts, unstable, starts, maxiter, rounds=UPPER_ROUNDS):
     """Destabilizing bound on the margin and the points evaluated for it.
 
-    Ray bisection from the most unstable points found; then, repeatedly, the
-    searched points scaled to just inside the bound and a local maximization
-    there: each round that finds an unstable point nearer the nominal lowers
-    it, and the rounds stop at the first that does not.
+    Ray bisection from the most unstable points found
+    (:func:`robust.nearest_ray`); then, repeatedly, the searched points
+    scaled to just inside the bound and a local maximization there: each
+    round that finds an unstable point nearer the nominal lowers it, and the
+    rounds stop at the first that does not.
     """
     if not unstable:
         return None, 0
-    upper, n = _scale_of(ctrl, box, unstable)
+    radius_of = _Radius(ctrl, box)
+    upper, _ = nearest_ray(radius_of, unstable, radius_of(np.array(unstable)),
+                           RAY_CANDIDATES, 30)
     for _ in range(rounds):
         inner = pts * upper * (1 - SCALE_INSET)
-        rr = np.nan_to_num(model_radii(ctrl, box, inner), nan=0.0).max(axis=1)
-        n += len(inner)
+        rr = radius_of(inner)
         i = int(np.argmax(rr))
         seg = int(np.argmax(model_radii(ctrl, box, inner[i:i + 1])[0]))
         x, v = _local_max(ctrl, box, inner[i], seg, maxiter, upper * (1 - SCALE_INSET))
-        bad = [inner[j] for j in np.flatnonzero(rr >= 1)] + ([x] if v >= 1 else [])
-        if not bad:
+        bad = np.flatnonzero(rr >= 1)
+        cands, radii = list(inner[bad]) + ([x] if v >= 1 else []), list(rr[bad]) + (
+            [v] if v >= 1 else [])
+        if not cands:
             break
-        k, m = _scale_of(ctrl, box, bad)
-        n += m
+        k, _ = nearest_ray(radius_of, cands, radii, RAY_CANDIDATES, 30)
         if k >= upper:
             break
         upper = k
-    return upper, n
+    return upper, radius_of.n
 
 
 def _check(ctrl, box, samples):

@@ -66,7 +66,7 @@ MIN_ANGLE = 1e-6
 THREADS = min(2, os.cpu_count() or 1)
 
 #: Unstable points whose rays from the nominal are bisected in each round of the upper
-#: bound's search (the most unstable first).
+#: bound's search (the most unstable first; :func:`nearest_ray`).
 RAY_CANDIDATES = 256
 #: Bisection steps of those rays (a relative precision of 2^-16), and how many of the
 #: nearest are then bisected to full precision.
@@ -642,19 +642,36 @@ def _confirm_upper(loop: BoxLoop, point) -> tuple[float, int, float]:
     return float(abs(np.angle(pole)) / loop.h), seg, float(np.abs(pole))
 
 
-def _ray_scales(loop: BoxLoop, points, iters: int = 40) -> np.ndarray:
-    """Smallest ``s`` in (0, 1] with ``radius(s t) >= 1`` for each unstable ``t`` (bisection).
+def ray_scales(radius_of, points, iters: int = 40) -> np.ndarray:
+    """Smallest ``s`` in (0, 1] with ``radius_of(s t) >= 1`` for each unstable ``t``
+    (bisection; ``radius_of`` maps points ``(P, n)`` to their largest radius ``(P,)``).
 
-    The bisections of all the points advance together, one batched radius
-    call per step.
+    The bisections of all the points advance together, one batched call per step.
     """
     points = np.atleast_2d(np.asarray(points, dtype=float))
     lo, hi = np.zeros(len(points)), np.ones(len(points))
     for _ in range(iters):
         mid = 0.5 * (lo + hi)
-        bad = loop.radii(mid[:, None] * points)[0].max(axis=1) >= 1.0
+        bad = radius_of(mid[:, None] * points) >= 1.0
         hi, lo = np.where(bad, mid, hi), np.where(bad, lo, mid)
     return hi
+
+
+def nearest_ray(radius_of, points, radii, candidates: int = RAY_CANDIDATES,
+                iters: int = 40) -> tuple[float, np.ndarray]:
+    """Box scale and point of the nearest instability on the rays of unstable ``points``.
+
+    The ``candidates`` most unstable of them (``radii``) are bisected
+    :data:`RAY_COARSE` steps, the :data:`RAY_FINE` nearest the nominal then
+    ``iters`` steps (:func:`ray_scales`).
+    """
+    points = np.atleast_2d(np.asarray(points, dtype=float))
+    pick = points[np.argsort(-np.asarray(radii), kind="stable")[:candidates]]
+    coarse = ray_scales(radius_of, pick, RAY_COARSE) * np.abs(pick).max(axis=1)
+    pick = pick[np.argsort(coarse, kind="stable")[:RAY_FINE]]
+    pts = ray_scales(radius_of, pick, iters)[:, None] * pick
+    j = int(np.argmin(np.abs(pts).max(axis=1)))
+    return float(np.abs(pts[j]).max()), pts[j]
 
 
 def _upper_margin(loop: BoxLoop, unit_pts, found, starts, maxiter, k_search,
@@ -663,46 +680,41 @@ def _upper_margin(loop: BoxLoop, unit_pts, found, starts, maxiter, k_search,
 
     ``found``: unstable points already known inside the unit box.  Without
     any, the box scaled by ``k_search`` is searched first.  Each round
-    bisects the rays of up to :data:`RAY_CANDIDATES` unstable points, the
-    most unstable first, and searches the box just inside the smallest
-    scale found; the rounds stop when one brings no new destabilizing
-    point.  Returns that scale and its point (or None).
+    bisects the rays of the unstable points (:func:`nearest_ray`) and
+    searches the box just inside the smallest scale found; the rounds stop
+    when one brings no nearer destabilizing point.  Returns that scale and
+    its point (or None).
     """
-    box_k, best_pt = None, None
-
-    def shrink(cands) -> bool:
-        nonlocal box_k, best_pt
-        cands = np.atleast_2d(np.asarray(cands, dtype=float))
-        r = loop.radii(cands)[0].max(axis=1)
-        pick = cands[np.argsort(-r, kind="stable")[:RAY_CANDIDATES]]
-        # coarse bisection of every ray, then the few nearest the nominal to full precision
-        kk = _ray_scales(loop, pick, RAY_COARSE) * np.abs(pick).max(axis=1)
-        pick = pick[np.argsort(kk, kind="stable")[:RAY_FINE]]
-        pts = _ray_scales(loop, pick)[:, None] * pick
-        kk = np.abs(pts).max(axis=1)
-        j = int(np.argmin(kk))
-        if box_k is not None and kk[j] >= box_k:
-            return False
-        box_k, best_pt = float(kk[j]), pts[j]
-        return True
+    def radius_of(p):
+        return loop.radii(p)[0].max(axis=1)
 
     def unstable_in(k, n_starts):
         pts = unit_pts * k
         r, _ = loop.radii(pts)
-        cands = [pts[i] for i in np.flatnonzero(r.max(axis=1) >= 1)]
+        rmax = r.max(axis=1)
+        bad = np.flatnonzero(rmax >= 1)
+        cands, radii = list(pts[bad]), list(rmax[bad])
         top = _search_radius(loop, pts, r, n_starts, k, maxiter)
         if top is not None and top[0] >= 1:
             cands.append(top[1])
-        return cands
+            radii.append(top[0])
+        return cands, radii
 
-    cands = list(found) or unstable_in(k_search, starts)
+    if found:
+        cands, radii = list(found), radius_of(np.array(found))
+    else:
+        cands, radii = unstable_in(k_search, starts)
     if not cands:
         return None, None
-    shrink(cands)
+    box_k, best_pt = nearest_ray(radius_of, cands, radii)
     for _ in range(rounds):
-        cands = unstable_in(box_k * (1 - SCALE_INSET), starts)
-        if not cands or not shrink(cands):
+        cands, radii = unstable_in(box_k * (1 - SCALE_INSET), starts)
+        if not cands:
             break
+        k, pt = nearest_ray(radius_of, cands, radii)
+        if k >= box_k:
+            break
+        box_k, best_pt = k, pt
     return box_k, best_pt
 
 
@@ -787,27 +799,27 @@ def robust_stability(ctrl: DiscreteController, box: UncertaintyBox, samples: int
     unstable = [pts[i] for i in np.flatnonzero(r.max(axis=1) >= 1)]
     if worst["radius"].value >= 1:
         unstable.append(top[1])
-    search_upper, k_search = upper, (min(4.0, box.max_scale * (1 - 1e-3)) if upper else 1.0)
+    k_search = min(4.0, box.max_scale * (1 - 1e-3)) if upper else 1.0
     tick("upper bound", 0.0)
-    # the worst points of the unit box, scaled, are the likeliest to destabilize a scaled
-    # box; the corners too, as the mode that destabilizes may not be the unit box's worst
-    n_corners = 2 ** box.dim if 2 ** box.dim <= max_corners else 0
-    order = np.argsort(-r.max(axis=1), kind="stable")[:max(64, min(len(pts), 512))]
-    order = np.concatenate([order, np.setdiff1d(np.arange(1, 1 + n_corners), order)])
-    upper, crit_pt = (_upper_margin(loop, pts[order], unstable, starts, maxiter, k_search)
-                      if search_upper else (None, None))
-    crit = _confirm_upper(loop, crit_pt) if crit_pt is not None else None
-    critical = crit[0] if crit is not None else worst["radius"].omega
+    k_upper, crit_pt = None, None
+    if upper:
+        # the worst points of the unit box, scaled, are the likeliest to destabilize a
+        # scaled box; the corners too, as the mode that does may not be the unit box's worst
+        n_corners = 2 ** box.dim if 2 ** box.dim <= max_corners else 0
+        order = np.argsort(-r.max(axis=1), kind="stable")[:max(64, min(len(pts), 512))]
+        order = np.concatenate([order, np.setdiff1d(np.arange(1, 1 + n_corners), order)])
+        k_upper, crit_pt = _upper_margin(loop, pts[order], unstable, starts, maxiter, k_search)
+    critical, crit = worst["radius"].omega, {}
+    if crit_pt is not None:
+        critical, seg, radius = _confirm_upper(loop, crit_pt)
+        crit = dict(critical_point=crit_pt, critical_segment=seg, critical_radius=radius,
+                    critical_factors={k: round(v, 6) for k, v in box.factors(crit_pt).items()})
     if side is not None:
         worst.update(side.result())
     influence = _influence(pts, r[:, worst["radius"].segment], box.names)
     res = RobustStability(ctrl.name, box.name, bool(worst["radius"].value < 1 and not unstable),
-                          worst, None, upper, critical, k_search, loop.evaluations,
-                          time.perf_counter() - t0, None, influence, loop, (pts, r),
-                          critical_point=crit_pt, critical_segment=crit and crit[1],
-                          critical_radius=crit and crit[2],
-                          critical_factors=crit_pt is not None and {
-                              k: round(v, 6) for k, v in box.factors(crit_pt).items()} or None)
+                          worst, None, k_upper, critical, k_search, loop.evaluations,
+                          time.perf_counter() - t0, None, influence, loop, (pts, r), **crit)
     if certify and k_search > 1:
         tick("certification", 0.0)
         res = certify_result(res, certify_steps, certify_budget)

@@ -184,8 +184,10 @@ def robustness_section(results: list[BoxResult], settings: BoxSettings,
             "loop goes unstable: the upper bound is a destabilizing point found, the lower "
             "bound is proven (zero exclusion on the sampled loop over frequency intervals "
             "and sub-boxes, and passivity of the collocated arm where the controller's phase "
-            "lead makes Re K < 0, analysis.zero_exclusion; here a quick one, one attempt at half "
-            "the upper bound: `robustdesign robust --certify-steps N` searches it closer).  A "
+            "lead makes Re K < 0, analysis.zero_exclusion): for a C2 with a certificate in "
+            "designs/certificates, that certificate, checked; for the others a quick one, one "
+            "attempt at half the upper bound (`robustdesign robust --certify-steps N` searches "
+            "it closer).  A "
             "lower bound of at least 1 proves the whole box stable; 'holds' otherwise means "
             "no instability or violation was found.  The cost V stays on the listed models.  ")
     from .verdict import RATIO_DEFINITION

@@ -30,7 +30,9 @@ class TunedDesign:
     beta_1 V_1 + beta_2 V_2.  ``budget`` and ``sigma`` are those of the last
     stage; ``seed`` makes a run reproducible on any number of workers.
     ``divergence`` is the objective's penalty of diverged runs (the shipped C1
-    was tuned with ``"order"``).  ``integrator`` is the candidates' plant
+    was tuned with ``"order"``).  ``margin`` is the relative room asked of the
+    settling and TNOISE limits on the listed models (0.05: at most 95 % of
+    each limit).  ``integrator`` is the candidates' plant
     integrator: the shipped C1 was
     tuned on the RK4 reference, so that is the default that reproduces it
     (the exact maps are about 3x faster, but CMA-ES then takes another path).
@@ -79,11 +81,15 @@ class TunedDesign:
     divergence: str = "graded"
     extra_freqs: tuple[float, ...] = ()
     start: str | None = None
+    margin: float = 0.0
 
     def __post_init__(self):
         from ...evaluation.boxcheck import BoxSettings
         from ..box import BoxRequirement
 
+        if not 0.0 <= self.margin < 1.0:
+            raise ValueError(f"tuned: margin must be in [0, 1) (a fraction of each limit), "
+                             f"got {self.margin!r}")
         box = (self.box,) if isinstance(self.box, BoxRequirement) else self.box
         if isinstance(box, tuple) and box and all(isinstance(b, BoxRequirement) for b in box):
             if len({(b.radius, b.ratio) for b in box}) > 1:
@@ -185,7 +191,8 @@ def design_tuned(family, spec: TunedDesign | FamilyTuning, *, partner=None, benc
     say = progress or (lambda text: None)
     with get_backend(spec.backend, spec.workers) as pool:
         common = dict(bench=bench, backend=pool, seed=spec.seed, popsize=spec.popsize,
-                      integrator=spec.integrator, divergence=spec.divergence)
+                      integrator=spec.integrator, divergence=spec.divergence,
+                      margin=spec.margin)
         if spec.start is not None:
             res = _from_start(spec, bench, partner, common, progress, say)
         elif spec.target == "C1":
@@ -220,13 +227,16 @@ def design_tuned(family, spec: TunedDesign | FamilyTuning, *, partner=None, benc
                    designed_for=members)
 
 
+#: How a CMA-ES redesign reproduces on another machine: V within 1 %, the response not compared.
+CMA_ES_REPRODUCIBILITY = Reproducibility(freqresp_rtol=None, cost_rtol=1e-2, chaotic=(
+    "CMA-ES ranks candidates by V; a last digit that reorders two of them sends the search "
+    "on another path"))
+
 METHOD = Method("tuned", "direct tuning of a PID + biquads on the benchmark cost (CMA-ES)",
                 (TunedDesign, FamilyTuning), design_tuned, lambda: shipped_specs("tuned"),
                 lambda: TunedDesign("C1", budget=12, sigma=0.15, pid_budget=12, popsize=6,
                                     backend="serial", workers=1),
-                Reproducibility(freqresp_rtol=None, cost_rtol=1e-2, chaotic=(
-                    "CMA-ES ranks candidates by V; a last digit that reorders two of them "
-                    "sends the search on another path")),
+                CMA_ES_REPRODUCIBILITY,
                 benchmark_only="its default specs tune the benchmark's cost V on its nonlinear "
                                "models; give FamilyTuning specs (design.tune.family: a cost of "
                                "your own) to tune on a family of your plant",

@@ -55,7 +55,8 @@ def _loop_poles(member, ctrl: DiscreteController) -> np.ndarray:
 
 
 def test_registry_lists_every_method_with_its_parts():
-    assert NAMES == ["hinf", "loopshape", "qft", "sliding", "lmi", "tuned", "mu"]
+    assert NAMES == ["hinf", "loopshape", "qft", "sliding", "lmi", "tuned", "mu",
+                     "polished"]
     for name in NAMES:
         m = registry.get(name)
         specs = m.defaults()
@@ -105,7 +106,7 @@ def _lying_bound(res):
         return r(res, sliding_poles=0.5 * res.sliding_poles)
     if res.method == "lmi":
         return r(res, mu=0.5 * res.mu)
-    if res.method == "tuned":
+    if res.method in ("tuned", "polished"):
         return r(res, score=r(res.score, cost=0.9 * res.score.cost))
     if res.method == "mu":                # the best iteration's bound and the level halved
         steps = list(res.dk.steps)

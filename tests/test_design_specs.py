@@ -57,7 +57,7 @@ def test_default_specs_naming_benchmark_members_are_refused_with_the_valid_names
     assert time.perf_counter() - t0 < 5             # refused before designing
 
 
-@pytest.mark.parametrize("method", ["mu", "tuned"])
+@pytest.mark.parametrize("method", ["mu", "tuned", "polished"])
 def test_methods_of_the_benchmark_model_only_say_so(method, servo_family):
     with pytest.raises(DesignError, match=f"^{method}: .*for a plant of your own use one of "
                                           "hinf, loopshape, qft, sliding, lmi"):

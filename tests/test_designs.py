@@ -3,7 +3,8 @@
 Each pair must meet every requirement of the benchmark on the evaluator, and
 beat the reference PID where the requirements ask it to: C1 on V_nom, C2 on V1 and
 V2 (the PID's figures are computed here, not typed in); and every pair at the
-cost the box requirement asks of it (V <= 135), ``tuned`` the lowest.
+cost the box requirement asks of it (V <= 135); ``polished`` the lowest, and
+``tuned`` the lowest of the pairs made by one method alone.
 """
 from __future__ import annotations
 
@@ -61,6 +62,9 @@ def test_design_costs_at_most_the_issue_limit(name, evaluations):
     assert ev.V <= V_LIMIT, f"{name}: V = {ev.V:.2f}"
 
 
-def test_tuned_is_the_lowest_cost(evaluations):
+def test_polished_is_the_lowest_cost_and_tuned_the_lowest_of_one_method(evaluations):
+    """``polished`` starts from mu's C1 and tuned's C2: it must beat both pairs."""
     costs = {n: ev.V for n, ev in evaluations.items()}
-    assert "tuned" in costs and min(costs, key=costs.get) == "tuned", costs
+    assert "polished" in costs and min(costs, key=costs.get) == "polished", costs
+    own = {n: v for n, v in costs.items() if n != "polished"}
+    assert min(own, key=own.get) == "tuned", own

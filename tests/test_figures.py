@@ -15,7 +15,8 @@ from robustdesign import load_controller  # noqa: E402
 from robustdesign.plotting.comparison import plot_controller_bode  # noqa: E402
 
 
-@pytest.mark.parametrize("name", ["hinf", "loopshape", "mu", "qft", "sliding", "tuned", "lmi"])
+@pytest.mark.parametrize("name", ["hinf", "loopshape", "mu", "qft", "sliding", "tuned",
+                                  "lmi", "polished"])
 def test_controller_phase_starts_in_one_turn_and_is_the_controllers(name):
     c = load_controller(f"designs/controllers/{name}_C2.json")
     f = np.logspace(-1, np.log10(0.5 / c.dt), 400)

@@ -251,3 +251,47 @@ def test_tuner_reports_by_logging_and_one_summary_line(caplog):
     bar.isatty = lambda: True                         # a terminal: one line redrawn in place
     tune(pid_structure(), "C1", budget=12, popsize=6, backend="serial", callback=Progress(bar))
     assert bar.getvalue().count("\n") == 1 and bar.getvalue().count("\r") >= 2
+
+
+def test_margin_asks_for_room_below_each_limit(bench):
+    """A candidate whose settling times and TNOISE are at most r of their limits is
+    feasible with a margin below 1 - r and infeasible with one above it."""
+    from robustdesign.evaluation import Evaluator
+
+    s = pid_structure(**FEASIBLE_PID, h=bench.h)
+    m = Evaluator(bench, keep_signals=False).evaluate(s.controller(s.x0)).sets["nom"].metrics
+    req = bench.requirements
+    r = max(max(m[k] for k in ("Ts1", "Ts2", "Ts3", "Ts4")) / req.settle_max_nom_M1,
+            m["TNOISE"] / req.tnoise_max)
+    assert 0.2 < r < 0.98, r
+    loose = TuningObjective(s, "C1", bench, margin=0.5 * (1 - r))(s.x0)
+    tight = TuningObjective(s, "C1", bench, margin=1 - 0.5 * r)(s.x0)
+    assert loose.feasible and not tight.feasible and tight.violation > 0
+    assert tight.cost == loose.cost
+
+
+def test_tuned_design_passes_its_margin_to_the_tuner(monkeypatch, bench):
+    from robustdesign.design.tune import TunedDesign, registered
+
+    seen = {}
+
+    def spy(structure, target, **options):
+        seen.update(options, target=target)
+        raise RuntimeError("stop")
+    monkeypatch.setattr(registered, "tune", spy)
+    spec = TunedDesign("C1", budget=8, sigma=0.01, start="mu", margin=0.05, backend="serial",
+                       workers=1)
+    with pytest.raises(RuntimeError, match="stop"):
+        registered.design_tuned(None, spec, bench=bench)
+    assert seen["margin"] == 0.05 and seen["target"] == "C1"
+    with pytest.raises(ValueError, match="margin must be in"):
+        TunedDesign("C1", budget=8, sigma=0.1, margin=1.2)
+
+
+def test_polished_needs_a_design_to_start_from(bench):
+    from robustdesign.design import registry
+    from robustdesign.design.tune import TunedDesign
+
+    with pytest.raises(ValueError, match="polished: the spec must be a TunedDesign with start="):
+        registry.get("polished").design(None, TunedDesign("C1", budget=8, sigma=0.1),
+                                        bench=bench)

@@ -22,7 +22,7 @@ from robustdesign.analysis.family import FamilyMember
 from robustdesign.analysis.uncertainty import UncertaintyBox
 from robustdesign.plant import _chain
 
-SHIPPED = ["hinf", "lmi", "loopshape", "mu", "qft", "sliding", "tuned"]
+SHIPPED = ["hinf", "lmi", "loopshape", "mu", "qft", "sliding", "tuned", "polished"]
 
 
 def _c2(name):

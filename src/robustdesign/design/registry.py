@@ -26,6 +26,7 @@ MODULES = (
     "robustdesign.design.lmi.design",
     "robustdesign.design.tune",
     "robustdesign.design.mu",
+    "robustdesign.design.tune.polished",
 )
 
 METHODS: dict[str, Method] = {}
@@ -40,7 +41,7 @@ def names() -> list[str]:
     Examples
     --------
     >>> names()
-    ['hinf', 'loopshape', 'qft', 'sliding', 'lmi', 'tuned', 'mu']
+    ['hinf', 'loopshape', 'qft', 'sliding', 'lmi', 'tuned', 'mu', 'polished']
     """
     return list(METHODS)
 
@@ -53,7 +54,7 @@ def get(name: str) -> Method:
     >>> get("mixsyn")
     Traceback (most recent call last):
     ...
-    KeyError: "no design method 'mixsyn'; registered: hinf, loopshape, qft, sliding, lmi, tuned, mu"
+    KeyError: "no design method 'mixsyn'; registered: hinf, loopshape, qft, sliding, lmi, tuned, mu, polished"
     """
     if name not in METHODS:
         raise KeyError(f"no design method {name!r}; registered: {', '.join(METHODS)}")

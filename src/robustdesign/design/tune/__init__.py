@@ -35,6 +35,7 @@ controller returned is re-judged by the independent
 ``search``         :func:`tune`, its :class:`Progress` reporter, :class:`TuneResult`
 ``rounds``         :func:`tune_robust` and its :class:`Round`, :class:`RobustTuneResult`
 ``registered``     the method ``tuned`` (:class:`TunedDesign`, :func:`design_tuned`)
+``polished``       the pair ``polished``: the same stages from other methods' shipped designs
 ``family``         a cost of the user's own on a family of any plant (:func:`tune_family`,
                    :class:`FamilyTuning`, :func:`step_iae`)
 =================  ==============================================================

@@ -1,0 +1,87 @@
+"""The tuner run from other methods' shipped designs: mu's C1 and tuned's C2.
+
+Run from the repository root (two worker processes by default)::
+
+    nice -n 10 .venv/bin/python designs/polished.py [--workers 2] [--scale 1.0]
+    # or: nice -n 10 .venv/bin/robustdesign design polished --out designs/controllers --force
+
+Two CMA-ES stages (:class:`robustdesign.design.tune.TunedDesign` with
+``start``, the registered pair's default specs ``designs/specs/polished.py``):
+
+1. C1 from mu's shipped C1 (order 10) as pole/zero coordinates with two
+   identity biquads appended (order 14), on V_nom;
+2. C2 from tuned's shipped C2 (order 6) the same way (order 10), on
+   beta_1 V_1 + beta_2 V_2 over the twenty listed models, robust over the M1
+   and M2 boxes with the margins of the tuned pair
+   (:func:`robustdesign.design.tune.tune_robust`).
+
+Record of the run shipped on 2026-12-21 (2 workers, the two stages run
+separately in one session; C1 11 min and C2 21 min with other runs beside
+them on the two cores).
+
+C1, 8000 evaluations at sigma 0.02: V_nom 52.85 (mu) -> 52.59, every
+settling time at most 98 % of its limit (``margin=0.02``; Ts4 = 2.71 s on
+Mnom, 2.71 s at most under 20 other noise seeds).  Without the margin the same
+search went to 51.09 with Ts4 = 2.998 s: a C1 tuned to the last samples of
+the definition's noise sequence, over 3 s (up to 3.14 s) under 5 of 20 other
+seeds; ``tests/test_noise_realizations.py`` now runs every shipped pair
+under five other seeds.  With margin 0.05 it stood at 53.08 after 2000
+evaluations (stopped); restarting the margin-0.02 search from the 51.09
+controller stood at 52.98 after 2900 (stopped).
+
+C2, scenario rounds (``TunedDesign.box``: the tuned pair's boxes), first
+steps narrow (sigma 0.03, 1000 evaluations), 8 points per box and round:
+
+    round  scenarios   cost    M1: radius, ratio   M2: radius, ratio, radius on M2 x1.1
+        0          0   88.224  0.999571  0.983     0.999891  0.731  1.000100   +9
+        1          9   88.201  0.999533  0.933     0.999746  0.677  0.999895   holds
+        2p         9   87.354  0.999522  0.848     0.999742  0.639  0.999872   holds
+
+A first try with wide steps (sigma 0.1, 3000 evaluations, 4 points per box
+and round, polish 3000 at 0.05) left the boxes' feasible region: round 0
+reached 86.97 with M2 unstable (radius 1.0024), the first round that held
+cost 94.4, and its polishes (88.17, 87.88) broke Ts4 on M1 (ratio 0.99,
+0.98) until the rounds ran out: it returned 94.4 after 36 minutes.
+
+The pair: V = 0.6 x 52.59 + 66.05 + 0.3 x 71.00 = 118.9 (tuned 124.7, mu's C1
+with tuned's C2 121.2).  Robust stability margins (``robustdesign robust``,
+certificates in ``designs/certificates``): M2 proven 1.12 / found 1.165, M1
+proven 2.9 / found 3.108.
+
+Writes ``designs/controllers/polished_{C1,C2}.json`` and prints each stage's
+table, each design's verification and the evaluation of the pair.
+``--scale`` multiplies every budget (0.1 for a quick look); the seeds are
+fixed, so a run is reproducible on any number of workers.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+
+from _common import CONTROLLERS, run  # designs/_common.py, beside this script
+
+from robustdesign.design import registry
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    ap.add_argument("--scale", type=float, default=1.0, help="budget multiplier")
+    ap.add_argument("--out", type=Path, default=CONTROLLERS)
+    args = ap.parse_args(argv)
+
+    def scaled(spec):
+        polish = spec.polish and (max(8, int(spec.polish[0] * args.scale)), spec.polish[1])
+        return dataclasses.replace(
+            spec, workers=args.workers, budget=max(8, int(spec.budget * args.scale)),
+            round_budget=spec.round_budget and max(8, int(spec.round_budget * args.scale)),
+            polish=polish)
+
+    specs = {k: scaled(s) for k, s in registry.get("polished").defaults().items()}
+    results = run("polished", specs, out=args.out)
+    return 0 if all(r.met for r in results.values()) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -16,7 +16,8 @@ not compared for the chaotic iterative methods), the design's own
 ``verify()``, every requirement met and V within the stated slack.  It prints
 one table per method, then the environment (library versions, the BLAS
 kernel, the CPU), and exits 0 when every method is reproduced, 1 otherwise.
-The whole run takes about an hour on two cores, most of it ``tuned``.
+The whole run takes about an hour and a half on two cores, most of it ``tuned`` and
+``polished``.
 """
 from __future__ import annotations
 

@@ -9,6 +9,8 @@ results.
 """
 from __future__ import annotations
 
+import argparse
+import dataclasses
 import time
 from pathlib import Path
 
@@ -45,3 +47,33 @@ def run(method: str, specs: dict | None = None, out: Path = CONTROLLERS) -> dict
                                                         results["C2"].controller))
     print(f"\ndesign time {time.perf_counter() - t0:.1f} s")
     return results
+
+
+def tuning_main(method: str, description: str, argv=None) -> int:
+    """The command line of a CMA-ES design script: ``--workers``, ``--scale``, ``--out``.
+
+    ``--scale`` multiplies every evaluation budget of the method's shipped
+    specs (each at least 8); at 1.0 they are the shipped ones.  Exit 0 when
+    both designs meet every requirement, 1 otherwise.
+    """
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    ap.add_argument("--scale", type=float, default=1.0, help="budget multiplier")
+    ap.add_argument("--out", type=Path, default=CONTROLLERS)
+    args = ap.parse_args(argv)
+
+    def budget(n: int) -> int:
+        return max(8, int(n * args.scale))
+
+    def scaled(spec):
+        change = dict(workers=args.workers, budget=budget(spec.budget),
+                      pid_budget=budget(spec.pid_budget))
+        if spec.round_budget is not None:
+            change["round_budget"] = budget(spec.round_budget)
+        if spec.polish is not None:
+            change["polish"] = (budget(spec.polish[0]), spec.polish[1])
+        return dataclasses.replace(spec, **change)
+
+    specs = {k: scaled(s) for k, s in registry.get(method).defaults().items()}
+    results = run(method, specs, out=args.out)
+    return 0 if all(r.met for r in results.values()) else 1

@@ -55,32 +55,11 @@ fixed, so a run is reproducible on any number of workers.
 """
 from __future__ import annotations
 
-import argparse
-import dataclasses
-from pathlib import Path
-
-from _common import CONTROLLERS, run  # designs/_common.py, beside this script
-
-from robustdesign.design import registry
+from _common import tuning_main  # designs/_common.py, beside this script
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
-    ap.add_argument("--scale", type=float, default=1.0, help="budget multiplier")
-    ap.add_argument("--out", type=Path, default=CONTROLLERS)
-    args = ap.parse_args(argv)
-
-    def scaled(spec):
-        polish = spec.polish and (max(8, int(spec.polish[0] * args.scale)), spec.polish[1])
-        return dataclasses.replace(
-            spec, workers=args.workers, budget=max(8, int(spec.budget * args.scale)),
-            round_budget=spec.round_budget and max(8, int(spec.round_budget * args.scale)),
-            polish=polish)
-
-    specs = {k: scaled(s) for k, s in registry.get("polished").defaults().items()}
-    results = run("polished", specs, out=args.out)
-    return 0 if all(r.met for r in results.values()) else 1
+    return tuning_main("polished", __doc__.splitlines()[0], argv)
 
 
 if __name__ == "__main__":

@@ -44,3 +44,17 @@ def test_pair_meets_the_requirements_under_other_noise(name, paths, bench):
     for seed in SEEDS:
         ev = Evaluator(_with_seed(bench, seed), keep_signals=False).evaluate(c1, c2)
         assert ev.met, f"{name}, noise seed {seed}: " + "; ".join(ev.failures)
+
+
+def test_a_c1_tuned_to_the_definitions_noise_fails_under_another(bench):
+    """The check catches what it is for: mu's C1 polished without a margin (V_nom 51.09,
+    Ts4 = 2.998 s on the definition's noise; tests/data) settles in over 3 s under one of
+    the seeds above (3.137 s at seed 5), where the shipped polished C1 settles in 2.71 s."""
+    c1 = rd.load_controller(Path(__file__).resolve().parent / "data" / "noise_overfit_C1.json")
+    req = bench.requirements
+    slowest = {}
+    for seed in SEEDS:
+        m = Evaluator(_with_seed(bench, seed), keep_signals=False).evaluate(
+            c1, quick=True).sets["nom"].metrics
+        slowest[seed] = max(m[k] for k in ("Ts1", "Ts2", "Ts3", "Ts4"))
+    assert max(slowest.values()) > 1.02 * req.settle_max_nom_M1, slowest

@@ -59,7 +59,7 @@ def plot_radius_map(rmap, ax=None):
     return fig
 
 
-def plot_trade_off(points, box: str = "M2", ax=None):
+def plot_trade_off(points, box: str = "M2", ax=None, front=()):
     """Cost against robust-stability margin, one point per design.
 
     Parameters
@@ -72,6 +72,11 @@ def plot_trade_off(points, box: str = "M2", ax=None):
     box : str
         The box's name, for the labels.
     ax : matplotlib Axes, optional
+    front : sequence of ``(asked, V, lower, upper)``, optional
+        The tuner's front: one controller tuned per margin ``asked`` on
+        ``box`` (None: no box requirement), its V and its proven and found
+        margins; drawn as a dotted line through the found margins (``+``),
+        with the proven ones (small dots).
 
     Returns
     -------
@@ -81,8 +86,9 @@ def plot_trade_off(points, box: str = "M2", ax=None):
     --------
     >>> import matplotlib
     >>> matplotlib.use("Agg")
-    >>> fig = plot_trade_off([("a", 130.0, 1.1, 1.3, 2.0), ("b", 125.0, 0.9, None, 2.0)])
-    >>> len(fig.axes[0].lines) >= 4
+    >>> fig = plot_trade_off([("a", 130.0, 1.1, 1.3, 2.0), ("b", 125.0, 0.9, None, 2.0)],
+    ...                      front=[(None, 118.0, None, 0.98), (1.3, 121.0, 1.31, 1.35)])
+    >>> len(fig.axes[0].lines) >= 6
     True
     """
     fig, ax = _axes(ax, (7.2, 4.8))
@@ -97,6 +103,8 @@ def plot_trade_off(points, box: str = "M2", ax=None):
                 markersize=8)
         ax.annotate(name, (right, V), textcoords="offset points",
                     xytext=(6, -3 + 7 * (k % 3 - 1)), fontsize=8)
+    if front:
+        _draw_front(ax, front)
     ax.axvline(1.0, color="0.4", lw=1, ls="--")
     ax.set_xlabel(f"scale of the {box} box about the nominal (o proven stable, x destabilized, "
                   "> none found up to)", fontsize=8)
@@ -105,3 +113,20 @@ def plot_trade_off(points, box: str = "M2", ax=None):
                  fontsize=9)
     ax.grid(True, alpha=0.3)
     return fig
+
+
+def _draw_front(ax, front) -> None:
+    """The tuner's front on the trade-off axes (:func:`plot_trade_off`)."""
+    pts = sorted((p for p in front if p[3] is not None), key=lambda p: p[3])
+    if not pts:
+        return
+    ax.plot([p[3] for p in pts], [p[1] for p in pts], color="0.25", ls=":", lw=1.2,
+            marker="+", markersize=9, label="tuner's front (found margin; o proven)")
+    proven = [p for p in pts if p[2] is not None]
+    ax.plot([p[2] for p in proven], [p[1] for p in proven], color="0.25", marker="o",
+            markersize=3, ls="none")
+    for asked, V, _, upper in pts:
+        ax.annotate("no box" if asked is None else f"asked x{asked:g}", (upper, V),
+                    textcoords="offset points", xytext=(-4, 6), ha="right", fontsize=7,
+                    color="0.25")
+    ax.legend(loc="lower right", fontsize=8)

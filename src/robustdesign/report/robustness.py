@@ -12,7 +12,10 @@ listed models; this section says whether a design also holds between them.
 """
 from __future__ import annotations
 
+import json
+import math
 from dataclasses import replace
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -22,7 +25,10 @@ from ..evaluation.boxcheck import BoxResult, BoxSettings, check_box
 from .html import Cell, Section, Table
 
 __all__ = ["BoxSettings", "BoxResult", "box_robustness", "robustness_section",
-           "robustness_figure", "robustness_figures", "trade_off_figure"]
+           "robustness_figure", "robustness_figures", "trade_off_figure", "load_front"]
+
+#: The tuner's front (``designs/front.py --collect``), beside the designs' folder.
+FRONT_FILE = Path("front") / "front.json"
 
 
 def box_robustness(data, settings: BoxSettings = BoxSettings(),
@@ -253,9 +259,54 @@ def trade_off_figure(data, results: list[BoxResult], box: str = "M2"):
                        float(lin.searched_scale)))
     if not points:
         return None
+    front = load_front(data.designs_dir) if box == "M2" and data.designs_dir else []
     caption = (f"Cost against robustness: each design's V (the benchmark cost of its pair) "
                f"against the scale of the {box} box about the nominal up to which its C2 is "
                f"proven stable (o, the certificate) and at which the search found an unstable "
                f"model (x; an arrow: none found up to that scale).  Right of the dashed line "
-               f"the box itself holds.{left_out}")
-    return "trade_off", plot_trade_off(points, box), caption
+               f"the box itself holds.{left_out}{_front_caption(front)}")
+    rows = [(r["margin_asked"], r["V"], r["margin_lower"], r["margin_upper"]) for r in front]
+    return "trade_off", plot_trade_off(points, box, front=rows), caption
+
+
+def _front_caption(front: list[dict]) -> str:
+    if not front:
+        return ""
+    def one(r):
+        asked = "no box" if r["margin_asked"] is None else f"x{r['margin_asked']:g} asked"
+        found = "none found" if r["margin_upper"] is None else f"x{r['margin_upper']:.3f}"
+        return f"{asked}: V {r['V']:.1f}, found {found}"
+    return ("  Dotted: the tuner's front, polished's C2 re-tuned for each robust stability "
+            "margin asked on M2 with every other box requirement kept (designs/front.py), "
+            "with polished's C1: " + "; ".join(one(r) for r in front) + ".")
+
+
+def load_front(designs_dir) -> list[dict]:
+    """The tuner's front beside ``designs_dir`` (``../front/front.json``); [] when absent.
+
+    Each row: ``margin_asked`` (None: no box requirement), ``V``, ``margin_lower``
+    and ``margin_upper`` (None: none proven, none found), as ``designs/front.py
+    --collect`` writes them.
+
+    Raises
+    ------
+    ValueError
+        The file is not such a list (names the file and the row).
+    """
+    path = Path(designs_dir).parent / FRONT_FILE
+    if not path.is_file():
+        return []
+    try:
+        rows = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: not JSON ({exc})") from None
+    if not isinstance(rows, list):
+        raise ValueError(f"{path}: expected a list of front points")
+    for i, r in enumerate(rows):
+        keys = ("margin_asked", "V", "margin_lower", "margin_upper")
+        if not isinstance(r, dict) or any(k not in r for k in keys):
+            raise ValueError(f"{path}: point {i} lacks one of {', '.join(keys)}")
+        values = [r["V"]] + [r[k] for k in keys if k != "V" and r[k] is not None]
+        if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values):
+            raise ValueError(f"{path}: point {i} has a value that is not a finite number")
+    return rows

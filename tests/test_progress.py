@@ -80,7 +80,10 @@ def test_robust_writes_no_progress_when_not_asked(capsys, flags):
     assert rc in (0, 1) and "\r" not in err and "left" not in err
 
 
-def test_robust_progress_changes_neither_output_nor_exit_status(capsys):
+def test_robust_progress_changes_neither_output_nor_exit_status(capsys, monkeypatch):
+    # every stage drawn, however fast the machine: the line's 0.2 s throttle off
+    monkeypatch.setattr(ProgressLine, "for_command", classmethod(
+        lambda cls, progress, quiet=False: cls(False if quiet else progress, interval=0)))
     rc_quiet = main(ROBUST + ["--json", "--no-progress"])
     quiet = capsys.readouterr()
     rc_shown = main(ROBUST + ["--json", "--progress"])

@@ -40,7 +40,7 @@ scenario rounds (+9, +8) brought it back at 87.869 (still unstable), 88.349
 walks to the edge of stability; the x1.1 point is the front at x1.0 too.
 
 The proven margins are the certificates of ``designs/front/certificates``
-(``find_certificate(ctrl, M2, scale, budget=CERTIFICATE_BUDGET)`` at the
+(``find_certificate(ctrl, M2, margin, budget=CERTIFICATE_BUDGET)`` at the
 asked margin) and polished's shipped one: x1.3 is proven.  None was found
 for the x1.5 and x1.8 points, each asked within 2 % of its destabilizing
 scale: at 200,000 items per segment none at x1.5 (443 s) nor x1.8 (247 s),
@@ -63,14 +63,13 @@ from robustdesign.analysis.robust import robust_stability
 from robustdesign.analysis.uncertainty import UncertaintyBox
 from robustdesign.design.tune.registered import design_tuned
 from robustdesign.evaluation import Evaluator
+from robustdesign.evaluation.requirements import target_cost
 
 HERE = Path(__file__).resolve().parent
 FRONT = HERE / "front"
 SPECS = runpy.run_path(str(HERE / "specs" / "front.py"))
 #: Items per gear segment of the search for a point's certificate.
 CERTIFICATE_BUDGET = 60000
-#: The scales tried for a point's certificate: its asked margin less each of these.
-CERTIFICATE_LADDER = (0.0,)
 
 
 def tag(margin) -> str:
@@ -122,13 +121,11 @@ def collect() -> list[dict]:
         crit = None if rs.critical_point is None else [float(t) for t in rs.critical_point]
         cert = _certificate(c2, m2, margin, path)
         lower = None if cert is None else load_certificate(HERE.parent / cert).scale
+        V = {s: ev.sets[s].V for s in ("M1", "M2")}
         rows.append(dict(margin_asked=margin, file=str(path.relative_to(HERE.parent)),
-                         V=ev.V, V1=ev.sets["M1"].V, V2=ev.sets["M2"].V,
-                         C2_cost=bench.cost.beta_1 * ev.sets["M1"].V
-                         + bench.cost.beta_2 * ev.sets["M2"].V,
+                         V=ev.V, V1=V["M1"], V2=V["M2"], C2_cost=target_cost(bench, "C2", V),
                          margin_lower=lower, margin_upper=rs.margin_upper,
-                         critical_point=crit, certificate=cert, stable_M2=bool(rs.stable),
-                         met=ev.met))
+                         critical_point=crit, certificate=cert, met=ev.met))
         print(f"margin {tag(margin):>5}: V {ev.V:8.3f}  C2 cost {rows[-1]['C2_cost']:7.3f}  "
               f"M2 margin proven {lower} / found {rs.margin_upper}  met {ev.met}",
               flush=True)
@@ -137,25 +134,22 @@ def collect() -> list[dict]:
 
 
 def _certificate(ctrl, box, margin, path: Path) -> str | None:
-    """A certificate of M2 grown by the asked ``margin``, else by the first scale of
-    ``margin - CERTIFICATE_LADDER`` that one is found for, with
-    ``CERTIFICATE_BUDGET`` items per gear segment (the shipped one for polished's C2);
-    its path from the repository root, or None (no margin asked, or none found)."""
+    """A certificate of M2 grown by the asked ``margin`` (``CERTIFICATE_BUDGET`` items per
+    gear segment; the shipped one for polished's C2): its path from the repository
+    root, or None (no margin asked, or none found)."""
     shipped = HERE / "certificates" / f"{path.stem}_M2.json.gz"
     if path.parent.name == "controllers" and shipped.is_file():
         return str(shipped.relative_to(HERE.parent))
     if margin is None:
         return None
-    for step in CERTIFICATE_LADDER:
-        scale = round(margin - step, 4)
-        cert, info = find_certificate(ctrl, box, scale, budget=CERTIFICATE_BUDGET)
-        if cert is not None:
-            out = FRONT / "certificates" / f"{path.stem}_M2.json.gz"
-            out.parent.mkdir(exist_ok=True)
-            cert.save(out)
-            return str(out.relative_to(HERE.parent))
-        print(f"  no certificate of M2 x{scale:g}: {info.get('reason')}", flush=True)
-    return None
+    cert, info = find_certificate(ctrl, box, margin, budget=CERTIFICATE_BUDGET)
+    if cert is None:
+        print(f"  no certificate of M2 x{margin:g}: {info.get('reason')}", flush=True)
+        return None
+    out = FRONT / "certificates" / f"{path.stem}_M2.json.gz"
+    out.parent.mkdir(exist_ok=True)
+    cert.save(out)
+    return str(out.relative_to(HERE.parent))
 
 
 def main(argv=None) -> int:

@@ -147,11 +147,6 @@ def test_each_proven_margin_is_a_certificate_that_checks(row, bench):
     assert cert.scale < row["margin_upper"]
 
 
-@pytest.mark.parametrize("row", ROWS, ids=_id)
-def test_a_point_is_stable_on_m2_exactly_when_its_found_margin_is_above_one(row):
-    assert row["stable_M2"] == (row["margin_upper"] is None or row["margin_upper"] > 1.0)
-
-
 def test_the_readme_table_is_front_json():
     lines = (ROOT / "README.md").read_text().splitlines()
     head = lines.index("| margin asked on M2 | V | V1 + 0.3 V2 | M2 margin: proven / found "

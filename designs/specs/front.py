@@ -35,6 +35,3 @@ def spec(margin: float | None) -> TunedDesign:
         return TunedDesign("C2", budget=2000, **common)
     return TunedDesign("C2", budget=1000, box=box_with_margin(margin), rounds=5, add=8,
                        round_budget=600, polish=(1000, 0.02), **common)
-
-
-SPECS = {m: spec(m) for m in MARGINS}

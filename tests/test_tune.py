@@ -295,3 +295,37 @@ def test_polished_needs_a_design_to_start_from(bench):
     with pytest.raises(ValueError, match="polished: the spec must be a TunedDesign with start="):
         registry.get("polished").design(None, TunedDesign("C1", budget=8, sigma=0.1),
                                         bench=bench)
+
+
+def test_a_chained_stage_is_the_second_stage_run_from_the_first_result(bench, benchmark_family):
+    """``then`` tunes from the first stage's result, with the biquads appended: the
+    same controller, bit for bit, as the second stage started by hand from that
+    result, and both stages' evaluations counted."""
+    from robustdesign.design.tune import TunedDesign
+    from robustdesign.design.tune.registered import design_tuned
+
+    quick = dict(popsize=6, backend="serial", workers=1, integrator="exact", margin=0.02)
+    then = TunedDesign("C1", budget=12, sigma=0.02, extra_freqs=(25.0,), seed=3, **quick)
+    chained = design_tuned(benchmark_family, TunedDesign("C1", budget=12, sigma=0.05, start="mu", seed=1,
+                                             then=then, **quick), bench=bench)
+    first = design_tuned(benchmark_family, TunedDesign("C1", budget=12, sigma=0.05, start="mu", seed=1,
+                                           **quick), bench=bench)
+    by_hand = design_tuned(benchmark_family, TunedDesign("C1", budget=12, sigma=0.02, extra_freqs=(25.0,),
+                                             seed=3, start=first.controller, **quick),
+                           bench=bench)
+    assert chained.controller.order == first.controller.order + 2
+    for m in ("A", "B", "C", "D"):
+        assert np.array_equal(getattr(chained.controller, m), getattr(by_hand.controller, m))
+    assert chained.evaluations == first.evaluations + by_hand.evaluations
+    assert chained.cost == pytest.approx(
+        Evaluator(bench).evaluate(chained.controller, quick=True).sets["nom"].V, rel=1e-12)
+
+
+def test_a_chained_stage_must_start_from_the_stage_before(bench):
+    from robustdesign.design.tune import TunedDesign
+
+    with pytest.raises(ValueError, match="same target"):
+        TunedDesign("C1", budget=8, sigma=0.1, then=TunedDesign("C2", budget=8, sigma=0.1))
+    with pytest.raises(ValueError, match="no start of its own"):
+        TunedDesign("C1", budget=8, sigma=0.1,
+                    then=TunedDesign("C1", budget=8, sigma=0.1, start="mu"))

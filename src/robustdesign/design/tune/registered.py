@@ -58,6 +58,12 @@ class TunedDesign:
     ``extra_freqs`` biquads appended; C1 is then one stage on V_nom, C2 one
     (robust) stage on beta_1 V_1 + beta_2 V_2 with the C1 partner it is
     given (any method's result).
+
+    ``then`` is a further stage on the same target, started from this stage's
+    result: its pole/zero structure, with ``then.extra_freqs`` biquads
+    appended, tuned with ``then``'s own budget, step, seed and margins (its
+    ``start`` stays None; its ``backend`` and ``workers`` are this spec's).
+    The result reports the stages' evaluations, runs and time summed.
     """
 
     target: str
@@ -82,10 +88,18 @@ class TunedDesign:
     extra_freqs: tuple[float, ...] = ()
     start: str | None = None
     margin: float = 0.0
+    then: TunedDesign | None = None
 
     def __post_init__(self):
         from ...evaluation.boxcheck import BoxSettings
         from ..box import BoxRequirement
+
+        if self.then is not None and not (isinstance(self.then, TunedDesign)
+                                          and self.then.target == self.target
+                                          and self.then.start is None):
+            raise ValueError(f"tuned: then must be a TunedDesign of the same target "
+                             f"({self.target}) with no start of its own (it starts from "
+                             f"this stage's result), got {self.then!r}")
 
         if not 0.0 <= self.margin < 1.0:
             raise ValueError(f"tuned: margin must be in [0, 1) (a fraction of each limit), "
@@ -121,9 +135,9 @@ def _every(n: int, progress):
     return callback
 
 
-def start_controller(start: str, target: str):
-    """The controller ``TunedDesign.start`` names: a shipped design's ``<target>`` file or
-    a controller file.
+def start_controller(start, target: str):
+    """The controller ``TunedDesign.start`` names: a shipped design's ``<target>`` file,
+    a controller file, or a controller itself.
 
     Raises
     ------
@@ -132,9 +146,11 @@ def start_controller(start: str, target: str):
     """
     from pathlib import Path
 
-    from ...controller import load_controller
+    from ...controller import DiscreteController, load_controller
     from ..shipped import controllers_dir
 
+    if isinstance(start, DiscreteController):
+        return start
     shipped = controllers_dir() / f"{start}_{target}.json"
     path = shipped if shipped.is_file() else Path(start)
     if not path.is_file():
@@ -175,6 +191,19 @@ def _tune_c2(spec: TunedDesign, structure, options: dict, say):
                        polish=spec.polish, progress=say, **options)
 
 
+def _common(spec: TunedDesign, bench, pool) -> dict:
+    """The tuner's options that every stage of ``spec`` takes from it."""
+    return dict(bench=bench, backend=pool, seed=spec.seed, popsize=spec.popsize,
+                integrator=spec.integrator, divergence=spec.divergence, margin=spec.margin)
+
+
+def _chained(first: TuneResult, then: TuneResult) -> TuneResult:
+    """``then`` (a stage started from ``first``'s result) with both stages' work summed."""
+    return replace(then, history=first.history + then.history,
+                   evaluations=first.evaluations + then.evaluations,
+                   runs=first.runs + then.runs, wall_time=first.wall_time + then.wall_time)
+
+
 def design_tuned(family, spec: TunedDesign | FamilyTuning, *, partner=None, bench=None,
                  progress=None) -> TuneResult | FamilyTuneResult:
     """Direct tuning of ``spec.target`` (stages in :class:`TunedDesign`).
@@ -190,9 +219,7 @@ def design_tuned(family, spec: TunedDesign | FamilyTuning, *, partner=None, benc
     bench = bench if bench is not None else load_benchmark()
     say = progress or (lambda text: None)
     with get_backend(spec.backend, spec.workers) as pool:
-        common = dict(bench=bench, backend=pool, seed=spec.seed, popsize=spec.popsize,
-                      integrator=spec.integrator, divergence=spec.divergence,
-                      margin=spec.margin)
+        common = _common(spec, bench, pool)
         if spec.start is not None:
             res = _from_start(spec, bench, partner, common, progress, say)
         elif spec.target == "C1":
@@ -220,6 +247,13 @@ def design_tuned(family, spec: TunedDesign | FamilyTuning, *, partner=None, benc
             options = dict(budget=spec.budget, sigma0=spec.sigma, partner=partner.controller,
                            callback=_every(spec.report_every // 2 or 1, progress), **common)
             res = _tune_c2(spec, start, options, say)
+        stage = spec
+        while stage.then is not None:
+            stage = stage.then
+            say(str(res))
+            res = _chained(res, _from_start(replace(stage, start=res.controller), bench,
+                                            partner, _common(stage, bench, pool), progress,
+                                            say))
     say(str(res))
     members = tuple(m.name for m in target_members(family, spec.target))
     return replace(res, method="tuned",

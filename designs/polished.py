@@ -5,23 +5,41 @@ Run from the repository root (two worker processes by default)::
     nice -n 10 .venv/bin/python designs/polished.py [--workers 2] [--scale 1.0]
     # or: nice -n 10 .venv/bin/robustdesign design polished --out designs/controllers --force
 
-Two CMA-ES stages (:class:`robustdesign.design.tune.TunedDesign` with
+CMA-ES from other designs (:class:`robustdesign.design.tune.TunedDesign` with
 ``start``, the registered pair's default specs ``designs/specs/polished.py``):
 
-1. C1 from mu's shipped C1 (order 10) as pole/zero coordinates with two
-   identity biquads appended (order 14), on V_nom;
-2. C2 from tuned's shipped C2 (order 6) the same way (order 10), on
-   beta_1 V_1 + beta_2 V_2 over the twenty listed models, robust over the M1
-   and M2 boxes with the margins of the tuned pair
+1. C1 from mu's shipped C1 (order 10) as pole/zero coordinates, on V_nom, then
+   that result with two identity biquads appended (order 14), on V_nom again
+   (``TunedDesign.then``);
+2. C2 from tuned's shipped C2 (order 6) with two identity biquads appended
+   (order 10), on beta_1 V_1 + beta_2 V_2 over the twenty listed models,
+   robust over the M1 and M2 boxes with the margins of the tuned pair
    (:func:`robustdesign.design.tune.tune_robust`).
 
-Record of the run shipped on 2026-12-21 (2 workers, the two stages run
-separately in one session; C1 11 min and C2 21 min with other runs beside
-them on the two cores).
+Record of the C1 shipped on 2026-12-21 (its second version; exact plant
+maps, every settling time and TNOISE at most 98 % of its limit,
+``margin=0.02``; 292 s on 2 workers with another run beside it):
 
-C1, 8000 evaluations at sigma 0.02: V_nom 52.85 (mu) -> 52.59, every
-settling time at most 98 % of its limit (``margin=0.02``; Ts4 = 2.71 s on
-Mnom, 2.71 s at most under 20 other noise seeds).  Without the margin the same
+    stage  order  evaluations  sigma  seed   V_nom
+        1     10         3000   0.10     1   52.85 (mu) -> 51.90
+        2     14         5000   0.05     3   51.90 -> 51.28
+
+Ts4 = 2.84 s on Mnom, and 2.84 s under each of ten other noise seeds (V_nom
+50.88 to 51.39 there).  How that path was found, single stages of 3000
+evaluations at sigma 0.1 from every shipped C1: mu 51.90, QFT 51.77 (order
+5), LMI 52.19, hinf 52.41, loopshape 53.67, tuned 58.57; the previous
+polished C1 (52.59, below) did not move at sigma 0.1 or 0.2, a local optimum.
+QFT's C1 at sigma 0.15 (4000 evaluations) reached 51.55, but with Ts4 =
+2.94 s, and it fails under each of ten other noise seeds (the 2 ms delay
+test diverges, e.g. at t = 12.07 s with seed 1, and Ts4 reaches 3.09 s), so
+it is not shipped.  The biquads from the start (mu's C1 +
+two biquads in one stage at sigma 0.1, 6000 evaluations) stayed above 55
+(stopped at 4700).  Continuing the shipped C1 (two more biquads at 60 and
+100 Hz, sigma 0.03, 5000 evaluations; or none, sigma 0.02) did not move it.
+
+The first version (shipped earlier the same day), one stage of 8000
+evaluations at sigma 0.02 from mu's C1 with the two biquads, on the RK4
+reference: V_nom 52.85 -> 52.59, Ts4 = 2.71 s.  Without the margin that
 search went to 51.09 with Ts4 = 2.998 s: a C1 tuned to the last samples of
 the definition's noise sequence, over 3 s (up to 3.14 s) under 5 of 20 other
 seeds; ``tests/test_noise_realizations.py`` now runs every shipped pair
@@ -29,7 +47,8 @@ under five other seeds.  With margin 0.05 it stood at 53.08 after 2000
 evaluations (stopped); restarting the margin-0.02 search from the 51.09
 controller stood at 52.98 after 2900 (stopped).
 
-C2, scenario rounds (``TunedDesign.box``: the tuned pair's boxes), first
+C2 (shipped 2026-12-21, 21 min with other runs beside it), scenario rounds
+(``TunedDesign.box``: the tuned pair's boxes), first
 steps narrow (sigma 0.03, 1000 evaluations), 8 points per box and round:
 
     round  scenarios   cost    M1: radius, ratio   M2: radius, ratio, radius on M2 x1.1
@@ -43,8 +62,8 @@ reached 86.97 with M2 unstable (radius 1.0024), the first round that held
 cost 94.4, and its polishes (88.17, 87.88) broke Ts4 on M1 (ratio 0.99,
 0.98) until the rounds ran out: it returned 94.4 after 36 minutes.
 
-The pair: V = 0.6 x 52.59 + 66.05 + 0.3 x 71.00 = 118.9 (tuned 124.7, mu's C1
-with tuned's C2 121.2).  Robust stability margins (``robustdesign robust``,
+The pair: V = 0.6 x 51.28 + 66.05 + 0.3 x 71.00 = 118.1 (with the first C1
+118.9; tuned 124.7, mu's C1 with tuned's C2 121.2).  Robust stability margins (``robustdesign robust``,
 certificates in ``designs/certificates``): M2 proven 1.12 / found 1.165, M1
 proven 2.9 / found 3.108.
 

@@ -47,6 +47,25 @@ under five other seeds.  With margin 0.05 it stood at 53.08 after 2000
 evaluations (stopped); restarting the margin-0.02 search from the 51.09
 controller stood at 52.98 after 2900 (stopped).
 
+Where the rest of the gap to V = 115 lies (README, "Where the rest of the
+gap..."): each search run again with one thing removed from a copy of the
+definition (``dataclasses.replace`` of the loaded benchmark: ``noise.sigma =
+0``, or ``requirements.gain_factor = 1`` with ``delay_test_samples = 1``),
+exact maps, one worker each:
+
+    C1 from the shipped C1, 3000 evaluations, sigma 0.03, seed 3, margin 0.02:
+        as defined 51.28 (no move); no tests 51.28 (no move); no noise 48.06
+    C1 from the first polished C1, 2500 evaluations, sigma 0.02, seed 2006:
+        no tests 51.95; no noise 48.77 (86 s)
+    C2 from polished's C2, the front's "none" spec (2000 at sigma 0.03, seed 2005):
+        as defined 86.51; no noise 79.88 (581 s); no tests 87.07 (709 s)
+
+Other C2 starts on the listed models, margin 0.05, 2000 evaluations at
+sigma 0.1: mu's C2 (order 8) 86.85 (386 s), then with two biquads (25,
+40 Hz, sigma 0.05) no move; QFT's 90.04 (290 s); LMI's at 88.83 after 550
+(stopped: slow); from the shipped polished C1 (margin 0, sigma 0.05, 2500
+evaluations) no candidate met every requirement (255 s).
+
 C2 (shipped 2026-12-21, 21 min with other runs beside it), scenario rounds
 (``TunedDesign.box``: the tuned pair's boxes), first
 steps narrow (sigma 0.03, 1000 evaluations), 8 points per box and round:

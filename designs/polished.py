@@ -60,6 +60,14 @@ exact maps, one worker each:
     C2 from polished's C2, the front's "none" spec (2000 at sigma 0.03, seed 2005):
         as defined 86.51; no noise 79.88 (581 s); no tests 87.07 (709 s)
 
+One model alone, as Mnom of a copy (tests off, margin 0, 3000 evaluations
+at sigma 0.05, seed 3): M1:1 from polished's C1 58.01, from its C2 64.48;
+M2:1 (M2's band and limit) from the C1 56.33, from the C2 68.12.  M2's
+models replaced by M1's (``model_sets["M2"]`` = M1's, margin 0): from
+polished's C2 (2000 at sigma 0.03, seed 2005) 85.00 -> 84.50, V1 66.01 (494
+s); from polished's C1 (2500 at sigma 0.05, seed 22) 81.95, V1 64.77, still
+falling at the end, unstable on M2:1, 2, 4, 7 and 8 (393 s).
+
 Other C2 starts on the listed models, margin 0.05, 2000 evaluations at
 sigma 0.1: mu's C2 (order 8) 86.85 (386 s), then with two biquads (25,
 40 Hz, sigma 0.05) no move; QFT's 90.04 (290 s); LMI's at 88.83 after 550

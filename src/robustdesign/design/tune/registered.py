@@ -5,7 +5,7 @@ Part of :mod:`robustdesign.design.tune` (the problem and the penalty: its docstr
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ...benchmark import load_benchmark
 from ...parallel import get_backend
@@ -16,6 +16,9 @@ from ..structures import PID, Biquad, Structure, pid_structure
 from .family import FamilyTuneResult, FamilyTuning, tune_family
 from .rounds import tune_robust
 from .search import TuneResult, tune
+
+if TYPE_CHECKING:
+    from ...controller import DiscreteController
 
 
 @dataclass(frozen=True)
@@ -52,9 +55,9 @@ class TunedDesign:
     biquads to C2 that start as the identity, more freedom for the box.
 
     ``start`` tunes from another design instead of the reference PID: a
-    shipped method's name (``"mu"``: ``designs/controllers/mu_<target>.json``)
-    or a controller file, made a structure of pole/zero sections of its own
-    order (:func:`~robustdesign.design.pole_zero.pole_zero_structure`), with
+    shipped method's name (``"mu"``: ``designs/controllers/mu_<target>.json``),
+    a controller file or a controller, made a structure of pole/zero sections
+    of its own order (:func:`~robustdesign.design.pole_zero.pole_zero_structure`), with
     ``extra_freqs`` biquads appended; C1 is then one stage on V_nom, C2 one
     (robust) stage on beta_1 V_1 + beta_2 V_2 with the C1 partner it is
     given (any method's result).
@@ -86,7 +89,7 @@ class TunedDesign:
     polish: tuple | None = None
     divergence: str = "graded"
     extra_freqs: tuple[float, ...] = ()
-    start: str | None = None
+    start: str | DiscreteController | None = None
     margin: float = 0.0
     then: TunedDesign | None = None
 

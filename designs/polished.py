@@ -66,7 +66,12 @@ M2:1 (M2's band and limit) from the C1 56.33, from the C2 68.12.  M2's
 models replaced by M1's (``model_sets["M2"]`` = M1's, margin 0): from
 polished's C2 (2000 at sigma 0.03, seed 2005) 85.00 -> 84.50, V1 66.01 (494
 s); from polished's C1 (2500 at sigma 0.05, seed 22) 81.95, V1 64.77, still
-falling at the end, unstable on M2:1, 2, 4, 7 and 8 (393 s).
+falling at the end, unstable on M2:1, 2, 4, 7 and 8 (393 s).  That C2 tuned
+on all twenty models directly found no candidate meeting every requirement
+in 780 evaluations (stopped); through M2's factors raised to 0.5 (1500
+evaluations, 83.81 there), then 0.8 (1500, 86.64 there), then the real M2
+(2000, seeds 31-33, 2 workers, 506 s in all) it ends at 88.28, above the
+86.51 of polished's C2 on the same terms.
 
 Other C2 starts on the listed models, margin 0.05, 2000 evaluations at
 sigma 0.1: mu's C2 (order 8) 86.85 (386 s), then with two biquads (25,

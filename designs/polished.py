@@ -29,6 +29,8 @@ Ts4 = 2.84 s on Mnom, and 2.84 s under each of ten other noise seeds (V_nom
 evaluations at sigma 0.1 from every shipped C1: mu 51.90, QFT 51.77 (order
 5), LMI 52.19, hinf 52.41, loopshape 53.67, tuned 58.57; the previous
 polished C1 (52.59, below) did not move at sigma 0.1 or 0.2, a local optimum.
+Stage 1 from mu with other seeds: 51.40 (seed 2), 52.19 (4), 52.57 (5), and
+64.84 at sigma 0.15 (6); stage 2 from the 51.40 did not move (130 s).
 QFT's C1 at sigma 0.15 (4000 evaluations) reached 51.55, but with Ts4 =
 2.94 s, and it fails under each of ten other noise seeds (the 2 ms delay
 test diverges, e.g. at t = 12.07 s with seed 1, and Ts4 reaches 3.09 s), so

@@ -250,13 +250,14 @@ def design_tuned(family, spec: TunedDesign | FamilyTuning, *, partner=None, benc
             options = dict(budget=spec.budget, sigma0=spec.sigma, partner=partner.controller,
                            callback=_every(spec.report_every // 2 or 1, progress), **common)
             res = _tune_c2(spec, start, options, say)
-        stage = spec
+        stage, n = spec, 1
         while stage.then is not None:
             stage = stage.then
             say(str(res))
-            res = _chained(res, _from_start(replace(stage, start=res.controller), bench,
-                                            partner, _common(stage, bench, pool), progress,
-                                            say))
+            start = res.controller.with_name(f"stage {n}'s {spec.target}")
+            res = _chained(res, _from_start(replace(stage, start=start), bench, partner,
+                                            _common(stage, bench, pool), progress, say))
+            n += 1
     say(str(res))
     members = tuple(m.name for m in target_members(family, spec.target))
     return replace(res, method="tuned",

@@ -34,10 +34,10 @@ Stage 1 from mu with other seeds: 51.40 (seed 2), 52.19 (4), 52.57 (5), and
 QFT's C1 at sigma 0.15 (4000 evaluations) reached 51.55, but with Ts4 =
 2.94 s, and it fails under each of ten other noise seeds (the 2 ms delay
 test diverges, e.g. at t = 12.07 s with seed 1, and Ts4 reaches 3.09 s), so
-it is not shipped.  The biquads from the start (mu's C1 +
-two biquads in one stage at sigma 0.1, 6000 evaluations) stayed above 55
-(stopped at 4700).  Continuing the shipped C1 (two more biquads at 60 and
-100 Hz, sigma 0.03, 5000 evaluations; or none, sigma 0.02) did not move it.
+it is not shipped.  The biquads from the start (mu's C1 + two biquads in
+one stage at sigma 0.1, 6000 evaluations) stayed above 55 (stopped at 4700).
+Continuing the shipped C1 did not move it: two more biquads at 60 and
+100 Hz (sigma 0.03, 5000 evaluations), or none (sigma 0.02, stopped at 2731).
 
 The first version (shipped earlier the same day), one stage of 8000
 evaluations at sigma 0.02 from mu's C1 with the two biquads, on the RK4
@@ -97,9 +97,10 @@ cost 94.4, and its polishes (88.17, 87.88) broke Ts4 on M1 (ratio 0.99,
 0.98) until the rounds ran out: it returned 94.4 after 36 minutes.
 
 The pair: V = 0.6 x 51.28 + 66.05 + 0.3 x 71.00 = 118.1 (with the first C1
-118.9; tuned 124.7, mu's C1 with tuned's C2 121.2).  Robust stability margins (``robustdesign robust``,
-certificates in ``designs/certificates``): M2 proven 1.12 / found 1.165, M1
-proven 2.9 / found 3.108.
+118.9; tuned 124.7, mu's C1 with tuned's C2 121.2).  Robust stability
+margins of the C2 (``robustdesign robust``, certificates in
+``designs/certificates``): M2 proven 1.12 / found 1.165, M1 proven 2.9 /
+found 3.108.
 
 Writes ``designs/controllers/polished_{C1,C2}.json`` and prints each stage's
 table, each design's verification and the evaluation of the pair.

@@ -75,6 +75,17 @@ evaluations, 83.81 there), then 0.8 (1500, 86.64 there), then the real M2
 (2000, seeds 31-33, 2 workers, 506 s in all) it ends at 88.28, above the
 86.51 of polished's C2 on the same terms.
 
+A high-frequency roll-off on C2 (polished's C2 has no zero near z = -1: its
+gain is flat at 1452 from a quarter of the sample rate to Nyquist, where
+the torque noise lives): polished's C2 times (z + a) / ((1 + a) z), a real
+zero at -a with a pole at the origin, cuts M1's TNOISE from 0.851 to 0.694 Nm
+at a = 0.6 (0.670 at a = 1), V1 + 0.3 V2 87.35 -> 87.05, but breaks the gain
+test (x2.5: radius 1.017 at k1 = 100 Nm/rad).  Tuned from there on the
+listed models, the front's "none" spec (2000 at sigma 0.03, seed 2005, one
+worker, 777 s): a = 0.6 86.86 (TNOISE back up to 0.786), a = 1 87.07,
+against 86.51 from polished's C2 as it is.  The noise the roll-off saves is
+spent again on the gain margin.
+
 Other C2 starts on the listed models, margin 0.05, 2000 evaluations at
 sigma 0.1: mu's C2 (order 8) 86.85 (386 s), then with two biquads (25,
 40 Hz, sigma 0.05) no move; QFT's 90.04 (290 s); LMI's at 88.83 after 550

@@ -119,3 +119,21 @@ def test_the_loopshape_c2_of_margin_1044_is_unstable_on_the_grown_box(bench):
     """The loopshape C2 shipped before issue 28, destabilized by M2 grown x1.044."""
     old = rd.load_controller(ROOT / "tests" / "data" / "margin_1044_loopshape_C2.json")
     assert grown_radius(old, bench) > 1.0
+
+
+def _room_check():
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("room_check", ROOT / "designs" / "room_check.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)      # not on sys.path: designs/ holds hinf.py, mu.py ...
+    return module
+
+
+def test_the_room_check_script_exits_1_when_a_ratio_is_over_its_limit(capsys):
+    """``designs/room_check.py`` (the README's 96,000-model check), at a few points."""
+    main = _room_check().main
+    few = ["--uniform", "3", "--biased", "3", "--pairs", "tuned", "--workers", "1"]
+    assert main(few) == 0
+    assert main(few + ["--limit", "0.3"]) == 1
+    out = capsys.readouterr().out
+    assert out.count("tuned      M1") == 2 and out.count("tuned      M2") == 2

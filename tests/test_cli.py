@@ -42,7 +42,7 @@ def test_json_output_has_exactly_the_issue_shape(capsys, bench, pid_evaluation):
     assert rc == 1 and err == ""                      # the PID misses requirements: status 1
     doc = json.loads(out)
     assert list(doc) == ["definition", "V", "nom", "M1", "M2", "models", "checks",
-                         "requirements", "units"]                 # units: added later
+                         "requirements", "units", "controllers"]  # the last two added later
     assert doc["units"]["metrics"]["e1"] == "mm" and doc["units"]["metrics"]["Ts1"] == "s"
     assert doc["definition"] == "reconstructed-v1" and isinstance(doc["V"], float)
     for s in ("nom", "M1", "M2"):
@@ -62,7 +62,9 @@ def test_json_output_has_exactly_the_issue_shape(capsys, bench, pid_evaluation):
 def test_quick_json_has_only_nom_and_the_c1_checks(capsys):
     rc, out, _ = _run(capsys, "pid", "--quick", "--json")
     doc = json.loads(out)
-    assert list(doc) == ["definition", "V", "nom", "models", "checks", "requirements", "units"]
+    assert list(doc) == ["definition", "V", "nom", "models", "checks", "requirements", "units",
+                         "controllers"]
+    assert list(doc["controllers"]) == ["C1"]
     assert doc["V"] is None
     _check_set(doc["nom"])
     assert doc["nom"]["V"] == pytest.approx(100.0, abs=0.3)

@@ -214,7 +214,9 @@ def test_two_evaluations_are_bit_identical(bench, pid, pid_evaluation):
 def test_to_dict_has_the_documented_shape(bench, pid_evaluation):
     doc = json.loads(pid_evaluation.to_json())
     assert list(doc) == ["definition", "V", "nom", "M1", "M2", "models", "checks",
-                         "requirements", "units"]
+                         "requirements", "units", "controllers"]
+    assert doc["controllers"] == {k: {"order": 2, "unstable_poles": 0, "max_modulus": 1.0}
+                                  for k in ("C1", "C2")}
     assert doc["units"]["metrics"] == {**{f"e{i}": "mm" for i in range(1, 9)},
                                        **{f"Ts{i}": "s" for i in range(1, 5)},
                                        "TNOISE": "Nm", "TMAX": "Nm", "TRMS": "Nm"}
@@ -316,3 +318,39 @@ def test_unstable_evaluation_prints_and_compares_safely(evaluator, pid, flipped_
     assert min(ev, pid_evaluation) is pid_evaluation and pid_evaluation < ev
     assert pid_evaluation.score == pid_evaluation.V
     assert ev.to_dict()["V"] is None
+
+
+# -- the controllers' open-loop poles ---------------------------------------------
+
+@pytest.mark.parametrize("name", ["polished_C1", "polished_C2", "loopshape_C2", "tuned_C1"])
+def test_open_loop_poles_outside_the_unit_circle_match_python_control(name):
+    """Counted by python-control's poles of the same realization (integrators at 1 excluded)."""
+    from pathlib import Path
+
+    import robustdesign as rd
+    from robustdesign.evaluation.evaluator import open_loop
+
+    c = rd.load_controller(Path(__file__).resolve().parents[1] / "designs" / "controllers"
+                           / f"{name}.json")
+    p = np.abs(control.poles(control.ss(c.A, c.B, c.C, c.D, c.dt)))
+    doc = open_loop(c)
+    assert doc["unstable_poles"] == int(np.sum(p > 1 + 1e-6))
+    assert doc["max_modulus"] == pytest.approx(p.max(), abs=1e-6)
+    assert doc["order"] == c.order
+
+
+def test_an_open_loop_unstable_controller_is_named_in_the_table(evaluator, pid):
+    """The shipped polished C1 has a pole pair at |z| = 1.010; the PID's poles are 1 and 1/3."""
+    from pathlib import Path
+
+    import robustdesign as rd
+
+    c1 = rd.load_controller(Path(__file__).resolve().parents[1] / "designs" / "controllers"
+                            / "polished_C1.json")
+    ev = evaluator.evaluate(c1, pid, quick=False)
+    assert ev.controllers["C1"]["unstable_poles"] == 2
+    assert ev.controllers["C2"] == {"order": 2, "unstable_poles": 0, "max_modulus": 1.0}
+    text = ev.table()
+    assert re.search(r"C1 +order 14, open-loop UNSTABLE: 2 poles outside the unit circle "
+                     r"\(\|z\| up to 1\.01", text)
+    assert re.search(r"C2 +order 2, open-loop stable", text)

@@ -53,6 +53,10 @@ COEF_MAX = 1e150
 #: ``|det(I - A)|`` is below this times ``max(1, max|I - A|^n)``.
 DC_SINGULAR_RTOL = 1e-14
 
+#: ``unstable_poles``: a pole is outside the unit circle when its modulus exceeds
+#: 1 by more than this (an integrator's computed pole lies within about 1e-8 of 1).
+UNIT_CIRCLE_RTOL = 1e-6
+
 
 def _leaf(x: Any, name: str, where: str) -> float:
     """One matrix entry: an int or float (not a bool, not text), as a float."""
@@ -310,6 +314,24 @@ class DiscreteController:
     def poles(self) -> np.ndarray:
         """Eigenvalues of A."""
         return np.linalg.eigvals(self.A) if self.order else np.zeros(0, complex)
+
+    def unstable_poles(self) -> np.ndarray:
+        """The poles outside the unit circle (modulus above 1 + :data:`UNIT_CIRCLE_RTOL`).
+
+        Integrators (poles at z = 1, which a realization puts within about
+        1e-8 of it) are not among them.  A controller with such poles is
+        open-loop unstable: its closed loop may be stable, but not with the
+        loop open or the output saturated for long.
+
+        Examples
+        --------
+        >>> DiscreteController.from_tf([1.0, 0.0], [1.0, -1.0], dt=1e-3).unstable_poles().size
+        0
+        >>> DiscreteController.from_tf([1.0, 0.0], [1.0, -1.5], dt=1e-3).unstable_poles()
+        array([1.5+0.j])
+        """
+        p = self.poles().astype(complex)
+        return p[np.abs(p) > 1.0 + UNIT_CIRCLE_RTOL]
 
     def freqresp(self, omega) -> np.ndarray:
         """Complex response ``C(e^{j omega dt})`` at angular frequencies ``omega`` (rad/s)."""

@@ -25,7 +25,7 @@ from .metrics import unit
 from .requirements import (settle_band, settle_limit, settle_names, settle_text,
                            settle_windows, stability_tests)
 
-__all__ = ["MAX_ORDER", "check_order", "Failure", "ModelEvaluation", "SetEvaluation", "Evaluation", "Evaluator",
+__all__ = ["MAX_ORDER", "check_order", "open_loop", "Failure", "ModelEvaluation", "SetEvaluation", "Evaluation", "Evaluator",
            "evaluate"]
 
 #: Highest controller order the evaluator takes: a run costs order^2 per sample
@@ -114,6 +114,10 @@ class Evaluation:
     windows : dict
         Settling metric -> its event window's length (s): the value of a run
         that never settled, shown as "never" in the table.
+    controllers : dict
+        ``"C1"``, ``"C2"`` -> ``{"order", "unstable_poles", "max_modulus"}`` of
+        each linear controller (:func:`open_loop`): an open-loop unstable
+        controller is legitimate when the loop is stable, and worth knowing.
 
     Examples
     --------
@@ -136,6 +140,7 @@ class Evaluation:
     V: float | None
     formula: str = ""
     windows: dict = field(default_factory=dict)
+    controllers: dict = field(default_factory=dict)
 
     @property
     def score(self) -> float:
@@ -176,6 +181,7 @@ class Evaluation:
         doc["units"] = {"V": "1 (the cost; the reference PID's V_nom is 100)",
                         "metrics": {k: unit(k) for k in _metric_names(self)},
                         "never settled": "a settling time equal to its event window's length"}
+        doc["controllers"] = self.controllers
         return doc
 
     def to_json(self, indent: int | None = 1) -> str:
@@ -283,9 +289,11 @@ class Evaluator:
         V = None if quick else total_cost(sets["nom"].V, sets["M1"].V, sets["M2"].V,
                                           self.bench)
         failures = self._failures(sets, models, checks, c1, c2, quick)
+        pair = [("C1", c1)] + ([] if quick else [("C2", c2)])
+        controllers = {k: open_loop(c) for k, c in pair if isinstance(c, DiscreteController)}
         return Evaluation(self.bench.definition, _label(c1), _label(c2), quick, sets,
                           models, checks, failures, V, cost_formula(self.bench),
-                          settle_windows(self.bench))
+                          settle_windows(self.bench), controllers)
 
     # -- internals -----------------------------------------------------------
     def _band(self, model: str) -> float:
@@ -354,6 +362,20 @@ def _metric_names(ev) -> list[str]:
 
 def _pretty(name: str) -> str:
     return "Mnom" if name == "nom" else name
+
+
+def open_loop(c: DiscreteController) -> dict:
+    """Order, number of poles outside the unit circle and the largest pole modulus.
+
+    Examples
+    --------
+    >>> from robustdesign import reference_pid
+    >>> open_loop(reference_pid())          # poles at 1 (the integrator) and 1/3
+    {'order': 2, 'unstable_poles': 0, 'max_modulus': 1.0}
+    """
+    p = c.poles()
+    return {"order": c.order, "unstable_poles": int(c.unstable_poles().size),
+            "max_modulus": round(float(np.abs(p).max()), 6) if p.size else 0.0}
 
 
 def _label(c) -> str:

@@ -28,6 +28,18 @@ def _formula(ev) -> str:
     return ev.formula or "eq. 20"
 
 
+def _controllers(ev) -> list[str]:
+    """A line per linear controller: its order, and whether it is open-loop stable."""
+    out = []
+    for k, c in (getattr(ev, "controllers", None) or {}).items():
+        n = c["unstable_poles"]
+        state = ("open-loop stable" if not n else
+                 f"open-loop UNSTABLE: {n} pole{'s' * (n > 1)} outside the unit circle "
+                 f"(|z| up to {c['max_modulus']:.4f}; the loop is what must be stable)")
+        out.append(f"  {k:<10} order {c['order']}, {state}")
+    return (["controllers:"] + out) if out else []
+
+
 def evaluation_table(ev) -> str:
     """Metrics per set (worst model named), costs, checks and requirements."""
     sets = [s for s in ("nom", "M1", "M2") if s in ev.sets]
@@ -64,6 +76,7 @@ def evaluation_table(ev) -> str:
                  + (f" (unstable: {', '.join(unstable)})" if unstable else ""))
     for k, c in ev.checks.items():
         lines.append(f"  {k:<10} {'stable' if c.stable else 'UNSTABLE: ' + c.stability.reason()}")
+    lines += _controllers(ev)
     lines.append("")
     if ev.met:
         lines.append("requirements: all met")

@@ -86,6 +86,14 @@ worker, 777 s): a = 0.6 86.86 (TNOISE back up to 0.786), a = 1 87.07,
 against 86.51 from polished's C2 as it is.  The noise the roll-off saves is
 spent again on the gain margin.
 
+Longer and wider C2 searches from polished's C2 on the listed models
+(margin 0, 2 workers): continuing the front's "none" point (86.509, 4000 at
+sigma 0.02, seed 2007) did not move in 600 (stopped); population 40 at
+sigma 0.05 (3000, seed 2008) 86.91 (332 s); population 40 at sigma 0.03
+(6000, seed 2009) 86.18 (655 s), continued at sigma 0.01 (seed 2010) 86.16
+after 3600 with sigma down to 0.003 (stopped).  Budget is worth about 0.35
+here, before the boxes take their 0.85.
+
 Other C2 starts on the listed models, margin 0.05, 2000 evaluations at
 sigma 0.1: mu's C2 (order 8) 86.85 (386 s), then with two biquads (25,
 40 Hz, sigma 0.05) no move; QFT's 90.04 (290 s); LMI's at 88.83 after 550

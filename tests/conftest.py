@@ -77,6 +77,32 @@ def pytest_collection_modifyitems(config, items):
     items.sort(key=lambda item: rank.get(groups[item.nodeid], len(rank)))
 
 
+def python_control_radius(ctrl, member) -> float:
+    """Largest closed-loop pole modulus of ``ctrl`` on a family member (``e = -y``), by
+    python-control's ``feedback`` and ``poles``: a path the analysis layer does not use."""
+    import control
+
+    K = control.ss(ctrl.A, ctrl.B, ctrl.C, ctrl.D, ctrl.dt)
+    return float(np.abs(control.poles(control.feedback(K * member.discrete[0, 0], 1))).max())
+
+
+def weakly_damped_corners(box) -> list[np.ndarray]:
+    """A benchmark box's corners with every damper and friction factor at its lower end
+    (where every M2 instability of the pre-box designs lay), every other factor at either
+    end: ``2 ** (dim - 5)`` points."""
+    import itertools
+
+    low = {"d1", "d2", "d3", "fm", "fa"}
+    free = [n for n in box.names if n not in low]
+    out = []
+    for signs in itertools.product((-1.0, 1.0), repeat=len(free)):
+        t = -np.ones(box.dim)
+        for n, s in zip(free, signs):
+            t[box.names.index(n)] = s
+        out.append(t)
+    return out
+
+
 def shipped_data_dir() -> Path:
     """Folder of the definition shipped inside the package."""
     return Path(str(resources.files("robustdesign.benchmark") / "data"))

@@ -4,7 +4,6 @@ The loop's promise (the chosen order's radius over the box at most the
 requirement's) is checked by python-control's closed-loop poles at the box's
 corners and at random points, not by the loop's own screen or search.
 """
-import control
 import numpy as np
 import pytest
 
@@ -21,6 +20,8 @@ from robustdesign.design.shipped import shipped_value
 from robustdesign.design.sliding import SlidingDesign, spec_from_log10
 from robustdesign.design.weights import constant, high_pass, shaping
 
+from conftest import python_control_radius
+
 J1, J2, H = 1e-3, 2e-3, 1e-3
 SERVO = MultilinearTF(num={"": [J2, 0, 0], "c": [1, 0], "k": [1]},
                       den={"": [J1 * J2, 0, 0, 0, 0], "c": [J1 + J2, 0, 0, 0],
@@ -33,12 +34,6 @@ WEIGHTS = MixedSensitivitySpec(Wp=constant(1e-3), Wu=high_pass(1e-3, 30.0, 10.0)
 def box():
     return UncertaintyBox.from_model(SERVO, {"k": (40.0, 60.0), "c": (0.005, 0.02)}, h=H,
                                      delay=1, name="servo")
-
-
-def python_control_radius(ctrl, member) -> float:
-    G = member.discrete[0, 0]
-    K = control.ss(ctrl.A, ctrl.B, ctrl.C, ctrl.D, ctrl.dt)
-    return float(np.abs(control.poles(control.feedback(K * G, 1))).max())
 
 
 @pytest.mark.parametrize("kwargs, message", [

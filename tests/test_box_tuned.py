@@ -14,7 +14,6 @@ corner check.
 """
 from __future__ import annotations
 
-import itertools
 from pathlib import Path
 
 import numpy as np
@@ -25,25 +24,14 @@ from robustdesign.analysis.uncertainty import UncertaintyBox
 from robustdesign.design.registry import get
 from robustdesign.evaluation.worstcase import evaluate_model
 
+from conftest import weakly_damped_corners
+
 ROOT = Path(__file__).resolve().parent.parent
 #: The pairs whose C2 is made by ``tune_robust``.
 ROBUST = ("tuned", "polished")
 C2 = {n: rd.load_controller(ROOT / "designs" / "controllers" / f"{n}_C2.json") for n in ROBUST}
 OVERFIT = rd.load_controller(ROOT / "tests" / "data" / "overfit_tuned_C2.json")
 SETTINGS = {n: get(n).defaults()["C2"].box_check()[0]["M2"] for n in ROBUST}
-
-
-def weakly_damped_corners(box: UncertaintyBox) -> list[np.ndarray]:
-    """Corners with the dampers and frictions low, every other factor at either end."""
-    low = {"d1", "d2", "d3", "fm", "fa"}
-    free = [n for n in box.names if n not in low]
-    out = []
-    for signs in itertools.product((-1.0, 1.0), repeat=len(free)):
-        t = -np.ones(box.dim)
-        for n, s in zip(free, signs):
-            t[box.names.index(n)] = s
-        out.append(t)
-    return out
 
 
 def worst_radius(ctrl, box) -> float:

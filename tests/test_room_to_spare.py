@@ -2,10 +2,11 @@
 report saw (issue 28: every requirement at most 0.95 of its limit over both boxes,
 corners included; a robust stability margin of at least 1.1 on M2).
 
-The points are drawn here with a generator of their own (seed 2027): a few
-independent uniform points, and corner-biased ones (each coordinate at one of
-its ends with probability 0.7, uniform otherwise), since the settling times
-are worst at or near corners.  The requirement ratios come from the nonlinear
+The points are drawn by ``designs/room_check.py``'s generator (the README's
+96,000-model check, here at a few points and another seed), seeded apart from
+every search: a few uniform points, and corner-biased ones (each coordinate
+at one of its ends with probability 0.7, uniform otherwise), since the
+settling times are worst at or near corners.  The requirement ratios come from the nonlinear
 evaluator's runs of each model; the margin from python-control's closed-loop
 poles of each linearized, sampled model (every gear slope) of M2 grown x1.1
 about its nominal, at its weakly damped corners and at corner-biased points:
@@ -15,9 +16,9 @@ shipped before issue 28 (destabilized by M2 grown x1.044).
 """
 from __future__ import annotations
 
+import importlib.util
 from pathlib import Path
 
-import control
 import numpy as np
 import pytest
 
@@ -26,19 +27,27 @@ from robustdesign.analysis.uncertainty import UncertaintyBox
 from robustdesign.evaluation.worstcase import judge_many
 from robustdesign.simulate import Simulator
 
+from conftest import python_control_radius, weakly_damped_corners
+
 ROOT = Path(__file__).resolve().parent.parent
 PAIRS = sorted(p.name[:-len("_C2.json")] for p in (ROOT / "designs" / "controllers").glob("*_C2.json"))
 #: The room issue 28 asks of every requirement, and the stability margin on M2.
 RATIO, MARGIN = 0.95, 1.1
 
 
-def points(dim: int, uniform: int, biased: int, seed: int = 2027) -> np.ndarray:
-    """``uniform`` uniform points of [-1, 1]^dim, then ``biased`` corner-biased ones."""
-    rng = np.random.default_rng(seed)
-    u = rng.uniform(-1.0, 1.0, (uniform + biased, dim))
-    ends = np.where(rng.uniform(size=(biased, dim)) < 0.5, -1.0, 1.0)
-    u[uniform:] = np.where(rng.uniform(size=(biased, dim)) < 0.7, ends, u[uniform:])
-    return u
+def _room_check():
+    spec = importlib.util.spec_from_file_location("room_check", ROOT / "designs" / "room_check.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)      # not on sys.path: designs/ holds hinf.py, mu.py ...
+    return module
+
+
+ROOM_CHECK = _room_check()
+
+
+def points(dim: int, uniform: int, biased: int, seed: tuple) -> np.ndarray:
+    """The script's points: ``uniform`` uniform ones, then ``biased`` corner-biased."""
+    return ROOM_CHECK.draw(dim, uniform, biased, ("test",) + seed)
 
 
 def test_every_shipped_pair_is_checked():
@@ -46,7 +55,7 @@ def test_every_shipped_pair_is_checked():
 
 
 def test_corner_biased_points_reach_the_corners():
-    p = points(12, 4, 200)
+    p = points(12, 4, 200, (1,))
     assert np.all(np.abs(p) <= 1.0)
     assert 0.6 < np.mean(np.abs(p[4:]) == 1.0) < 0.8
 
@@ -59,7 +68,7 @@ def simulator(bench):
 def worst_ratio(ctrl, set: str, bench, simulator) -> tuple[float, str, list]:
     """Largest requirement ratio at the set's box points, the point's label, the failures."""
     box = UncertaintyBox.from_benchmark(bench, set)
-    pts = points(box.dim, 8, 40)
+    pts = points(box.dim, 8, 40, (2027, set))
     plants = [box.plant(p, name=f"{set} point {i}") for i, p in enumerate(pts)]
     verdicts = judge_many(bench, simulator, plants, ctrl, set, pts)
     ratios = np.array([v.ratio(bench) for v in verdicts])
@@ -83,29 +92,11 @@ def test_the_reference_pid_has_no_room_on_m1(bench, simulator):
     assert ratio > 1.0 and failing
 
 
-def python_control_radius(ctrl, member) -> float:
-    """Largest closed-loop pole modulus of ``ctrl`` on ``member`` (e = -y), by python-control."""
-    K = control.ss(ctrl.A, ctrl.B, ctrl.C, ctrl.D, ctrl.dt)
-    return float(np.abs(control.poles(control.feedback(K * member.discrete[0, 0], 1))).max())
-
-
-def weakly_damped_corners(dim: int, names: list) -> np.ndarray:
-    """The corners with every damper and friction at its lower end (where M2's
-    instabilities lie), every other factor at either end."""
-    low = [names.index(n) for n in ("d1", "d2", "d3", "fm", "fa")]
-    free = [i for i in range(dim) if i not in low]
-    out = -np.ones((2 ** len(free), dim))
-    for k in range(len(out)):
-        out[k, free] = [1.0 if k >> j & 1 else -1.0 for j in range(len(free))]
-    return out
-
-
 def grown_radius(ctrl, bench) -> float:
     """Largest closed-loop pole modulus on M2 grown by the margin: its weakly damped
     corners and corner-biased points, every gear slope."""
     grown = UncertaintyBox.from_benchmark(bench, "M2").scaled(MARGIN)
-    pts = np.vstack([weakly_damped_corners(grown.dim, list(grown.names)),
-                     points(grown.dim, 4, 20, seed=2028)])
+    pts = np.vstack(weakly_damped_corners(grown) + list(points(grown.dim, 4, 20, (2028,))))
     return max(python_control_radius(ctrl, m) for p in pts for m in grown.members(p))
 
 
@@ -121,17 +112,9 @@ def test_the_loopshape_c2_of_margin_1044_is_unstable_on_the_grown_box(bench):
     assert grown_radius(old, bench) > 1.0
 
 
-def _room_check():
-    import importlib.util
-    spec = importlib.util.spec_from_file_location("room_check", ROOT / "designs" / "room_check.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)      # not on sys.path: designs/ holds hinf.py, mu.py ...
-    return module
-
-
 def test_the_room_check_script_exits_1_when_a_ratio_is_over_its_limit(capsys):
     """``designs/room_check.py`` (the README's 96,000-model check), at a few points."""
-    main = _room_check().main
+    main = ROOM_CHECK.main
     few = ["--uniform", "3", "--biased", "3", "--pairs", "tuned", "--workers", "1"]
     assert main(few) == 0
     assert main(few + ["--limit", "0.3"]) == 1

@@ -1,6 +1,8 @@
 """Direct tuning: structures, the objective against the Evaluator, the optimizer's claims."""
 import math
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -306,13 +308,10 @@ def test_a_chained_stage_is_the_second_stage_run_from_the_first_result(bench, be
 
     quick = dict(popsize=6, backend="serial", workers=1, integrator="exact", margin=0.02)
     then = TunedDesign("C1", budget=12, sigma=0.02, extra_freqs=(25.0,), seed=3, **quick)
-    chained = design_tuned(benchmark_family, TunedDesign("C1", budget=12, sigma=0.05, start="mu", seed=1,
-                                             then=then, **quick), bench=bench)
-    first = design_tuned(benchmark_family, TunedDesign("C1", budget=12, sigma=0.05, start="mu", seed=1,
-                                           **quick), bench=bench)
-    by_hand = design_tuned(benchmark_family, TunedDesign("C1", budget=12, sigma=0.02, extra_freqs=(25.0,),
-                                             seed=3, start=first.controller, **quick),
-                           bench=bench)
+    stage1 = dict(budget=12, sigma=0.05, start="mu", seed=1, **quick)
+    chained = design_tuned(benchmark_family, TunedDesign("C1", then=then, **stage1), bench=bench)
+    first = design_tuned(benchmark_family, TunedDesign("C1", **stage1), bench=bench)
+    by_hand = design_tuned(benchmark_family, replace(then, start=first.controller), bench=bench)
     assert chained.controller.order == first.controller.order + 2
     for m in ("A", "B", "C", "D"):
         assert np.array_equal(getattr(chained.controller, m), getattr(by_hand.controller, m))
